@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(touchline VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Hardware abstraction, drivers and a deterministic executive for small soccer robots")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(TOUCHLINE_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(TOUCHLINE_BUILD_TESTS "Build the GoogleTest suites" ON)
+set(TOUCHLINE_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address;undefined' or 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(TouchlineTarget)
+
+# Every dependency comes from Debian's packages; nothing is fetched at configure time.
+find_package(tomlplusplus 3.3 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
+#   apps -> boards -> executive, localization, control, drivers, mocks -> hal
+add_subdirectory(hal)
+add_subdirectory(executive)
+add_subdirectory(localization)
+add_subdirectory(control)
+add_subdirectory(drivers)
+add_subdirectory(mocks)
+add_subdirectory(boards)
+add_subdirectory(apps)
+
+if(TOUCHLINE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

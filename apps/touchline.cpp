@@ -1,0 +1,168 @@
+// touchline: run a robot from its board file, or check a board file.
+//
+// Exit status: 0 success; 2 usage or configuration error (message on stderr);
+// 1 failure at run time.
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "touchline/boards/board.hpp"
+#include "touchline/boards/registry.hpp"
+#include "touchline/boards/robot.hpp"
+#include "touchline/version.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitRunFailure = 1;
+constexpr int kExitUsage = 2;
+
+using touchline::boards::BoardError;
+
+void print_board_error(const BoardError& e) {
+  for (const auto& d : e.diagnostics()) std::cerr << d.format() << '\n';
+  const auto n = e.diagnostics().size();
+  std::cerr << n << (n == 1 ? " error" : " errors") << " in the board\n";
+}
+
+// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+  void update(double fraction) {
+    if (!enabled_) return;
+    const int width = 40;
+    const int filled = static_cast<int>(fraction * width);
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################", width - filled, "",
+                 static_cast<int>(fraction * 100.0));
+    if (fraction >= 1.0) std::fprintf(stderr, "\r%*s\r", width + 8, "");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+};
+
+int run_command(const std::string& board_file, const std::vector<std::string>& sim, double duration, bool duration_set,
+                std::uint64_t seed, const std::string& summary_file, bool realtime, bool quiet) {
+  const auto board = touchline::boards::load_board(board_file, {sim});
+  touchline::boards::RunOptions options;
+  options.duration_s = duration_set ? duration : board.run.number("duration_s");
+  options.seed = seed;
+  options.realtime = realtime;
+  ProgressBar bar(!quiet && isatty(STDERR_FILENO) != 0);
+  options.progress = [&bar](double f) { bar.update(f); };
+
+  const auto summary = touchline::boards::run_robot(board, options);
+  if (!quiet) std::cout << touchline::boards::summary_text(summary);
+  if (!summary_file.empty()) {
+    std::ofstream out(summary_file);
+    out << touchline::boards::summary_json(summary);
+    out.close();
+    if (!out) {
+      std::cerr << "touchline: cannot write the summary to " << summary_file << '\n';
+      return kExitRunFailure;
+    }
+    if (!quiet) std::cout << "summary written to " << summary_file << '\n';
+  }
+  return kExitOk;
+}
+
+int check_board_command(const std::string& board_file, const std::vector<std::string>& sim) {
+  const auto board = touchline::boards::load_board(board_file, {sim});
+  std::cout << touchline::boards::describe_board(board);
+  std::cout << "# " << board_file << ": ok\n";
+  return kExitOk;
+}
+
+int backends_command() {
+  const auto& registry = touchline::boards::Registry::builtin();
+  auto print_params = [](const std::vector<touchline::boards::ParamSpec>& params) {
+    for (const auto& p : params) {
+      std::cout << "      " << p.key << " (" << to_string(p.type).substr(to_string(p.type).find(' ') + 1);
+      if (p.required) {
+        std::cout << ", required";
+      } else if (p.default_value) {
+        std::cout << ", default " << touchline::boards::to_toml(*p.default_value);
+      }
+      std::cout << "): " << p.help << '\n';
+    }
+  };
+  for (const auto& role : registry.roles()) {
+    std::cout << "[devices." << role.role << "]  " << touchline::hal::to_string(role.kind)
+              << (role.required ? ", required" : "") << ": " << role.help << '\n';
+    print_params(role.params);
+    const auto names = registry.backend_names(role.kind);
+    if (names.empty()) std::cout << "    no backend built in yet\n";
+    for (const auto& name : names) {
+      const auto* b = registry.backend(role.kind, name);
+      std::cout << "    backend = \"" << name << "\": " << b->help << '\n';
+      print_params(b->params);
+    }
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"touchline: hardware abstraction, drivers and a deterministic executive for small soccer robots.\n"
+               "Runs a robot described by a board file, in virtual time when every device is simulated."};
+  app.set_version_flag("--version", std::string("touchline ") + touchline::kVersion);
+  app.require_subcommand(1);
+
+  std::string board_file;
+  double duration = 0.0;
+  std::uint64_t seed = 1;
+  std::string summary_file;
+  bool realtime = false;
+  bool quiet = false;
+  std::vector<std::string> sim;
+
+  auto* run = app.add_subcommand("run", "Run a robot for one match and print what happened");
+  run->add_option("--board", board_file, "Board file (TOML)")->required()->check(CLI::ExistingFile);
+  auto* duration_opt = run->add_option("--duration", duration, "Match length in seconds (default: the board's [run] duration_s)")
+                           ->check(CLI::PositiveNumber);
+  run->add_option("--seed", seed, "Seed of every simulated noise source")->capture_default_str();
+  run->add_option("--summary", summary_file, "Write the JSON summary to this file");
+  run->add_flag("--realtime", realtime, "Pace the schedule on the real clock (virtual time is the default when every device is simulated)");
+  run->add_option("--sim", sim, "Switch a device to its sim backend (repeatable): --sim pan_tilt");
+  run->add_flag("--quiet,-q", quiet, "Print nothing but errors");
+
+  std::string check_file;
+  std::vector<std::string> check_sim;
+  auto* check = app.add_subcommand("check-board", "Validate a board file and print it resolved, with every default");
+  check->add_option("file", check_file, "Board file (TOML)")->required()->check(CLI::ExistingFile);
+  check->add_option("--sim", check_sim, "Switch a device to its sim backend (repeatable)");
+
+  auto* backends = app.add_subcommand("backends", "List the device roles a board may name, their backends and parameters");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help, version or the error
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+
+  try {
+    if (*run) {
+      return run_command(board_file, sim, duration, duration_opt->count() > 0, seed, summary_file, realtime, quiet);
+    }
+    if (*check) return check_board_command(check_file, check_sim);
+    if (*backends) return backends_command();
+  } catch (const BoardError& e) {
+    print_board_error(e);
+    return kExitUsage;
+  } catch (const touchline::boards::RunError& e) {
+    std::cerr << "touchline: " << e.what() << '\n';
+    return kExitRunFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "touchline: internal error: " << e.what() << '\n';
+    return kExitRunFailure;
+  }
+  return kExitUsage;
+}

@@ -1,0 +1,16 @@
+# boards: board and field files, the backend registry, and the robot they assemble.
+# The only library that names concrete backends.
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/touchline/version.hpp @ONLY)
+
+touchline_library(boards SOURCES
+  src/diagnostics.cpp
+  src/schema.cpp
+  src/board_loader.cpp
+  src/registry.cpp
+  src/builtin_backends.cpp
+  src/robot.cpp
+  src/run_summary.cpp
+  DEPENDS touchline::hal touchline::executive touchline::localization touchline::control
+          touchline::drivers touchline::mocks
+  PRIVATE_DEPENDS tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+target_include_directories(touchline_boards PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)

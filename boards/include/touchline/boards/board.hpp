@@ -1,0 +1,74 @@
+#pragma once
+// A board file, validated and resolved: every value typed, every default filled in, every
+// device bound to a backend the registry knows. Built only by load_board().
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "touchline/boards/schema.hpp"
+#include "touchline/hal/device.hpp"
+
+namespace touchline::boards {
+
+struct FieldSpec {
+  std::string file;
+  std::string name;
+  double length_m = 0.0;
+  double width_m = 0.0;
+  ParamSet params;
+};
+
+struct TaskSpec {
+  std::string name;
+  std::uint32_t divisor = 1;
+  std::uint32_t offset = 0;
+  std::int64_t budget_us = 0;  // 0: the task's period
+  SourcePosition position;
+};
+
+struct DeviceSpec {
+  std::string role;        // "drive", "pan_tilt"
+  hal::DeviceKind kind = hal::DeviceKind::wheel_drive;
+  std::string backend;     // "sim", ...
+  std::string board_backend;  // the backend the file named (differs when --sim switched it)
+  ParamSet role_params;    // keys every backend of the role shares (geometry, limits)
+  ParamSet backend_params; // keys of the chosen backend
+  SourcePosition position;
+};
+
+struct Board {
+  std::string file;
+  std::string name;
+  std::string description;
+  FieldSpec field;
+
+  std::int64_t base_period_us = 5000;
+  std::vector<TaskSpec> tasks;  // in file order
+
+  ParamSet localization;  // [localization]
+  ParamSet motion;        // [motion]
+  ParamSet world;         // [world]; defaults only when no device is simulated
+  ParamSet run;           // [run]
+  std::map<std::string, DeviceSpec> devices;  // by role
+
+  bool all_simulated() const;
+  const DeviceSpec* device(const std::string& role) const;
+  const TaskSpec* task(const std::string& name) const;
+};
+
+struct LoadOptions {
+  // Roles to switch to their `sim` backend (the --sim option).
+  std::vector<std::string> simulate;
+};
+
+// Loads, validates and resolves a board file and the field it names. Throws BoardError
+// with every problem found (file, line, column, message, hint).
+Board load_board(const std::filesystem::path& file, const LoadOptions& options = {});
+
+// The resolved board as TOML text, defaults marked, for `touchline check-board`.
+std::string describe_board(const Board& board);
+
+}  // namespace touchline::boards

@@ -1,0 +1,189 @@
+// The roles a board may name and the backends built into touchline. This file and the
+// registry are the only places that name concrete backends.
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "touchline/boards/registry.hpp"
+#include "touchline/hal/geometry.hpp"
+#include "touchline/mocks/sim_ball_sensors.hpp"
+#include "touchline/mocks/sim_compass.hpp"
+#include "touchline/mocks/sim_digital_output.hpp"
+#include "touchline/mocks/sim_drive.hpp"
+#include "touchline/mocks/sim_pan_tilt.hpp"
+#include "touchline/mocks/sim_range_sensor.hpp"
+
+namespace touchline::boards {
+namespace {
+
+using hal::DeviceKind;
+
+mocks::SimWorld& world_of(BuildContext& ctx, const DeviceSpec& spec) {
+  if (ctx.world == nullptr) throw std::logic_error("device '" + spec.role + "' is simulated but no world was built");
+  return *ctx.world;
+}
+
+void add_roles(Registry& r) {
+  r.add_role({"drive", DeviceKind::wheel_drive, true,
+              {optional_integer("wheel_count", 2, 2, 4, "2 for a differential drive, 3 or 4 for an omni base"),
+               required_number("wheel_radius_m", 0.005, 0.5, "the wheel's radius in metres"),
+               required_number("wheel_base_m", 0.02, 2.0, "distance between the two drive wheels, metres"),
+               required_number("counts_per_rev", 1.0, 1e7, "encoder counts per wheel revolution"),
+               required_number("max_wheel_speed_rad_s", 0.1, 1000.0, "the fastest wheel speed allowed, rad/s")},
+              "the wheels, their motors and encoders", {}});
+  r.add_role({"compass", DeviceKind::compass, false,
+              {optional_number("north_offset_deg", 0.0, -180.0, 180.0,
+                               "field heading of magnetic north, degrees counter-clockwise from +x")},
+              "a heading sensor", {}});
+  r.add_role({"sonar", DeviceKind::range_sensor, false,
+              {optional_number("mount_angle_deg", 0.0, -180.0, 180.0, "the sensor's axis relative to the heading"),
+               optional_number("min_range_m", 0.03, 0.0, 10.0, "nearest measurable distance"),
+               optional_number("max_range_m", 3.0, 0.05, 20.0, "farthest measurable distance"),
+               optional_number("field_of_view_deg", 30.0, 1.0, 180.0, "the cone's full angle")},
+              "a range sensor",
+              [](const DeviceSpec& spec, const ProblemReport& report) {
+                if (!(spec.role_params.number("min_range_m") < spec.role_params.number("max_range_m"))) {
+                  report("max_range_m", "must exceed min_range_m");
+                }
+              }});
+  r.add_role({"ball_sensors", DeviceKind::digital_inputs, false,
+              {ParamSpec{"channels", ParamType::string_array, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
+                         "names of the detector lines, e.g. [\"ball_left\", \"ball_right\"]"}},
+              "IR ball detectors; the ball is held when any channel is active", {}});
+  for (const char* output : {"roller", "kicker", "status_led"}) {
+    r.add_role({output, DeviceKind::digital_output, false, {}, "a digital output", {}});
+  }
+  r.add_role({"pan_tilt", DeviceKind::pan_tilt, false,
+              {optional_number("pan_min_deg", -90.0, -180.0, 180.0, "pan limit, degrees (left positive)"),
+               optional_number("pan_max_deg", 90.0, -180.0, 180.0, "pan limit, degrees"),
+               optional_number("tilt_min_deg", -45.0, -90.0, 90.0, "tilt limit, degrees (up positive)"),
+               optional_number("tilt_max_deg", 30.0, -90.0, 90.0, "tilt limit, degrees"),
+               optional_number("max_speed_deg_s", 300.0, 1.0, 3000.0, "the head's fastest slew")},
+              "a pan/tilt camera head",
+              [](const DeviceSpec& spec, const ProblemReport& report) {
+                const auto& p = spec.role_params;
+                if (!(p.number("pan_min_deg") < p.number("pan_max_deg"))) report("pan_max_deg", "must exceed pan_min_deg");
+                if (!(p.number("tilt_min_deg") < p.number("tilt_max_deg"))) {
+                  report("tilt_max_deg", "must exceed tilt_min_deg");
+                }
+              }});
+  for (const char* camera : {"head_camera", "omni_camera", "front_camera"}) {
+    r.add_role({camera, DeviceKind::camera, false,
+                {optional_integer("width", 320, 16, 8192, "image width, pixels"),
+                 optional_integer("height", 240, 16, 8192, "image height, pixels"),
+                 optional_string("pixel_format", "yuyv", "the pixel format asked of the camera",
+                                 {"yuyv", "mjpeg", "grey", "rgb24"}),
+                 optional_number("fps", 15.0, 0.5, 240.0, "frames per second")},
+                "a camera", {}});
+  }
+}
+
+void add_sim_backends(Registry& r) {
+  r.add_backend({DeviceKind::wheel_drive, "sim", {}, true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   const auto& p = spec.role_params;
+                   hal::WheelGeometry g;
+                   g.wheel_count = static_cast<std::size_t>(p.integer("wheel_count"));
+                   g.wheel_radius_m = p.number("wheel_radius_m");
+                   g.wheel_base_m = p.number("wheel_base_m");
+                   g.counts_per_revolution = p.number("counts_per_rev");
+                   g.max_wheel_speed_rad_s = p.number("max_wheel_speed_rad_s");
+                   return std::make_unique<mocks::SimDrive>(spec.role, world_of(ctx, spec), ctx.clock, g);
+                 },
+                 "the simulated world's wheels (slip, motor lag, quantised encoders)", {}});
+
+  r.add_backend({DeviceKind::compass, "sim",
+                 {optional_number("bias_deg", 0.0, -180.0, 180.0, "constant heading error"),
+                  optional_number("noise_deg", 1.0, 0.0, 90.0, "standard deviation of the heading noise"),
+                  optional_number("rate_hz", 20.0, 0.1, 1000.0, "samples per second")},
+                 true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   const auto& p = spec.backend_params;
+                   mocks::SimCompassConfig c;
+                   // A compass measures from magnetic north; the task adds the board's
+                   // north offset to every backend's reading alike. So the simulated sensor
+                   // reports the field heading less that offset, plus its own bias.
+                   c.bias_rad = hal::deg_to_rad(p.number("bias_deg") - spec.role_params.number("north_offset_deg"));
+                   c.noise_std_rad = hal::deg_to_rad(p.number("noise_deg"));
+                   c.rate_hz = p.number("rate_hz");
+                   return std::make_unique<mocks::SimCompass>(spec.role, world_of(ctx, spec), ctx.clock, c);
+                 },
+                 "true heading with bias and noise", {}});
+
+  r.add_backend({DeviceKind::range_sensor, "sim",
+                 {optional_number("noise_m", 0.01, 0.0, 1.0, "standard deviation of the range noise")}, true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   const auto& role = spec.role_params;
+                   mocks::SimRangeSensorConfig c;
+                   c.mount_angle_rad = hal::deg_to_rad(role.number("mount_angle_deg"));
+                   c.limits = {role.number("min_range_m"), role.number("max_range_m"),
+                               hal::deg_to_rad(role.number("field_of_view_deg"))};
+                   c.noise_std_m = spec.backend_params.number("noise_m");
+                   return std::make_unique<mocks::SimRangeSensor>(spec.role, world_of(ctx, spec), ctx.clock, c);
+                 },
+                 "distance to the field's walls along the sensor's axis", {}});
+
+  r.add_backend({DeviceKind::digital_inputs, "sim",
+                 {ParamSpec{"positions", ParamType::point_list, false, std::nullopt, -1.0, 1.0, 0, {},
+                            "each channel's [x, y] on the robot, metres, robot frame (default: 0.1 m ahead)"},
+                  optional_number("range_m", 0.06, 0.0, 1.0, "distance from a detector at which it sees the ball")},
+                 true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   const auto& names = spec.role_params.strings("channels");
+                   const auto& p = spec.backend_params;
+                   std::vector<mocks::SimBallSensorChannel> channels;
+                   for (std::size_t i = 0; i < names.size(); ++i) {
+                     mocks::SimBallSensorChannel ch{names[i], 0.1, 0.0, p.number("range_m")};
+                     if (p.has("positions")) {  // its length was checked at load
+                       ch.x_m = p.points("positions")[i][0];
+                       ch.y_m = p.points("positions")[i][1];
+                     }
+                     channels.push_back(ch);
+                   }
+                   return std::make_unique<mocks::SimBallSensors>(spec.role, world_of(ctx, spec), ctx.clock,
+                                                                  std::move(channels));
+                 },
+                 "detectors that see the simulated ball within range",
+                 [](const DeviceSpec& spec, const ProblemReport& report) {
+                   const auto& p = spec.backend_params;
+                   const auto channels = spec.role_params.strings("channels").size();
+                   if (p.has("positions") && p.points("positions").size() != channels) {
+                     report("positions", "needs one point per channel: " + std::to_string(channels) + " channels, " +
+                                             std::to_string(p.points("positions").size()) + " points");
+                   }
+                 }});
+
+  r.add_backend({DeviceKind::digital_output, "sim", {}, true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   return std::make_unique<mocks::SimDigitalOutput>(spec.role, ctx.clock);
+                 },
+                 "an output that records its level", {}});
+
+  r.add_backend({DeviceKind::pan_tilt, "sim", {}, true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   const auto& p = spec.role_params;
+                   hal::PanTiltLimits l{hal::deg_to_rad(p.number("pan_min_deg")), hal::deg_to_rad(p.number("pan_max_deg")),
+                                        hal::deg_to_rad(p.number("tilt_min_deg")),
+                                        hal::deg_to_rad(p.number("tilt_max_deg")),
+                                        hal::deg_to_rad(p.number("max_speed_deg_s"))};
+                   return std::make_unique<mocks::SimPanTilt>(spec.role, ctx.clock, l);
+                 },
+                 "a head that slews at its speed limit", {}});
+}
+
+Registry make_builtin() {
+  Registry r;
+  add_roles(r);
+  add_sim_backends(r);
+  return r;
+}
+
+}  // namespace
+
+const Registry& Registry::builtin() {
+  static const Registry registry = make_builtin();
+  return registry;
+}
+
+}  // namespace touchline::boards

@@ -1,0 +1,380 @@
+// A robot from a board: devices from the registry, the skeleton's tasks on the executive,
+// and the ground-truth monitor that scores localization against the simulated world.
+
+#include "touchline/boards/robot.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include "touchline/boards/registry.hpp"
+#include "touchline/control/path_follower.hpp"
+#include "touchline/drivers/monotonic_clock.hpp"
+#include "touchline/executive/executive.hpp"
+#include "touchline/executive/virtual_clock.hpp"
+#include "touchline/hal/compass.hpp"
+#include "touchline/hal/digital_io.hpp"
+#include "touchline/hal/hash_append.hpp"
+#include "touchline/hal/pan_tilt.hpp"
+#include "touchline/hal/range_sensor.hpp"
+#include "touchline/hal/wheel_drive.hpp"
+#include "touchline/localization/differential_odometry.hpp"
+#include "touchline/mocks/sim_world.hpp"
+#include "touchline/version.hpp"
+
+namespace touchline::boards {
+
+const std::vector<TaskInfo>& task_catalog() {
+  static const std::vector<TaskInfo> catalog = {
+      {"odometry", {"drive"}, {}, true, "reads the wheel encoders and integrates the pose"},
+      {"motion", {"drive"}, {}, true, "follows the [motion] path by pure pursuit on the odometry pose"},
+      {"localization", {}, {}, true, "publishes the pose estimate by the [localization] method"},
+      {"compass", {"compass"}, {}, false, "reads the compass"},
+      {"sensors", {}, {"ball_sensors", "sonar"}, false, "reads ball sensors (driving the roller) and sonar"},
+      {"head", {"pan_tilt"}, {}, false, "sweeps the pan/tilt head across its pan range"},
+  };
+  return catalog;
+}
+
+namespace {
+
+using executive::Executive;
+using executive::TickContext;
+using localization::PoseEstimate;
+
+template <class T>
+T* as(std::map<std::string, std::unique_ptr<hal::Device>>& devices, const std::string& role) {
+  auto it = devices.find(role);
+  return it == devices.end() ? nullptr : dynamic_cast<T*>(it->second.get());
+}
+
+struct Truth {
+  std::uint64_t samples = 0;
+  double position_sq_sum = 0.0;
+  double heading_sq_sum = 0.0;
+  double position_max = 0.0;
+  double distance = 0.0;
+  hal::Pose2 last;
+  bool have_last = false;
+  std::uint64_t ball_held_ticks = 0;
+};
+
+class Robot {
+ public:
+  Robot(const Board& board, const RunOptions& options) : board_(board), options_(options) {
+    realtime_ = options.realtime || !board.all_simulated();
+    if (realtime_) {
+      clock_ = std::make_unique<drivers::MonotonicClock>();
+    } else {
+      clock_ = std::make_unique<executive::VirtualClock>();
+    }
+    build_world();
+    build_devices();
+    exec_ = std::make_unique<Executive>(
+        executive::ExecutiveConfig{std::chrono::microseconds(board.base_period_us)}, *clock_);
+    build_tasks();
+  }
+
+  RunSummary run() {
+    start_devices();
+    exec_->load();
+    const auto period = std::chrono::microseconds(board_.base_period_us);
+    const auto total = static_cast<std::uint64_t>(std::llround(options_.duration_s * 1e6 /
+                                                               static_cast<double>(period.count())));
+    const auto wall_begin = std::chrono::steady_clock::now();
+    const std::uint64_t chunk = std::max<std::uint64_t>(1, total / 100);
+    for (std::uint64_t done = 0; done < total;) {
+      const std::uint64_t n = std::min(chunk, total - done);
+      exec_->run_ticks(n);
+      done += n;
+      if (options_.progress) options_.progress(static_cast<double>(done) / static_cast<double>(total));
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count();
+    stop_devices();
+    return summarize(total, wall);
+  }
+
+ private:
+  void build_world() {
+    const bool any_sim = std::any_of(board_.devices.begin(), board_.devices.end(),
+                                     [](const auto& d) { return d.second.backend == "sim"; });
+    if (!any_sim) return;
+    const auto& w = board_.world;
+    const auto* drive = board_.device("drive");
+    mocks::SimWorldConfig c;
+    c.field = {board_.field.length_m, board_.field.width_m};
+    const auto& start = w.numbers("start");
+    c.robot.start = {start[0], start[1], hal::wrap_angle(hal::deg_to_rad(start[2]))};
+    c.robot.wheel_radius_m = drive->role_params.number("wheel_radius_m");
+    c.robot.wheel_base_m = drive->role_params.number("wheel_base_m");
+    c.robot.body_radius_m = w.number("body_radius_m");
+    c.robot.motor_time_constant_s = w.number("motor_time_constant_s");
+    c.robot.slip_std = w.number("slip_std");
+    c.robot.radius_error_std = w.number("radius_error_std");
+    c.ball_m = {w.numbers("ball")[0], w.numbers("ball")[1]};
+    c.seed = options_.seed;
+    c.start = clock_->now();
+    world_ = std::make_unique<mocks::SimWorld>(c);
+  }
+
+  void build_devices() {
+    BuildContext ctx{*clock_, world_.get()};
+    for (const auto& [role, spec] : board_.devices) {
+      const BackendSpec* backend = Registry::builtin().backend(spec.kind, spec.backend);
+      devices_[role] = backend->make(spec, ctx);
+    }
+  }
+
+  void start_devices() {
+    for (auto& [role, device] : devices_) {
+      auto configured = device->configure();
+      if (!configured) throw RunError("configuring " + std::string(configured.error().message()));
+      if (configured->outcome == hal::ConfigureReport::Outcome::adjusted) {
+        adjustments_.push_back(role + ": " + configured->adjustments);
+      }
+      auto started = device->start();
+      if (!started) throw RunError("starting " + std::string(started.error().message()));
+    }
+  }
+
+  void stop_devices() {
+    for (auto it = devices_.rbegin(); it != devices_.rend(); ++it) (void)it->second->stop();
+  }
+
+  executive::TaskConfig task_config(const TaskSpec& t) const {
+    return {t.name, t.divisor, t.offset, std::chrono::microseconds(t.budget_us)};
+  }
+
+  void build_tasks() {
+    auto& odom_pose = exec_->channel<PoseEstimate>("odometry_pose");
+    auto& wheel_command = exec_->channel<hal::WheelSpeeds>("wheel_command");
+    auto& estimate = exec_->channel<PoseEstimate>("pose_estimate");
+    estimate_channel_ = &estimate;
+
+    auto* drive = as<hal::WheelDrive>(devices_, "drive");
+    const auto& geometry = board_.device("drive")->role_params;
+    const auto& start = board_.world.numbers("start");
+    PoseEstimate initial;
+    initial.pose = {start[0], start[1], hal::wrap_angle(hal::deg_to_rad(start[2]))};
+    odometry_ = std::make_unique<localization::DifferentialOdometry>(localization::DifferentialOdometryConfig{
+        geometry.number("wheel_radius_m"), geometry.number("wheel_base_m"), geometry.number("counts_per_rev"),
+        board_.localization.number("odometry_k")});
+    odometry_->reset(initial);
+
+    for (const auto& spec : board_.tasks) {
+      const auto cfg = task_config(spec);
+      if (spec.name == "odometry") {
+        const auto id = exec_->add_task(cfg, [this, drive](const TickContext&) {
+          auto sample = drive->read_encoders();
+          if (!sample) return;  // the drive's health has counted it; the pose keeps its last value
+          odometry_->update(*sample);
+          odom_writer_.write(odometry_->estimate(), sample->stamp);
+        });
+        odom_writer_ = exec_->writes(id, odom_pose);
+      } else if (spec.name == "motion") {
+        control::PathFollowerConfig pc;
+        for (const auto& p : board_.motion.points("path")) pc.waypoints.push_back({p[0], p[1], 0.0});
+        pc.lookahead_m = board_.motion.number("lookahead_m");
+        pc.cruise_speed_m_s = board_.motion.number("cruise_speed_m_s");
+        pc.wheel_radius_m = geometry.number("wheel_radius_m");
+        pc.wheel_base_m = geometry.number("wheel_base_m");
+        pc.max_wheel_speed_rad_s = geometry.number("max_wheel_speed_rad_s");
+        follower_ = std::make_unique<control::PathFollower>(std::move(pc));
+        const auto id = exec_->add_task(cfg, [this, drive](const TickContext&) {
+          const auto& pose = motion_reader_.read();
+          if (!pose.written()) return;
+          const hal::WheelSpeeds speeds = follower_->update(pose.value.pose);
+          (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
+          command_writer_.write(speeds, pose.stamp);
+        });
+        motion_reader_ = exec_->reads(id, odom_pose);
+        command_writer_ = exec_->writes(id, wheel_command);
+      } else if (spec.name == "localization") {
+        // Method "odometry": the estimate is dead reckoning alone (issue #9 brings the
+        // papers' methods and the filters that fuse them).
+        const auto id = exec_->add_task(cfg, [this](const TickContext&) {
+          const auto& odom = localization_reader_.read();
+          if (odom.written()) estimate_writer_.write(odom.value, odom.stamp);
+        });
+        localization_reader_ = exec_->reads(id, odom_pose);
+        estimate_writer_ = exec_->writes(id, estimate);
+      } else if (spec.name == "compass") {
+        auto& heading = exec_->channel<hal::CompassSample>("compass_heading");
+        auto* compass = as<hal::Compass>(devices_, "compass");
+        const double offset = hal::deg_to_rad(board_.device("compass")->role_params.number("north_offset_deg"));
+        const auto id = exec_->add_task(cfg, [this, compass, offset](const TickContext&) {
+          auto sample = compass->read();
+          if (!sample) return;
+          hal::CompassSample s = *sample;
+          s.heading_rad = hal::wrap_angle(s.heading_rad + offset);
+          compass_writer_.write(s, s.stamp);
+        });
+        compass_writer_ = exec_->writes(id, heading);
+      } else if (spec.name == "sensors") {
+        add_sensors_task(cfg);
+      } else if (spec.name == "head") {
+        add_head_task(cfg);
+      }
+    }
+    exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
+  }
+
+  void add_sensors_task(const executive::TaskConfig& cfg) {
+    auto* balls = as<hal::DigitalInputs>(devices_, "ball_sensors");
+    auto* sonar = as<hal::RangeSensor>(devices_, "sonar");
+    auto* roller = as<hal::DigitalOutput>(devices_, "roller");
+    if (balls) ball_channel_ = &exec_->channel<hal::DigitalSample>("ball_held");
+    auto* range_channel = sonar ? &exec_->channel<hal::RangeSample>("sonar_range") : nullptr;
+    const auto id = exec_->add_task(cfg, [this, balls, sonar, roller](const TickContext& ctx) {
+      if (balls) {
+        std::array<hal::DigitalEdge, 16> edges{};
+        (void)balls->read_edges(edges);  // drains the queue; the level below is what counts
+        hal::DigitalSample held{false, ctx.release};
+        for (std::size_t ch = 0; ch < balls->channel_count(); ++ch) {
+          auto s = balls->read(ch);
+          if (s && s->active) held = *s;  // "ball held" when either detector sees it (Ball Blaster)
+        }
+        ball_writer_.write(held, held.stamp);
+        if (roller) (void)roller->write(held.active);
+      }
+      if (sonar) {
+        auto r = sonar->read();
+        if (r) range_writer_.write(*r, r->stamp);
+      }
+    });
+    if (balls) ball_writer_ = exec_->writes(id, *ball_channel_);
+    if (sonar) range_writer_ = exec_->writes(id, *range_channel);
+  }
+
+  void add_head_task(const executive::TaskConfig& cfg) {
+    auto* head = as<hal::PanTiltHead>(devices_, "pan_tilt");
+    auto& state = exec_->channel<hal::PanTiltState>("head_state");
+    const auto limits = head->limits();
+    // Sweep between 80% of the pan limits, level, the way a robot looks for landmarks.
+    const std::array<double, 2> targets = {0.8 * limits.pan_min_rad, 0.8 * limits.pan_max_rad};
+    const double level = std::clamp(0.0, limits.tilt_min_rad, limits.tilt_max_rad);
+    const auto id = exec_->add_task(cfg, [this, head, targets, level](const TickContext&) {
+      auto s = head->read_state(std::chrono::milliseconds(2));
+      if (!s) return;
+      head_writer_.write(*s, s->stamp);
+      if (!s->moving) {
+        sweep_index_ = 1 - sweep_index_;
+        (void)head->command({targets[sweep_index_], level, 0.0});
+      }
+    });
+    head_writer_ = exec_->writes(id, state);
+  }
+
+  // Outside the schedule and the trace: compares each new estimate with the truth.
+  void monitor(const TickContext& ctx) {
+    if (ball_channel_ && ball_channel_->peek().value.active) ++truth_.ball_held_ticks;
+    if (!world_) return;
+    world_->advance_to(ctx.release);
+    const hal::Pose2 truth = world_->robot_pose();
+    if (truth_.have_last) truth_.distance += std::hypot(truth.x_m - truth_.last.x_m, truth.y_m - truth_.last.y_m);
+    truth_.last = truth;
+    truth_.have_last = true;
+    const auto& est = estimate_channel_->peek();
+    if (est.version == last_estimate_version_) return;
+    last_estimate_version_ = est.version;
+    const double dp = std::hypot(est.value.pose.x_m - truth.x_m, est.value.pose.y_m - truth.y_m);
+    const double dh = hal::wrap_angle(est.value.pose.theta_rad - truth.theta_rad);
+    ++truth_.samples;
+    truth_.position_sq_sum += dp * dp;
+    truth_.heading_sq_sum += dh * dh;
+    truth_.position_max = std::max(truth_.position_max, dp);
+  }
+
+  RunSummary summarize(std::uint64_t ticks, double wall_s) const {
+    RunSummary s;
+    s.touchline_version = kVersion;
+    s.board = board_.file;
+    s.seed = options_.seed;
+    s.time_mode = realtime_ ? "real" : "virtual";
+    s.duration_s = static_cast<double>(ticks) * static_cast<double>(board_.base_period_us) * 1e-6;
+    s.wall_time_s = wall_s;
+    s.base_period_us = board_.base_period_us;
+    s.ticks = exec_->ticks_run();
+    s.overruns = exec_->overruns();
+    s.slips = exec_->slips();
+    s.hyperperiod_ticks = exec_->hyperperiod_ticks();
+    s.utilization = exec_->measured_utilization();
+    for (auto id : exec_->execution_order()) {
+      const auto& c = exec_->task_config(id);
+      const auto& st = exec_->task_stats(id);
+      s.tasks.push_back({c.name, c.divisor, c.offset, board_.base_period_us * c.divisor, st.releases, st.overruns,
+                         st.exec_us_mean(), static_cast<double>(st.exec_ns_max) / 1e3});
+    }
+    s.localization.method = board_.localization.string("method");
+    s.localization.samples = truth_.samples;
+    if (truth_.samples > 0) {
+      const auto n = static_cast<double>(truth_.samples);
+      s.localization.position_rmse_m = std::sqrt(truth_.position_sq_sum / n);
+      s.localization.position_error_max_m = truth_.position_max;
+      s.localization.heading_rmse_deg = hal::rad_to_deg(std::sqrt(truth_.heading_sq_sum / n));
+    }
+    const auto& final_estimate = estimate_channel_->peek().value;
+    s.localization.final_sigma_x_m = std::sqrt(std::max(0.0, final_estimate.cov(0, 0)));
+    s.localization.final_sigma_y_m = std::sqrt(std::max(0.0, final_estimate.cov(1, 1)));
+    for (const auto& [role, device] : devices_) {
+      const auto& h = device->health();
+      DeviceReport d{role, board_.device(role)->backend, std::string(hal::to_string(device->kind())),
+                     std::string(hal::to_string(h.state)), h.counters.operations, h.counters.errors,
+                     h.counters.timeouts, h.last_error ? std::string(h.last_error->message()) : std::string()};
+      s.devices.push_back(std::move(d));
+    }
+    s.distance_driven_m = truth_.distance;
+    s.laps = follower_ ? follower_->laps() : 0;
+    s.wall_contacts = world_ ? world_->wall_contacts() : 0;
+    s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * static_cast<double>(board_.base_period_us) * 1e-6;
+    s.trace_hash = exec_->trace().hex();
+    return s;
+  }
+
+  const Board& board_;
+  RunOptions options_;
+  bool realtime_ = false;
+  std::unique_ptr<hal::Clock> clock_;
+  std::unique_ptr<mocks::SimWorld> world_;
+  std::map<std::string, std::unique_ptr<hal::Device>> devices_;
+  std::unique_ptr<Executive> exec_;
+  std::vector<std::string> adjustments_;
+
+  std::unique_ptr<localization::DifferentialOdometry> odometry_;
+  std::unique_ptr<control::PathFollower> follower_;
+  std::size_t sweep_index_ = 0;
+
+  executive::Writer<PoseEstimate> odom_writer_;
+  executive::Reader<PoseEstimate> motion_reader_;
+  executive::Writer<hal::WheelSpeeds> command_writer_;
+  executive::Reader<PoseEstimate> localization_reader_;
+  executive::Writer<PoseEstimate> estimate_writer_;
+  executive::Writer<hal::CompassSample> compass_writer_;
+  executive::Writer<hal::DigitalSample> ball_writer_;
+  executive::Writer<hal::RangeSample> range_writer_;
+  executive::Writer<hal::PanTiltState> head_writer_;
+  executive::Channel<PoseEstimate>* estimate_channel_ = nullptr;
+  executive::Channel<hal::DigitalSample>* ball_channel_ = nullptr;
+
+  Truth truth_;
+  std::uint64_t last_estimate_version_ = 0;
+};
+
+}  // namespace
+
+RunSummary run_robot(const Board& board, const RunOptions& options) {
+  if (!(options.duration_s > 0.0)) throw RunError("the duration must be positive");
+  try {
+    Robot robot(board, options);
+    return robot.run();
+  } catch (const std::invalid_argument& e) {
+    // A model (world, odometry, path) refused its configuration.
+    throw RunError(e.what());
+  } catch (const executive::ScheduleError& e) {
+    throw RunError(std::string("schedule: ") + e.what());
+  }
+}
+
+}  // namespace touchline::boards

@@ -1,0 +1,98 @@
+// The run summary as JSON (for scripts and CI) and as text (for people).
+
+#include <cstdio>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "touchline/boards/robot.hpp"
+
+namespace touchline::boards {
+
+std::string summary_json(const RunSummary& s) {
+  using json = nlohmann::ordered_json;
+  json tasks = json::object();
+  for (const auto& t : s.tasks) {
+    tasks[t.name] = {{"period_us", t.period_us}, {"divisor", t.divisor},        {"offset", t.offset},
+                     {"releases", t.releases},   {"overruns", t.overruns},      {"exec_us_mean", t.exec_us_mean},
+                     {"exec_us_max", t.exec_us_max}};
+  }
+  json devices = json::object();
+  for (const auto& d : s.devices) {
+    devices[d.role] = {{"backend", d.backend},       {"kind", d.kind},     {"health", d.health},
+                       {"errors", d.errors},         {"timeouts", d.timeouts}, {"operations", d.operations},
+                       {"last_error", d.last_error}};
+  }
+  json out = {
+      {"touchline_version", s.touchline_version},
+      {"board", s.board},
+      {"seed", s.seed},
+      {"time_mode", s.time_mode},
+      {"duration_s", s.duration_s},
+      {"executive",
+       {{"base_period_us", s.base_period_us},
+        {"ticks", s.ticks},
+        {"overruns", s.overruns},
+        {"slips", s.slips},
+        {"hyperperiod_ticks", s.hyperperiod_ticks},
+        {"utilization", s.utilization},
+        {"tasks", tasks}}},
+      {"localization",
+       {{"method", s.localization.method},
+        {"samples", s.localization.samples},
+        {"position_rmse_m", s.localization.position_rmse_m},
+        {"position_error_max_m", s.localization.position_error_max_m},
+        {"heading_rmse_deg", s.localization.heading_rmse_deg},
+        {"final_sigma_x_m", s.localization.final_sigma_x_m},
+        {"final_sigma_y_m", s.localization.final_sigma_y_m}}},
+      {"devices", devices},
+      {"match",
+       {{"distance_driven_m", s.distance_driven_m},
+        {"laps", s.laps},
+        {"wall_contacts", s.wall_contacts},
+        {"ball_held_s", s.ball_held_s}}},
+      {"wall_time_s", s.wall_time_s},
+      {"trace_hash", s.trace_hash},
+  };
+  return out.dump(2) + "\n";
+}
+
+std::string summary_text(const RunSummary& s) {
+  std::ostringstream out;
+  out << std::fixed;
+  out << "touchline " << s.touchline_version << ": " << s.board << ", seed " << s.seed << ", " << s.time_mode
+      << " time, " << std::setprecision(1) << s.duration_s << " s of match in " << std::setprecision(2)
+      << s.wall_time_s << " s\n\n";
+  out << "executive  " << s.ticks << " ticks of " << s.base_period_us << " us, " << s.overruns << " overruns, "
+      << s.slips << " slips, hyperperiod " << s.hyperperiod_ticks << " ticks, CPU busy "
+      << std::setprecision(2) << s.utilization * 100.0 << "% of the time\n";
+  out << "  task           rate      releases  overruns   mean us    max us\n";
+  for (const auto& t : s.tasks) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  %-12s %6.1f Hz %10llu %9llu %9.1f %9.1f\n", t.name.c_str(),
+                  1e6 / static_cast<double>(t.period_us), static_cast<unsigned long long>(t.releases),
+                  static_cast<unsigned long long>(t.overruns), t.exec_us_mean, t.exec_us_max);
+    out << line;
+  }
+  out << "\nlocalization  method " << s.localization.method << ": position RMSE " << std::setprecision(3)
+      << s.localization.position_rmse_m << " m (max " << s.localization.position_error_max_m << " m), heading RMSE "
+      << std::setprecision(2) << s.localization.heading_rmse_deg << " deg, over " << s.localization.samples
+      << " estimates; own sigma at the end " << std::setprecision(3) << s.localization.final_sigma_x_m << " m x "
+      << s.localization.final_sigma_y_m << " m\n";
+  out << "match         drove " << std::setprecision(1) << s.distance_driven_m << " m, " << s.laps << " laps, "
+      << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s\n\n";
+  out << "devices\n";
+  for (const auto& d : s.devices) {
+    char line[200];
+    std::snprintf(line, sizeof line, "  %-13s %-6s %-15s %-8s %8llu ops %6llu errors", d.role.c_str(),
+                  d.backend.c_str(), d.kind.c_str(), d.health.c_str(), static_cast<unsigned long long>(d.operations),
+                  static_cast<unsigned long long>(d.errors));
+    out << line;
+    if (!d.last_error.empty()) out << "  last: " << d.last_error;
+    out << '\n';
+  }
+  out << "\ntrace hash    " << s.trace_hash << "\n";
+  return out.str();
+}
+
+}  // namespace touchline::boards

@@ -1,0 +1,4 @@
+# control: motion behaviours that turn a pose estimate into wheel commands. Depends on hal.
+touchline_library(control SOURCES
+  src/path_follower.cpp
+  DEPENDS touchline::hal)

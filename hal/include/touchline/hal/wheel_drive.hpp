@@ -1,0 +1,45 @@
+#pragma once
+// Wheels with encoders (two for a differential drive, three or four for an omni base).
+// The backend runs the wheel-speed loop (the PID of drivers/, or the simulator's motor
+// model); the caller sets wheel speeds and reads encoder counts.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "touchline/hal/device.hpp"
+#include "touchline/hal/time.hpp"
+
+namespace touchline::hal {
+
+inline constexpr std::size_t kMaxWheels = 4;
+
+struct WheelSpeeds {
+  std::array<double, kMaxWheels> rad_s{};  // wheel angular speed; first wheel_count() used
+};
+
+struct EncoderSample {
+  std::array<std::int64_t, kMaxWheels> counts{};  // accumulated since start(), never wraps
+  Timestamp stamp;                                 // when the counts were latched
+};
+
+struct WheelGeometry {
+  std::size_t wheel_count = 2;
+  double wheel_radius_m = 0.0;
+  double wheel_base_m = 0.0;        // distance between the wheels of a differential drive
+  double counts_per_revolution = 0.0;
+  double max_wheel_speed_rad_s = 0.0;
+};
+
+class WheelDrive : public Device {
+ public:
+  using Device::Device;
+  DeviceKind kind() const final { return DeviceKind::wheel_drive; }
+
+  virtual const WheelGeometry& geometry() const = 0;
+  // A speed beyond max_wheel_speed_rad_s is ErrorCode::invalid_argument.
+  virtual Result<void> set_wheel_speeds(const WheelSpeeds& speeds) = 0;
+  virtual Result<EncoderSample> read_encoders() = 0;
+};
+
+}  // namespace touchline::hal

@@ -1,0 +1,53 @@
+#pragma once
+// Dead reckoning for a differential drive, with the error propagation of the Ball
+// Blaster report (paper 004, section 5.1):
+//
+//   p' = p + ( ds cos(theta + dtheta/2), ds sin(theta + dtheta/2), dtheta )
+//   ds = (ds_r + ds_l) / 2,   dtheta = (ds_r - ds_l) / b
+//   Sigma_delta = diag(k |ds_r|, k |ds_l|)
+//   Sigma_p' = Fp Sigma_p Fp^T + Fd Sigma_delta Fd^T
+//
+// with Fp, Fd the Jacobians of p' with respect to the pose and to (ds_r, ds_l).
+//
+// The report chose k = 0.05 without saying its units. Read in metres, a wheel's travel
+// would have a standard deviation of 22 cm after one metre, which no robot has; read in
+// centimetres (the scale of its 18 cm robot), it is k = 0.0005 m, a 2 cm standard
+// deviation per metre. touchline works in metres, so its default is 0.0005.
+
+#include "touchline/hal/wheel_drive.hpp"
+#include "touchline/localization/pose_estimate.hpp"
+
+namespace touchline::localization {
+
+struct DifferentialOdometryConfig {
+  double wheel_radius_m = 0.0;
+  double wheel_base_m = 0.0;  // b
+  double counts_per_revolution = 0.0;
+  double k = 0.0005;          // paper 004, section 5.1, in metres (see above)
+};
+
+class DifferentialOdometry {
+ public:
+  // Throws std::invalid_argument for a non-positive radius, base or resolution.
+  explicit DifferentialOdometry(const DifferentialOdometryConfig& config);
+
+  // Starts dead reckoning from `pose` with its covariance; the next update only latches
+  // the encoder counts.
+  void reset(const PoseEstimate& start);
+  // Integrates the wheel travel since the previous sample (left wheel 0, right wheel 1).
+  void update(const hal::EncoderSample& sample);
+
+  const PoseEstimate& estimate() const { return estimate_; }
+  // Distance travelled by the robot's centre since reset, in metres.
+  double distance_m() const { return distance_m_; }
+
+ private:
+  DifferentialOdometryConfig config_;
+  double metres_per_count_;
+  PoseEstimate estimate_;
+  hal::EncoderSample last_;
+  bool have_last_ = false;
+  double distance_m_ = 0.0;
+};
+
+}  // namespace touchline::localization

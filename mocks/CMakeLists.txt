@@ -1,0 +1,10 @@
+# mocks: the simulated world and a simulated backend for each HAL interface.
+touchline_library(mocks SOURCES
+  src/sim_world.cpp
+  src/sim_drive.cpp
+  src/sim_compass.cpp
+  src/sim_range_sensor.cpp
+  src/sim_ball_sensors.cpp
+  src/sim_digital_output.cpp
+  src/sim_pan_tilt.cpp
+  DEPENDS touchline::hal)

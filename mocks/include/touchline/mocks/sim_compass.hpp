@@ -1,0 +1,38 @@
+#pragma once
+// The simulated compass: the true heading plus a fixed bias and white noise, sampled at
+// the sensor's own rate (a read between samples returns the last one).
+
+#include <random>
+
+#include "touchline/hal/clock.hpp"
+#include "touchline/hal/compass.hpp"
+#include "touchline/mocks/sim_world.hpp"
+
+namespace touchline::mocks {
+
+struct SimCompassConfig {
+  double bias_rad = 0.0;
+  double noise_std_rad = 0.0;
+  double rate_hz = 20.0;
+};
+
+class SimCompass final : public hal::Compass {
+ public:
+  SimCompass(std::string name, SimWorld& world, const hal::Clock& clock, SimCompassConfig config);
+  hal::Result<hal::CompassSample> read() override;
+
+ private:
+  hal::Result<hal::ConfigureReport> on_configure() override;
+  hal::Result<void> on_start() override { return hal::ok(); }
+  hal::Result<void> on_stop() override { return hal::ok(); }
+
+  SimWorld& world_;
+  const hal::Clock& clock_;
+  SimCompassConfig config_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_{0.0, 1.0};
+  hal::CompassSample last_;
+  bool have_sample_ = false;
+};
+
+}  // namespace touchline::mocks

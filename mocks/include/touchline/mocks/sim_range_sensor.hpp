@@ -1,0 +1,37 @@
+#pragma once
+// The simulated sonar: distance along the sensor's axis to the field's walls, with
+// Gaussian noise; no echo beyond max range.
+
+#include <random>
+
+#include "touchline/hal/clock.hpp"
+#include "touchline/hal/range_sensor.hpp"
+#include "touchline/mocks/sim_world.hpp"
+
+namespace touchline::mocks {
+
+struct SimRangeSensorConfig {
+  double mount_angle_rad = 0.0;  // the sensor's axis relative to the robot's heading
+  hal::RangeLimits limits{0.03, 3.0, 0.5};
+  double noise_std_m = 0.01;
+};
+
+class SimRangeSensor final : public hal::RangeSensor {
+ public:
+  SimRangeSensor(std::string name, SimWorld& world, const hal::Clock& clock, SimRangeSensorConfig config);
+  hal::RangeLimits limits() const override { return config_.limits; }
+  hal::Result<hal::RangeSample> read() override;
+
+ private:
+  hal::Result<hal::ConfigureReport> on_configure() override;
+  hal::Result<void> on_start() override { return hal::ok(); }
+  hal::Result<void> on_stop() override { return hal::ok(); }
+
+  SimWorld& world_;
+  const hal::Clock& clock_;
+  SimRangeSensorConfig config_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_{0.0, 1.0};
+};
+
+}  // namespace touchline::mocks

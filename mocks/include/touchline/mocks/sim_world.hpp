@@ -1,0 +1,94 @@
+#pragma once
+// The simulated world: one owner of the truth that every mock device reads.
+//
+// Physics steps on a fixed grid (1 ms by default) from the world's start time, whatever
+// the times at which devices ask, so the trajectory depends only on the commands and the
+// seed: the same board and seed give the same match. A device calls advance_to(now)
+// before it samples.
+//
+// The robot is a differential drive. Each wheel follows its commanded speed through a
+// first-order motor lag; the ground moves under each wheel with a random slip, so the
+// encoders (which count wheel rotation) and the true motion drift apart, as on a real
+// field. The field is a walled rectangle centred on the origin; the robot stops at a
+// wall while its wheels keep turning.
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string_view>
+
+#include "touchline/hal/geometry.hpp"
+#include "touchline/hal/time.hpp"
+#include "touchline/hal/wheel_drive.hpp"
+
+namespace touchline::mocks {
+
+struct SimFieldBounds {
+  double length_m = 0.0;  // along x, walls at +-length/2
+  double width_m = 0.0;   // along y, walls at +-width/2
+};
+
+struct SimRobotConfig {
+  hal::Pose2 start;
+  double wheel_radius_m = 0.0;
+  double wheel_base_m = 0.0;
+  double body_radius_m = 0.1;           // for contact with the walls
+  double motor_time_constant_s = 0.05;  // wheel speed lag
+  double slip_std = 0.02;               // relative std of each wheel's ground speed (wandering)
+  double radius_error_std = 0.005;      // relative std of each wheel's true radius vs the nominal
+};
+
+struct SimWorldConfig {
+  SimFieldBounds field;
+  SimRobotConfig robot;
+  std::array<double, 2> ball_m{0.0, 0.0};
+  std::uint64_t seed = 1;
+  hal::Duration step = std::chrono::milliseconds(1);
+  hal::Timestamp start;
+};
+
+class SimWorld {
+ public:
+  // Throws std::invalid_argument for a configuration that cannot be simulated.
+  explicit SimWorld(const SimWorldConfig& config);
+
+  // Steps the physics to the last grid point at or before `t`. Never goes back.
+  void advance_to(hal::Timestamp t);
+  hal::Timestamp time() const { return time_; }
+
+  void command_wheel_speeds(double left_rad_s, double right_rad_s);
+  const hal::Pose2& robot_pose() const { return pose_; }
+  // Total rotation of each wheel since the start (what an ideal encoder measures).
+  double wheel_angle_rad(std::size_t wheel) const { return wheel_angle_[wheel]; }
+  double wheel_speed_rad_s(std::size_t wheel) const { return wheel_speed_[wheel]; }
+  std::array<double, 2> ball_m() const { return config_.ball_m; }
+  // Times the robot touched a wall.
+  std::uint64_t wall_contacts() const { return wall_contacts_; }
+
+  // Distance from `origin` along `bearing_rad` (field frame) to the field's walls.
+  double distance_to_wall(double x_m, double y_m, double bearing_rad) const;
+
+  const SimWorldConfig& config() const { return config_; }
+  // A seed for one device's noise, independent of the other devices' draws, so adding a
+  // device to a board does not change the noise of the others.
+  std::uint64_t device_seed(std::string_view device_name) const;
+
+ private:
+  void step_once(double dt);
+  static constexpr double kSlipCorrelation_s = 0.1;
+
+  SimWorldConfig config_;
+  hal::Timestamp time_;
+  hal::Pose2 pose_;
+  std::array<double, 2> command_{};
+  std::array<double, 2> wheel_speed_{};
+  std::array<double, 2> wheel_angle_{};
+  std::array<double, 2> slip_{};
+  std::array<double, 2> radius_error_{};
+  std::uint64_t wall_contacts_ = 0;
+  bool touching_wall_ = false;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> unit_normal_{0.0, 1.0};
+};
+
+}  // namespace touchline::mocks

@@ -1,0 +1,71 @@
+#include "touchline/mocks/sim_ball_sensors.hpp"
+
+#include <cmath>
+
+namespace touchline::mocks {
+
+SimBallSensors::SimBallSensors(std::string name, SimWorld& world, const hal::Clock& clock,
+                               std::vector<SimBallSensorChannel> channels)
+    : DigitalInputs(std::move(name)), world_(world), clock_(clock), channels_(std::move(channels)),
+      levels_(channels_.size()) {}
+
+hal::Result<hal::ConfigureReport> SimBallSensors::on_configure() {
+  if (channels_.empty()) return error(hal::ErrorCode::invalid_argument, "no channels");
+  return hal::ConfigureReport::valid();
+}
+
+hal::Result<void> SimBallSensors::on_start() {
+  edge_count_ = 0;
+  edge_head_ = 0;
+  sample_all();
+  edge_count_ = 0;  // the levels at start are no edges
+  return hal::ok();
+}
+
+void SimBallSensors::sample_all() {
+  const hal::Timestamp now = clock_.now();
+  world_.advance_to(now);
+  const auto& pose = world_.robot_pose();
+  const auto ball = world_.ball_m();
+  const double c = std::cos(pose.theta_rad);
+  const double s = std::sin(pose.theta_rad);
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    const auto& ch = channels_[i];
+    const double sx = pose.x_m + c * ch.x_m - s * ch.y_m;
+    const double sy = pose.y_m + s * ch.x_m + c * ch.y_m;
+    const bool active = std::hypot(ball[0] - sx, ball[1] - sy) <= ch.range_m;
+    if (active != levels_[i].active) {
+      if (edge_count_ == kEdgeCapacity) {
+        ++edges_dropped_;
+      } else {
+        edges_[(edge_head_ + edge_count_) % kEdgeCapacity] = {static_cast<std::uint32_t>(i), active, now};
+        ++edge_count_;
+      }
+    }
+    levels_[i] = {active, now};
+  }
+}
+
+hal::Result<hal::DigitalSample> SimBallSensors::read(std::size_t channel) {
+  if (auto active = require_active(); !active) return active.error();
+  if (channel >= channels_.size()) {
+    return hal::Error::format(hal::ErrorCode::invalid_argument, name(), "no channel %zu (it has %zu)", channel,
+                              channels_.size());
+  }
+  sample_all();
+  return track(hal::Result<hal::DigitalSample>(levels_[channel]));
+}
+
+hal::Result<std::size_t> SimBallSensors::read_edges(std::span<hal::DigitalEdge> out) {
+  if (auto active = require_active(); !active) return active.error();
+  sample_all();
+  std::size_t n = 0;
+  while (n < out.size() && edge_count_ > 0) {
+    out[n++] = edges_[edge_head_];
+    edge_head_ = (edge_head_ + 1) % kEdgeCapacity;
+    --edge_count_;
+  }
+  return track(hal::Result<std::size_t>(n));
+}
+
+}  // namespace touchline::mocks

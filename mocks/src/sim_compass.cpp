@@ -1,0 +1,30 @@
+#include "touchline/mocks/sim_compass.hpp"
+
+namespace touchline::mocks {
+
+SimCompass::SimCompass(std::string name, SimWorld& world, const hal::Clock& clock, SimCompassConfig config)
+    : Compass(std::move(name)), world_(world), clock_(clock), config_(config), rng_(world.device_seed(this->name())) {}
+
+hal::Result<hal::ConfigureReport> SimCompass::on_configure() {
+  if (!(config_.rate_hz > 0.0)) return error(hal::ErrorCode::invalid_argument, "rate_hz must be positive");
+  return hal::ConfigureReport::valid();
+}
+
+hal::Result<hal::CompassSample> SimCompass::read() {
+  if (auto active = require_active(); !active) return active.error();
+  const hal::Timestamp now = clock_.now();
+  const auto period = hal::from_seconds(1.0 / config_.rate_hz);
+  // The sensor produces a new sample once per period; between samples a read returns the
+  // last one again, with its own (older) stamp.
+  if (!have_sample_ || now - last_.stamp >= period) {
+    world_.advance_to(now);
+    last_.heading_rad = hal::wrap_angle(world_.robot_pose().theta_rad + config_.bias_rad +
+                                        config_.noise_std_rad * noise_(rng_));
+    last_.variance_rad2 = config_.noise_std_rad * config_.noise_std_rad;
+    last_.stamp = now;
+    have_sample_ = true;
+  }
+  return track(hal::Result<hal::CompassSample>(last_));
+}
+
+}  // namespace touchline::mocks

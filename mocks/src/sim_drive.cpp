@@ -1,0 +1,61 @@
+#include "touchline/mocks/sim_drive.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace touchline::mocks {
+
+SimDrive::SimDrive(std::string name, SimWorld& world, const hal::Clock& clock, hal::WheelGeometry geometry)
+    : WheelDrive(std::move(name)), world_(world), clock_(clock), geometry_(geometry) {}
+
+hal::Result<hal::ConfigureReport> SimDrive::on_configure() {
+  if (geometry_.wheel_count != 2) {
+    return error(hal::ErrorCode::not_supported, "the simulated world drives two wheels (differential drive) only");
+  }
+  if (!(geometry_.counts_per_revolution > 0.0) || !(geometry_.max_wheel_speed_rad_s > 0.0)) {
+    return error(hal::ErrorCode::invalid_argument, "counts per revolution and maximum wheel speed must be positive");
+  }
+  return hal::ConfigureReport::valid();
+}
+
+hal::Result<void> SimDrive::on_start() {
+  world_.advance_to(clock_.now());
+  // Counts start at zero at start(), as a real driver's do.
+  for (std::size_t i = 0; i < 2; ++i) zero_angle_[i] = world_.wheel_angle_rad(i);
+  return hal::ok();
+}
+
+hal::Result<void> SimDrive::on_stop() {
+  world_.advance_to(clock_.now());
+  world_.command_wheel_speeds(0.0, 0.0);
+  return hal::ok();
+}
+
+hal::Result<void> SimDrive::set_wheel_speeds(const hal::WheelSpeeds& speeds) {
+  if (auto active = require_active(); !active) return active;
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (!(std::abs(speeds.rad_s[i]) <= geometry_.max_wheel_speed_rad_s)) {
+      return track(hal::Result<void>(hal::Error::format(hal::ErrorCode::invalid_argument, name(),
+          "wheel %zu speed %.3f rad/s beyond the limit of %.3f rad/s", i, speeds.rad_s[i],
+          geometry_.max_wheel_speed_rad_s)));
+    }
+  }
+  world_.advance_to(clock_.now());
+  world_.command_wheel_speeds(speeds.rad_s[0], speeds.rad_s[1]);
+  return track(hal::ok());
+}
+
+hal::Result<hal::EncoderSample> SimDrive::read_encoders() {
+  if (auto active = require_active(); !active) return active.error();
+  const hal::Timestamp now = clock_.now();
+  world_.advance_to(now);
+  hal::EncoderSample sample;
+  const double counts_per_rad = geometry_.counts_per_revolution / (2.0 * std::numbers::pi);
+  for (std::size_t i = 0; i < 2; ++i) {
+    sample.counts[i] = static_cast<std::int64_t>(std::floor((world_.wheel_angle_rad(i) - zero_angle_[i]) * counts_per_rad));
+  }
+  sample.stamp = now;
+  return track(hal::Result<hal::EncoderSample>(sample));
+}
+
+}  // namespace touchline::mocks

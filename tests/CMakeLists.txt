@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# touchline_test(NAME SOURCES ... DEPENDS ...): one GoogleTest program; each of its
+# tests is a CTest test of its own.
+function(touchline_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS" ${ARGN})
+  touchline_executable(${name} SOURCES ${ARG_SOURCES} DEPENDS ${ARG_DEPENDS} GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(${name} PRIVATE
+    TOUCHLINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TOUCHLINE_BINARY="$<TARGET_FILE:touchline>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endfunction()
+
+touchline_test(hal_test SOURCES unit/hal_test.cpp DEPENDS touchline::hal)
+touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
+touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchline::localization)
+touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp
+               DEPENDS touchline::mocks touchline::executive)
+touchline_test(control_test SOURCES unit/path_follower_test.cpp
+               DEPENDS touchline::control touchline::mocks touchline::executive)
+touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)
+touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
+add_dependencies(cli_test touchline)

@@ -1,0 +1,242 @@
+// Board validation: each kind of error, with its file, line, message and hint.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "temp_board.hpp"
+#include "touchline/boards/board.hpp"
+#include "touchline/boards/registry.hpp"
+
+namespace boards = touchline::boards;
+using touchline::testing::line_of;
+using touchline::testing::replaced;
+using touchline::testing::sim_board_text;
+using touchline::testing::TempBoardDir;
+using ::testing::HasSubstr;
+
+namespace {
+
+// Loads `text` as a board and returns its diagnostics (none if it loaded).
+std::vector<boards::Diagnostic> diagnose(const std::string& text, const boards::LoadOptions& options = {}) {
+  TempBoardDir dir;
+  const auto path = dir.write("board.toml", text);
+  try {
+    (void)boards::load_board(path, options);
+  } catch (const boards::BoardError& e) {
+    return e.diagnostics();
+  }
+  return {};
+}
+
+// The one diagnostic of a board with exactly one error.
+boards::Diagnostic single(const std::string& text, const boards::LoadOptions& options = {}) {
+  auto d = diagnose(text, options);
+  EXPECT_EQ(d.size(), 1u) << (d.empty() ? "no error" : d[0].format() + (d.size() > 1 ? "\n" + d[1].format() : ""));
+  return d.empty() ? boards::Diagnostic{} : d[0];
+}
+
+}  // namespace
+
+TEST(Board, TheDefaultBoardLoads) {
+  const auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "sim.toml");
+  EXPECT_EQ(board.name, "sim");
+  EXPECT_EQ(board.field.name, "ballblaster");
+  EXPECT_DOUBLE_EQ(board.field.length_m, 1.83);
+  EXPECT_EQ(board.base_period_us, 5000);
+  ASSERT_NE(board.task("localization"), nullptr);
+  EXPECT_EQ(board.task("localization")->divisor, 20u);
+  EXPECT_EQ(board.task("localization")->offset, 3u);
+  EXPECT_TRUE(board.all_simulated());
+  const auto* drive = board.device("drive");
+  ASSERT_NE(drive, nullptr);
+  EXPECT_EQ(drive->backend, "sim");
+  EXPECT_DOUBLE_EQ(drive->role_params.number("wheel_radius_m"), 0.025);
+  EXPECT_EQ(drive->role_params.integer("wheel_count"), 2);  // a default
+  EXPECT_TRUE(drive->role_params.entries().at("wheel_count").defaulted);
+}
+
+TEST(Board, AnUnknownKeyNamesItsLineAndTheNearestKey) {
+  const std::string text = replaced(sim_board_text(), "wheel_radius_m = 0.025", "wheel_radus_m = 0.025");
+  auto diags = diagnose(text);
+  // One error: the required key it was meant to be is not reported missing as well.
+  ASSERT_EQ(diags.size(), 1u);
+  EXPECT_EQ(diags[0].position.line, line_of(text, "wheel_radus_m"));
+  EXPECT_EQ(diags[0].position.column, 1);
+  EXPECT_EQ(diags[0].message, "unknown key 'wheel_radus_m' in [devices.drive]");
+  EXPECT_EQ(diags[0].hint, "did you mean 'wheel_radius_m'?");
+  EXPECT_THAT(diags[0].format(), HasSubstr("board.toml:" + std::to_string(diags[0].position.line) + ":1: error:"));
+}
+
+TEST(Board, AWrongTypeSaysWhatWasExpectedAndFound) {
+  const std::string text = replaced(sim_board_text(), "counts_per_rev = 512", "counts_per_rev = \"512\"");
+  const auto d = single(text);
+  EXPECT_EQ(d.message, "'counts_per_rev' in [devices.drive] must be a number, found a string");
+  EXPECT_EQ(d.position.line, line_of(text, "counts_per_rev"));
+  EXPECT_EQ(d.position.column, 18);
+}
+
+TEST(Board, AFloatWhereAnIntegerIsNeededIsAnError) {
+  const auto d = single(replaced(sim_board_text(), "base_period_us = 5000", "base_period_us = 5000.0"));
+  EXPECT_EQ(d.message, "'base_period_us' in [executive] must be an integer, found a floating-point number");
+}
+
+TEST(Board, AValueOutOfRangeGivesTheRange) {
+  const auto d = single(replaced(sim_board_text(), "wheel_base_m = 0.15", "wheel_base_m = 15.0"));
+  EXPECT_EQ(d.message, "'wheel_base_m' in [devices.drive] must be between 0.02 and 2, found 15");
+  EXPECT_EQ(d.hint, "distance between the two drive wheels, metres");
+}
+
+TEST(Board, AMissingRequiredDeviceIsNamed) {
+  std::string text = sim_board_text();
+  const auto from = text.find("[devices.drive]");
+  const auto to = text.find("[devices.compass]");
+  text.erase(from, to - from);
+  const auto d = diagnose(text);
+  ASSERT_FALSE(d.empty());
+  EXPECT_EQ(d[0].message, "the board has no [devices.drive], which every robot needs");
+  // The tasks that need it say so as well, at their own lines.
+  bool odometry_said = false;
+  for (const auto& x : d) {
+    if (x.message == "task 'odometry' needs the device 'drive', which the board lacks") {
+      odometry_said = true;
+      EXPECT_EQ(x.position.line, line_of(text, "odometry     ="));
+    }
+  }
+  EXPECT_TRUE(odometry_said);
+}
+
+TEST(Board, AMissingRequiredParameterIsNamed) {
+  const auto d = single(replaced(sim_board_text(), "max_wheel_speed_rad_s = 30.0\n", ""));
+  EXPECT_EQ(d.message, "[devices.drive] is missing 'max_wheel_speed_rad_s' (a number)");
+  EXPECT_EQ(d.hint, "the fastest wheel speed allowed, rad/s");
+}
+
+TEST(Board, AnUnknownBackendListsTheAvailableOnes) {
+  const std::string text = replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"",
+                                    "[devices.compass]\nbackend = \"hidapi\"");
+  auto d = diagnose(text);
+  ASSERT_FALSE(d.empty());
+  EXPECT_EQ(d[0].message, "unknown backend 'hidapi' for [devices.compass] (a compass)");
+  EXPECT_EQ(d[0].hint, "available: sim");
+  EXPECT_EQ(d[0].position.line, line_of(text, "\"hidapi\""));
+  EXPECT_EQ(d.size(), 1u);  // its other keys are not called unknown
+}
+
+TEST(Board, AMisspelledBackendGetsASuggestion) {
+  const auto d = single(replaced(sim_board_text(), "[devices.sonar]\nbackend = \"sim\"", "[devices.sonar]\nbackend = \"sin\""));
+  EXPECT_EQ(d.hint, "did you mean 'sim'?");
+}
+
+TEST(Board, AnUnknownRoleGetsASuggestion) {
+  const auto d = single(replaced(sim_board_text(), "[devices.sonar]", "[devices.sonor]"));
+  EXPECT_EQ(d.message, "unknown device role 'sonor' in [devices]");
+  EXPECT_EQ(d.hint, "did you mean 'sonar'?");
+}
+
+TEST(Board, AStringOutsideItsChoices) {
+  const auto d = single(replaced(sim_board_text(), "method = \"odometry\"", "method = \"odometri\""));
+  EXPECT_EQ(d.message, "'method' in [localization] must be one of 'odometry', found 'odometri'");
+  EXPECT_EQ(d.hint, "did you mean 'odometry'?");
+}
+
+TEST(Board, InvalidTomlGivesTheParsersPosition) {
+  const std::string text = replaced(sim_board_text(), "wheel_base_m = 0.15", "wheel_base_m = = 0.15");
+  const auto d = single(text);
+  EXPECT_THAT(d.message, HasSubstr("not valid TOML"));
+  EXPECT_EQ(d.position.line, line_of(text, "wheel_base_m = ="));
+}
+
+TEST(Board, UnknownTasksAndTasksWithoutTheirDevices) {
+  auto d = single(replaced(sim_board_text(), "head         =", "haed         ="));
+  EXPECT_EQ(d.message, "unknown task 'haed' in [executive.tasks]");
+  EXPECT_EQ(d.hint, "did you mean 'head'?");
+
+  std::string text = sim_board_text();
+  const auto from = text.find("[devices.pan_tilt]");
+  text.erase(from);
+  d = single(text);
+  EXPECT_EQ(d.message, "task 'head' needs the device 'pan_tilt', which the board lacks");
+}
+
+TEST(Board, TaskOffsetsAndBudgetsMustFitTheirPeriod) {
+  auto d = single(replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, offset = 4 }"));
+  EXPECT_EQ(d.message, "'offset' in [executive.tasks.motion] must be less than its divisor 4, found 4");
+  d = single(replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, budget_us = 20001 }"));
+  EXPECT_EQ(d.message, "'budget_us' in [executive.tasks.motion] must not exceed the task's period of 20000 us, found 20001");
+}
+
+TEST(Board, RequiredTasksMustBeThere) {
+  const auto d = single(replaced(sim_board_text(), "localization = { divisor = 20, offset = 3 }", ""));
+  EXPECT_EQ(d.message, "[executive.tasks] is missing the task 'localization'");
+}
+
+TEST(Board, APathOutsideTheFieldIsAnError) {
+  const auto d = single(replaced(sim_board_text(), "[0.6, 0.35]", "[2.6, 0.35]"));
+  EXPECT_EQ(d.message, "'path' point 2 in [motion] is outside the field 'ballblaster' (1.83 m x 1.22 m, centred on the origin)");
+}
+
+TEST(Board, CrossKeyChecksOfADevice) {
+  auto d = single(replaced(sim_board_text(), "pan_min_deg = -100.0", "pan_min_deg = 150.0"));
+  EXPECT_EQ(d.message, "'pan_max_deg' in [devices.pan_tilt] must exceed pan_min_deg");
+  d = single(replaced(sim_board_text(), "positions = [[0.1, 0.03], [0.1, -0.03]]", "positions = [[0.1, 0.03]]"));
+  EXPECT_EQ(d.message, "'positions' in [devices.ball_sensors] needs one point per channel: 2 channels, 1 points");
+}
+
+TEST(Board, AMissingFieldSuggestsAKnownOne) {
+  const auto d = single(replaced(sim_board_text(), "field = \"ballblaster\"", "field = \"ballblastr\""));
+  EXPECT_THAT(d.message, HasSubstr("field 'ballblastr' not found"));
+  EXPECT_EQ(d.hint, "did you mean 'ballblaster'?");
+}
+
+TEST(Board, AnUnknownTopLevelTable) {
+  const auto d = single(sim_board_text() + "\n[devcies.extra]\nbackend = \"sim\"\n");
+  EXPECT_EQ(d.message, "unknown key 'devcies' in the board file");
+  EXPECT_EQ(d.hint, "did you mean 'devices'?");
+}
+
+TEST(Board, EveryErrorIsReportedInOneGo) {
+  std::string text = replaced(sim_board_text(), "wheel_base_m = 0.15", "wheel_base_m = -1.0");
+  text = replaced(text, "noise_deg = 1.5", "noise_dg = 1.5");
+  text = replaced(text, "rate_hz = 20.0", "rate_hz = true");
+  EXPECT_EQ(diagnose(text).size(), 3u);
+}
+
+TEST(Board, SimSwitchesADeviceToItsSimBackend) {
+  TempBoardDir dir;
+  const auto path = dir.write("board.toml", sim_board_text());
+  const auto board = boards::load_board(path, {{"compass"}});
+  EXPECT_EQ(board.device("compass")->backend, "sim");
+  EXPECT_THAT(boards::describe_board(board), HasSubstr("[devices.compass]  # compass"));
+
+  const auto d = single(sim_board_text(), {{"compas"}});
+  EXPECT_EQ(d.file, "--sim");
+  EXPECT_EQ(d.message, "the board has no device 'compas'");
+  EXPECT_EQ(d.hint, "did you mean 'compass'?");
+}
+
+TEST(Board, DescribeMarksDefaults) {
+  const auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "sim.toml");
+  const auto text = boards::describe_board(board);
+  EXPECT_THAT(text, HasSubstr("wheel_count = 2  # default\n"));
+  EXPECT_THAT(text, HasSubstr("wheel_radius_m = 0.025\n"));
+  EXPECT_THAT(text, HasSubstr("localization = { divisor = 20, offset = 3, budget_us = 0 }  # 10 Hz\n"));
+  EXPECT_THAT(text, HasSubstr("channels = [\"ball_left\", \"ball_right\"]\n"));
+}
+
+TEST(Board, NearestMatchOnlySuggestsLikelyTypos) {
+  EXPECT_EQ(boards::nearest_match("wheel_radus_m", {"wheel_radius_m", "wheel_base_m"}), "wheel_radius_m");
+  EXPECT_EQ(boards::nearest_match("zzz", {"wheel_radius_m", "wheel_base_m"}), "");
+  EXPECT_EQ(boards::nearest_match("sin", {"sim"}), "sim");
+}
+
+TEST(Registry, EveryRoleHasAKindAndEverySimBackendAFactory) {
+  const auto& r = boards::Registry::builtin();
+  ASSERT_NE(r.role("drive"), nullptr);
+  EXPECT_TRUE(r.role("drive")->required);
+  for (const auto& b : r.backends()) EXPECT_TRUE(static_cast<bool>(b.make)) << b.name;
+  for (auto kind : {touchline::hal::DeviceKind::wheel_drive, touchline::hal::DeviceKind::compass,
+                    touchline::hal::DeviceKind::range_sensor, touchline::hal::DeviceKind::digital_inputs,
+                    touchline::hal::DeviceKind::digital_output, touchline::hal::DeviceKind::pan_tilt}) {
+    EXPECT_NE(r.backend(kind, "sim"), nullptr) << touchline::hal::to_string(kind);
+  }
+}

@@ -1,0 +1,134 @@
+// Whole-robot runs of the default board in virtual time: determinism of the trace, the
+// JSON summary's required fields, ground truth, and run-time failures.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "temp_board.hpp"
+#include "touchline/boards/board.hpp"
+#include "touchline/boards/robot.hpp"
+
+namespace boards = touchline::boards;
+using touchline::testing::replaced;
+using touchline::testing::sim_board_text;
+using touchline::testing::TempBoardDir;
+
+namespace {
+boards::Board default_board() { return boards::load_board(touchline::testing::source_dir() / "boards" / "sim.toml"); }
+
+boards::RunSummary run(const boards::Board& board, std::uint64_t seed, double seconds = 10.0) {
+  boards::RunOptions o;
+  o.duration_s = seconds;
+  o.seed = seed;
+  return boards::run_robot(board, o);
+}
+}  // namespace
+
+TEST(Run, TheSameSeedGivesTheSameTraceHash) {
+  const auto board = default_board();
+  const auto a = run(board, 1);
+  const auto b = run(board, 1);
+  EXPECT_EQ(a.trace_hash, b.trace_hash);
+  EXPECT_EQ(a.localization.position_rmse_m, b.localization.position_rmse_m);
+  EXPECT_EQ(a.distance_driven_m, b.distance_driven_m);
+}
+
+TEST(Run, DifferentSeedsGiveDifferentTraceHashes) {
+  const auto board = default_board();
+  const auto a = run(board, 1);
+  const auto b = run(board, 2);
+  EXPECT_NE(a.trace_hash, b.trace_hash);
+  EXPECT_NE(a.localization.position_rmse_m, b.localization.position_rmse_m);
+}
+
+TEST(Run, SwitchingADeviceToSimKeepsTheTraceOfAnAllSimBoard) {
+  // --sim on a device that is already simulated changes nothing.
+  TempBoardDir dir;
+  const auto path = dir.write("b.toml", sim_board_text());
+  const auto plain = run(boards::load_board(path), 3, 2.0);
+  const auto switched = run(boards::load_board(path, {{"compass", "pan_tilt"}}), 3, 2.0);
+  EXPECT_EQ(plain.trace_hash, switched.trace_hash);
+}
+
+TEST(Run, CountsReleasesInVirtualTimeAndMeasuresTheTruth) {
+  const auto s = run(default_board(), 1, 10.0);
+  EXPECT_EQ(s.time_mode, "virtual");
+  EXPECT_EQ(s.ticks, 2000u);  // 10 s of 5 ms
+  EXPECT_DOUBLE_EQ(s.duration_s, 10.0);
+  std::map<std::string, boards::TaskReport> by_name;
+  for (const auto& t : s.tasks) by_name[t.name] = t;
+  EXPECT_EQ(by_name.at("odometry").releases, 2000u);
+  EXPECT_EQ(by_name.at("motion").releases, 500u);
+  EXPECT_EQ(by_name.at("localization").releases, 100u);
+  EXPECT_EQ(by_name.at("localization").period_us, 100'000);
+  // The writer of the odometry pose runs before its readers.
+  std::vector<std::string> order;
+  for (const auto& t : s.tasks) order.push_back(t.name);
+  const auto pos = [&](const std::string& n) { return std::find(order.begin(), order.end(), n) - order.begin(); };
+  EXPECT_LT(pos("odometry"), pos("motion"));
+  EXPECT_LT(pos("odometry"), pos("localization"));
+  // Ground truth: one comparison per estimate; odometry alone drifts, but not wildly in 10 s.
+  EXPECT_EQ(s.localization.samples, 100u);
+  EXPECT_GT(s.localization.position_rmse_m, 0.0);
+  EXPECT_LT(s.localization.position_rmse_m, 0.3);
+  EXPECT_GT(s.distance_driven_m, 2.5);  // ~0.35 m/s, slower in the corners
+  EXPECT_LT(s.distance_driven_m, 3.6);
+  EXPECT_GT(s.ball_held_s, 0.0);         // the ball lies on the first leg
+  for (const auto& d : s.devices) EXPECT_EQ(d.health, "ok") << d.role << ": " << d.last_error;
+}
+
+TEST(Run, TheJsonSummaryHasTheRequiredFields) {
+  const auto s = run(default_board(), 5, 1.0);
+  const auto j = nlohmann::json::parse(boards::summary_json(s));
+  EXPECT_EQ(j.at("touchline_version"), "0.1.0");
+  EXPECT_THAT(j.at("board").get<std::string>(), ::testing::EndsWith("boards/sim.toml"));
+  EXPECT_EQ(j.at("seed"), 5);
+  EXPECT_EQ(j.at("time_mode"), "virtual");
+  EXPECT_DOUBLE_EQ(j.at("duration_s").get<double>(), 1.0);
+  const auto& e = j.at("executive");
+  EXPECT_EQ(e.at("base_period_us"), 5000);
+  EXPECT_EQ(e.at("ticks"), 200);
+  EXPECT_TRUE(e.at("overruns").is_number_unsigned());
+  const auto& odo = e.at("tasks").at("odometry");
+  EXPECT_EQ(odo.at("period_us"), 5000);
+  EXPECT_EQ(odo.at("releases"), 200);
+  for (const char* k : {"overruns", "exec_us_mean", "exec_us_max"}) EXPECT_TRUE(odo.contains(k)) << k;
+  const auto& l = j.at("localization");
+  EXPECT_EQ(l.at("method"), "odometry");
+  for (const char* k : {"position_rmse_m", "position_error_max_m", "heading_rmse_deg"}) {
+    EXPECT_TRUE(l.at(k).is_number()) << k;
+  }
+  const auto& drive = j.at("devices").at("drive");
+  EXPECT_EQ(drive.at("backend"), "sim");
+  EXPECT_EQ(drive.at("health"), "ok");
+  EXPECT_EQ(drive.at("errors"), 0);
+  EXPECT_EQ(j.at("trace_hash").get<std::string>(), s.trace_hash);
+  EXPECT_EQ(s.trace_hash.size(), 16u);
+}
+
+TEST(Run, ADeviceThatCannotConfigureIsARunError) {
+  TempBoardDir dir;
+  // The simulated world drives two wheels only; the drive refuses three at configure().
+  const auto path = dir.write("b.toml", replaced(sim_board_text(), "wheel_radius_m = 0.025", "wheel_count = 3\nwheel_radius_m = 0.025"));
+  const auto board = boards::load_board(path);
+  try {
+    (void)run(board, 1, 1.0);
+    FAIL() << "expected a RunError";
+  } catch (const boards::RunError& e) {
+    EXPECT_STREQ(e.what(), "configuring drive: the simulated world drives two wheels (differential drive) only");
+  }
+}
+
+TEST(Run, RealTimePacesTheScheduleOnTheClock) {
+  boards::RunOptions o;
+  o.duration_s = 0.2;
+  o.realtime = true;
+  const auto begin = std::chrono::steady_clock::now();
+  const auto s = boards::run_robot(default_board(), o);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  EXPECT_EQ(s.time_mode, "real");
+  EXPECT_GE(wall, 0.195);
+  EXPECT_EQ(s.ticks, 40u);
+}

@@ -1,0 +1,129 @@
+// The touchline command: exit codes, messages on stderr, files it writes.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "temp_board.hpp"
+
+using ::testing::HasSubstr;
+using touchline::testing::replaced;
+using touchline::testing::sim_board_text;
+using touchline::testing::TempBoardDir;
+
+namespace {
+
+struct Outcome {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs the touchline binary with `args` (shell words), capturing stdout and stderr.
+Outcome touchline_cli(const std::string& args) {
+  TempBoardDir scratch;
+  const auto out_file = scratch.path() / "stdout";
+  const auto err_file = scratch.path() / "stderr";
+  const std::string command = std::string("cd '") + TOUCHLINE_SOURCE_DIR + "' && '" + TOUCHLINE_BINARY + "' " + args +
+                              " >'" + out_file.string() + "' 2>'" + err_file.string() + "' </dev/null";
+  const int raw = std::system(command.c_str());
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out_file), slurp(err_file)};
+}
+
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  auto r = touchline_cli("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, HasSubstr("touchline 0.1.0"));
+  r = touchline_cli("--help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, HasSubstr("check-board"));
+  for (const char* sub : {"run", "check-board", "backends"}) {
+    r = touchline_cli(std::string(sub) + " --help");
+    EXPECT_EQ(r.status, 0) << sub;
+    EXPECT_THAT(r.out, HasSubstr("Usage")) << sub;
+  }
+  r = touchline_cli("run --help");
+  EXPECT_THAT(r.out, HasSubstr("--sim"));
+  EXPECT_THAT(r.out, HasSubstr("--realtime"));
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(touchline_cli("").status, 2);
+  EXPECT_EQ(touchline_cli("fly").status, 2);
+  EXPECT_EQ(touchline_cli("run").status, 2);  // --board is required
+  auto r = touchline_cli("run --board boards/sim.toml --duration -3");
+  EXPECT_EQ(r.status, 2);
+  r = touchline_cli("run --board no/such/board.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("no/such/board.toml"));
+  r = touchline_cli("run --board boards/sim.toml --sim nosuchdevice");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("--sim: error: the board has no device 'nosuchdevice'"));
+}
+
+TEST(Cli, CheckBoardNamesTheLineOfATypoAndSuggestsTheKey) {
+  TempBoardDir dir;
+  const std::string text = replaced(sim_board_text(), "noise_deg = 1.5", "nosie_deg = 1.5");
+  const auto path = dir.write("typo.toml", text);
+  const auto r = touchline_cli("check-board '" + path.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  const int line = touchline::testing::line_of(text, "nosie_deg");
+  EXPECT_THAT(r.err, HasSubstr(path.string() + ":" + std::to_string(line) +
+                               ":1: error: unknown key 'nosie_deg' in [devices.compass] (did you mean 'noise_deg'?)"));
+  EXPECT_THAT(r.err, HasSubstr("1 error in the board"));
+  EXPECT_EQ(r.out, "");
+}
+
+TEST(Cli, CheckBoardPrintsTheResolvedBoard) {
+  const auto r = touchline_cli("check-board boards/sim.toml");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("[devices.drive]  # wheel_drive\nbackend = \"sim\"\n"));
+  EXPECT_THAT(r.out, HasSubstr("# boards/sim.toml: ok"));
+}
+
+TEST(Cli, RunWritesTheSummaryAndExitsWithZero) {
+  TempBoardDir dir;
+  const auto summary = dir.path() / "summary.json";
+  const auto r = touchline_cli("run --board boards/sim.toml --duration 2 --seed 4 --summary '" + summary.string() + "'");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("localization  method odometry"));
+  EXPECT_THAT(r.out, HasSubstr("trace hash"));
+  std::ifstream in(summary);
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(json, HasSubstr("\"seed\": 4"));
+  EXPECT_THAT(json, HasSubstr("\"trace_hash\": \""));
+}
+
+TEST(Cli, ARunTimeFailureExitsWithOne) {
+  TempBoardDir dir;
+  const auto path =
+      dir.write("three.toml", replaced(sim_board_text(), "wheel_radius_m = 0.025", "wheel_count = 3\nwheel_radius_m = 0.025"));
+  const auto r = touchline_cli("run --quiet --board '" + path.string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("touchline: configuring drive: the simulated world drives two wheels"));
+}
+
+TEST(Cli, AnUnwritableSummaryExitsWithOne) {
+  const auto r = touchline_cli("run --quiet --board boards/sim.toml --duration 0.1 --summary /nonexistent/dir/s.json");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("cannot write the summary to /nonexistent/dir/s.json"));
+}
+
+TEST(Cli, BackendsListsRolesAndParameters) {
+  const auto r = touchline_cli("backends");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, HasSubstr("[devices.drive]  wheel_drive, required"));
+  EXPECT_THAT(r.out, HasSubstr("wheel_radius_m (number, required)"));
+  EXPECT_THAT(r.out, HasSubstr("backend = \"sim\""));
+}

@@ -1,0 +1,66 @@
+// Pure pursuit around a closed path, in the simulated world without noise.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "touchline/control/path_follower.hpp"
+#include "touchline/mocks/sim_world.hpp"
+
+namespace hal = touchline::hal;
+namespace mocks = touchline::mocks;
+namespace control = touchline::control;
+
+namespace {
+control::PathFollowerConfig square() {
+  control::PathFollowerConfig c;
+  c.waypoints = {{-0.5, -0.5, 0}, {0.5, -0.5, 0}, {0.5, 0.5, 0}, {-0.5, 0.5, 0}};
+  c.lookahead_m = 0.2;
+  c.cruise_speed_m_s = 0.3;
+  c.wheel_radius_m = 0.025;
+  c.wheel_base_m = 0.15;
+  c.max_wheel_speed_rad_s = 30.0;
+  return c;
+}
+}  // namespace
+
+TEST(PathFollower, DrivesLapsOfASquareAndStaysNearIt) {
+  mocks::SimWorldConfig wc;
+  wc.field = {3.0, 3.0};
+  wc.robot.start = {-0.5, -0.5, 0.0};
+  wc.robot.wheel_radius_m = 0.025;
+  wc.robot.wheel_base_m = 0.15;
+  wc.robot.slip_std = 0.0;
+  wc.robot.radius_error_std = 0.0;
+  mocks::SimWorld world(wc);
+  control::PathFollower follower(square());
+  double worst = 0.0;
+  for (int i = 1; i <= 3000; ++i) {  // 60 s at 50 Hz
+    const auto& p = world.robot_pose();
+    const auto cmd = follower.update(p);
+    EXPECT_LE(std::abs(cmd.rad_s[0]), 30.0 + 1e-9);
+    EXPECT_LE(std::abs(cmd.rad_s[1]), 30.0 + 1e-9);
+    world.command_wheel_speeds(cmd.rad_s[0], cmd.rad_s[1]);
+    world.advance_to(hal::Timestamp::from_ns(i * 20'000'000LL));
+    // Distance outside the square's outline (pure pursuit cuts corners inward).
+    const double outside = std::max(std::abs(p.x_m), std::abs(p.y_m)) - 0.5;
+    worst = std::max(worst, outside);
+  }
+  EXPECT_GE(follower.laps(), 3u);   // 4 m a lap at <= 0.3 m/s: 4 laps at most in 60 s
+  EXPECT_LE(follower.laps(), 5u);
+  EXPECT_LT(worst, 0.1);
+}
+
+TEST(PathFollower, TurnsTowardATargetBehind) {
+  control::PathFollower f(square());
+  // At the first waypoint facing away from the second: it must turn, not drive off.
+  const auto cmd = f.update({-0.5, -0.5, -3.0});  // the target (0.5, -0.5) is behind, a little to the left
+  EXPECT_LT(cmd.rad_s[0], 0.0);  // wheels turn in opposite directions: a turn nearly on the spot,
+  EXPECT_GT(cmd.rad_s[1], 0.0);  // to the left, toward the target
+}
+
+TEST(PathFollower, RejectsAPathOfOnePoint) {
+  auto c = square();
+  c.waypoints.resize(1);
+  EXPECT_THROW(control::PathFollower{c}, std::invalid_argument);
+}

@@ -1,0 +1,220 @@
+// The simulated devices: what each measures, its errors and its health.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "touchline/executive/virtual_clock.hpp"
+#include "touchline/mocks/sim_ball_sensors.hpp"
+#include "touchline/mocks/sim_compass.hpp"
+#include "touchline/mocks/sim_digital_output.hpp"
+#include "touchline/mocks/sim_drive.hpp"
+#include "touchline/mocks/sim_pan_tilt.hpp"
+#include "touchline/mocks/sim_range_sensor.hpp"
+
+namespace hal = touchline::hal;
+namespace mocks = touchline::mocks;
+using namespace std::chrono_literals;
+using touchline::executive::VirtualClock;
+
+namespace {
+mocks::SimWorldConfig quiet_world() {
+  mocks::SimWorldConfig c;
+  c.field = {4.0, 3.0};
+  c.robot.wheel_radius_m = 0.025;
+  c.robot.wheel_base_m = 0.15;
+  c.robot.motor_time_constant_s = 0.0;
+  c.robot.slip_std = 0.0;
+  c.robot.radius_error_std = 0.0;
+  return c;
+}
+
+hal::WheelGeometry geometry() { return {2, 0.025, 0.15, 512.0, 30.0}; }
+
+template <class D>
+void bring_up(D& d) {
+  ASSERT_TRUE(d.configure().ok());
+  ASSERT_TRUE(d.start().ok());
+}
+}  // namespace
+
+TEST(SimDrive, EncodersCountWholeTicksOfWheelRotation) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());
+  mocks::SimDrive drive("drive", world, clock, geometry());
+  bring_up(drive);
+  hal::WheelSpeeds s;
+  s.rad_s = {2 * std::numbers::pi, -std::numbers::pi, 0, 0};  // one turn/s forward, half a turn back
+  ASSERT_TRUE(drive.set_wheel_speeds(s).ok());
+  clock.sleep_until(hal::Timestamp::from_seconds(1.001));
+  auto e = drive.read_encoders();
+  ASSERT_TRUE(e.ok());
+  // 1.001 s of 512 counts/turn: 512.512 -> 512; and -256.256 -> floor -257.
+  EXPECT_EQ(e->counts[0], 512);
+  EXPECT_EQ(e->counts[1], -257);
+  EXPECT_EQ(e->stamp, hal::Timestamp::from_seconds(1.001));
+}
+
+TEST(SimDrive, RefusesASpeedBeyondItsLimitAndDegrades) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());
+  mocks::SimDrive drive("drive", world, clock, geometry());
+  bring_up(drive);
+  hal::WheelSpeeds s;
+  s.rad_s = {31.0, 0, 0, 0};
+  auto r = drive.set_wheel_speeds(s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code(), hal::ErrorCode::invalid_argument);
+  EXPECT_EQ(r.error().message(), "drive: wheel 0 speed 31.000 rad/s beyond the limit of 30.000 rad/s");
+  EXPECT_EQ(drive.health().state, hal::HealthState::degraded);
+  EXPECT_EQ(drive.health().counters.errors, 1u);
+  s.rad_s = {std::nan(""), 0, 0, 0};
+  EXPECT_FALSE(drive.set_wheel_speeds(s).ok());  // NaN is no speed either
+}
+
+TEST(SimDrive, SupportsOnlyTwoWheels) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());
+  auto g = geometry();
+  g.wheel_count = 3;
+  mocks::SimDrive drive("drive", world, clock, g);
+  auto r = drive.configure();
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code(), hal::ErrorCode::not_supported);
+}
+
+TEST(SimDrive, StoppingStopsTheWheels) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());
+  mocks::SimDrive drive("drive", world, clock, geometry());
+  bring_up(drive);
+  hal::WheelSpeeds s;
+  s.rad_s = {10, 10, 0, 0};
+  ASSERT_TRUE(drive.set_wheel_speeds(s).ok());
+  clock.sleep_until(hal::Timestamp::from_seconds(1.0));
+  ASSERT_TRUE(drive.stop().ok());
+  const double x = world.robot_pose().x_m;
+  world.advance_to(hal::Timestamp::from_seconds(2.0));
+  EXPECT_DOUBLE_EQ(world.robot_pose().x_m, x);
+  EXPECT_FALSE(drive.read_encoders().ok());  // not started
+}
+
+TEST(SimCompass, SamplesAtItsRateWithBias) {
+  VirtualClock clock;
+  auto c = quiet_world();
+  c.robot.start.theta_rad = 0.5;
+  mocks::SimWorld world(c);
+  mocks::SimCompass compass("compass", world, clock, {0.1, 0.0, 10.0});
+  bring_up(compass);
+  auto a = compass.read();
+  ASSERT_TRUE(a.ok());
+  EXPECT_NEAR(a->heading_rad, 0.6, 1e-12);
+  clock.sleep_until(hal::Timestamp::from_seconds(0.05));
+  auto b = compass.read();
+  EXPECT_EQ(b->stamp, a->stamp);  // no new sample within 100 ms
+  clock.sleep_until(hal::Timestamp::from_seconds(0.1));
+  auto d = compass.read();
+  EXPECT_EQ(d->stamp, hal::Timestamp::from_seconds(0.1));
+}
+
+TEST(SimCompass, NoiseHasTheConfiguredSpread) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());
+  mocks::SimCompass compass("compass", world, clock, {0.0, 0.02, 100.0});
+  bring_up(compass);
+  double sum = 0, sum_sq = 0;
+  const int n = 4000;
+  for (int i = 0; i < n; ++i) {
+    clock.sleep_until(clock.now() + 10ms);
+    const double h = compass.read()->heading_rad;
+    sum += h;
+    sum_sq += h * h;
+  }
+  const double mean = sum / n;
+  const double stddev = std::sqrt(sum_sq / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 0.002);
+  EXPECT_NEAR(stddev, 0.02, 0.002);
+  EXPECT_DOUBLE_EQ(compass.read()->variance_rad2, 0.0004);
+}
+
+TEST(SimRangeSensor, MeasuresTheWallAheadAndReportsNoEchoBeyondRange) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());  // walls at x = +-2
+  mocks::SimRangeSensor ahead("sonar", world, clock, {0.0, {0.03, 3.0, 0.5}, 0.0});
+  mocks::SimRangeSensor short_one("sonar2", world, clock, {0.0, {0.03, 1.0, 0.5}, 0.0});
+  bring_up(ahead);
+  bring_up(short_one);
+  auto r = ahead.read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->valid);
+  EXPECT_NEAR(r->distance_m, 2.0, 1e-12);
+  auto s = short_one.read();
+  EXPECT_FALSE(s->valid);
+  EXPECT_DOUBLE_EQ(s->distance_m, 1.0);
+}
+
+TEST(SimBallSensors, SeeTheBallAndQueueTheEdges) {
+  VirtualClock clock;
+  auto c = quiet_world();
+  c.ball_m = {0.5, 0.0};
+  mocks::SimWorld world(c);
+  mocks::SimBallSensors balls("ball_sensors", world, clock,
+                              {{"ball_left", 0.1, 0.03, 0.05}, {"ball_right", 0.1, -0.03, 0.05}});
+  mocks::SimDrive drive("drive", world, clock, geometry());
+  bring_up(balls);
+  bring_up(drive);
+  EXPECT_FALSE(balls.read(0)->active);
+  hal::WheelSpeeds s;
+  s.rad_s = {10, 10, 0, 0};  // 0.25 m/s: the detectors reach the ball's 5 cm zone after ~1.4 s
+  ASSERT_TRUE(drive.set_wheel_speeds(s).ok());
+  std::array<hal::DigitalEdge, 8> edges{};
+  std::size_t total = 0;
+  hal::Timestamp first_edge;
+  for (int i = 1; i <= 300; ++i) {
+    clock.sleep_until(hal::Timestamp::from_ns(i * 10'000'000LL));
+    auto n = balls.read_edges(edges);
+    ASSERT_TRUE(n.ok());
+    if (*n > 0 && total == 0) first_edge = edges[0].stamp;
+    total += *n;
+  }
+  // Each detector goes active and then inactive once: four edges.
+  EXPECT_EQ(total, 4u);
+  // Detector at x + 0.1, |y| = 0.03: in range when |0.5 - x - 0.1| <= sqrt(0.05^2 - 0.03^2) = 0.04.
+  EXPECT_NEAR(first_edge.seconds(), (0.4 - 0.04) / 0.25, 0.011);
+  EXPECT_EQ(balls.read(5).error().code(), hal::ErrorCode::invalid_argument);
+}
+
+TEST(SimDigitalOutput, RecordsChangesAndTurnsOffOnStop) {
+  VirtualClock clock;
+  mocks::SimDigitalOutput roller("roller", clock);
+  bring_up(roller);
+  clock.sleep_until(hal::Timestamp::from_seconds(1.0));
+  ASSERT_TRUE(roller.write(true).ok());
+  ASSERT_TRUE(roller.write(true).ok());
+  EXPECT_TRUE(roller.commanded());
+  EXPECT_EQ(roller.changes(), 1u);
+  EXPECT_EQ(roller.last_change(), hal::Timestamp::from_seconds(1.0));
+  ASSERT_TRUE(roller.stop().ok());
+  EXPECT_FALSE(roller.commanded());
+}
+
+TEST(SimPanTilt, SlewsAtTheCommandedSpeed) {
+  VirtualClock clock;
+  mocks::SimPanTilt head("pan_tilt", clock, {-1.5, 1.5, -0.5, 0.5, 2.0});
+  bring_up(head);
+  ASSERT_TRUE(head.command({1.0, 0.0, 0.5}).ok());
+  clock.sleep_until(hal::Timestamp::from_seconds(1.0));
+  auto s = head.read_state(1ms);
+  ASSERT_TRUE(s.ok());
+  EXPECT_NEAR(s->pan_rad, 0.5, 1e-9);
+  EXPECT_TRUE(s->moving);
+  EXPECT_NEAR(s->speed_rad_s, 0.5, 1e-9);
+  clock.sleep_until(hal::Timestamp::from_seconds(3.0));
+  s = head.read_state(1ms);
+  EXPECT_NEAR(s->pan_rad, 1.0, 1e-12);
+  EXPECT_FALSE(s->moving);
+  auto bad = head.command({2.0, 0.0, 0.0});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code(), hal::ErrorCode::invalid_argument);
+}

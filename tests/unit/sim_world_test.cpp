@@ -1,0 +1,122 @@
+// The simulated world: kinematics, walls, determinism, independence of query times.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "touchline/mocks/sim_world.hpp"
+
+namespace hal = touchline::hal;
+namespace mocks = touchline::mocks;
+using namespace std::chrono_literals;
+
+namespace {
+mocks::SimWorldConfig ideal() {
+  mocks::SimWorldConfig c;
+  c.field = {4.0, 3.0};
+  c.robot.wheel_radius_m = 0.025;
+  c.robot.wheel_base_m = 0.15;
+  c.robot.motor_time_constant_s = 0.0;  // wheels reach their speed at once
+  c.robot.slip_std = 0.0;
+  c.robot.radius_error_std = 0.0;
+  return c;
+}
+hal::Timestamp at(double s) { return hal::Timestamp::from_seconds(s); }
+}  // namespace
+
+TEST(SimWorld, DrivesStraightAtTheWheelsRimSpeed) {
+  mocks::SimWorld w(ideal());
+  w.command_wheel_speeds(10.0, 10.0);  // 0.25 m/s
+  w.advance_to(at(2.0));
+  EXPECT_NEAR(w.robot_pose().x_m, 0.5, 1e-9);
+  EXPECT_NEAR(w.robot_pose().y_m, 0.0, 1e-12);
+  EXPECT_NEAR(w.wheel_angle_rad(0), 20.0, 1e-9);
+  EXPECT_EQ(w.time(), at(2.0));
+}
+
+TEST(SimWorld, TurnsOnTheSpot) {
+  mocks::SimWorld w(ideal());
+  // omega = (v_r - v_l) / b = 2 * 0.025 * 6 / 0.15 = 2 rad/s
+  w.command_wheel_speeds(-6.0, 6.0);
+  w.advance_to(at(0.5));
+  EXPECT_NEAR(w.robot_pose().theta_rad, 1.0, 1e-9);
+  EXPECT_NEAR(std::hypot(w.robot_pose().x_m, w.robot_pose().y_m), 0.0, 1e-12);
+}
+
+TEST(SimWorld, MotorLagIsFirstOrder) {
+  auto c = ideal();
+  c.robot.motor_time_constant_s = 0.1;
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(10.0, 10.0);
+  w.advance_to(at(0.1));
+  EXPECT_NEAR(w.wheel_speed_rad_s(0), 10.0 * (1.0 - std::exp(-1.0)), 1e-9);
+}
+
+TEST(SimWorld, StopsAtTheWallWhileTheWheelsTurn) {
+  auto c = ideal();
+  c.robot.body_radius_m = 0.1;
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(40.0, 40.0);  // 1 m/s toward +x; the wall is 2 m away
+  w.advance_to(at(5.0));
+  EXPECT_NEAR(w.robot_pose().x_m, 2.0 - 0.1, 1e-12);
+  EXPECT_NEAR(w.wheel_angle_rad(0), 200.0, 1e-6);
+  EXPECT_EQ(w.wall_contacts(), 1u);
+}
+
+TEST(SimWorld, DistanceToWall) {
+  mocks::SimWorld w(ideal());
+  EXPECT_NEAR(w.distance_to_wall(0.0, 0.0, 0.0), 2.0, 1e-12);
+  EXPECT_NEAR(w.distance_to_wall(0.0, 0.0, std::numbers::pi / 2), 1.5, 1e-12);
+  EXPECT_NEAR(w.distance_to_wall(1.0, 0.0, std::numbers::pi), 3.0, 1e-12);
+  EXPECT_NEAR(w.distance_to_wall(0.0, 0.0, std::numbers::pi / 4), 1.5 * std::sqrt(2.0), 1e-12);
+}
+
+TEST(SimWorld, TheTrajectoryDoesNotDependOnWhenItIsObserved) {
+  auto c = ideal();
+  c.robot.slip_std = 0.05;
+  c.robot.radius_error_std = 0.01;
+  c.robot.motor_time_constant_s = 0.05;
+  mocks::SimWorld coarse(c), fine(c);
+  coarse.command_wheel_speeds(8.0, 9.0);
+  fine.command_wheel_speeds(8.0, 9.0);
+  coarse.advance_to(at(3.0));
+  for (int i = 1; i <= 3000; ++i) fine.advance_to(at(i * 0.001 + 0.0004));
+  EXPECT_EQ(coarse.robot_pose(), fine.robot_pose());
+}
+
+TEST(SimWorld, SeedsChangeTheNoiseAndOnlyTheNoise) {
+  auto c = ideal();
+  c.robot.slip_std = 0.05;
+  c.robot.radius_error_std = 0.01;
+  auto run = [&](std::uint64_t seed) {
+    auto cfg = c;
+    cfg.seed = seed;
+    mocks::SimWorld w(cfg);
+    w.command_wheel_speeds(8.0, 9.0);
+    w.advance_to(at(3.0));
+    return w.robot_pose();
+  };
+  EXPECT_EQ(run(7), run(7));
+  EXPECT_NE(run(7), run(8));
+  const auto p = run(8);
+  EXPECT_NEAR(std::hypot(p.x_m, p.y_m), 0.6, 0.2);  // still roughly where 3 s at ~0.21 m/s goes
+}
+
+TEST(SimWorld, DeviceSeedsDifferByNameAndBySeed) {
+  auto c = ideal();
+  mocks::SimWorld a(c);
+  EXPECT_NE(a.device_seed("compass"), a.device_seed("sonar"));
+  c.seed = 2;
+  mocks::SimWorld b(c);
+  EXPECT_NE(a.device_seed("compass"), b.device_seed("compass"));
+}
+
+TEST(SimWorld, RejectsAnImpossibleConfiguration) {
+  auto c = ideal();
+  c.field.length_m = 0.0;
+  EXPECT_THROW(mocks::SimWorld{c}, std::invalid_argument);
+  c = ideal();
+  c.robot.start = {5.0, 0.0, 0.0};
+  EXPECT_THROW(mocks::SimWorld{c}, std::invalid_argument);
+}
