@@ -13,6 +13,8 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/drivers/monotonic_clock.hpp"
+#include "touchline/executive/executive.hpp"
 #include "touchline/version.hpp"
 
 namespace {
@@ -47,13 +49,26 @@ class ProgressBar {
   bool enabled_;
 };
 
-int run_command(const std::string& board_file, const std::vector<std::string>& sim, double duration, bool duration_set,
-                std::uint64_t seed, const std::string& summary_file, bool realtime, bool quiet) {
+struct RunArgs {
+  std::string board_file;
+  std::vector<std::string> sim;
+  double duration = 0.0;
+  bool duration_set = false;
+  std::uint64_t seed = 1;
+  std::string summary_file;
+  bool realtime = false;
+  bool quiet = false;
+  touchline::executive::RealtimeSetup rt;
+};
+
+int run_command(const RunArgs& a) {
+  const auto& [board_file, sim, duration, duration_set, seed, summary_file, realtime, quiet, rt] = a;
   const auto board = touchline::boards::load_board(board_file, {sim});
   touchline::boards::RunOptions options;
   options.duration_s = duration_set ? duration : board.run.number("duration_s");
   options.seed = seed;
   options.realtime = realtime;
+  options.realtime_setup = rt;
   ProgressBar bar(!quiet && isatty(STDERR_FILENO) != 0);
   options.progress = [&bar](double f) { bar.update(f); };
 
@@ -68,6 +83,38 @@ int run_command(const std::string& board_file, const std::vector<std::string>& s
       return kExitRunFailure;
     }
     if (!quiet) std::cout << "summary written to " << summary_file << '\n';
+  }
+  for (const auto& w : summary.realtime_warnings) std::cerr << "touchline: warning: " << w << '\n';
+  if (summary.stopped_by_overrun) {
+    std::cerr << "touchline: stopped: task '" << summary.stopped_task << "' overran its deadline (policy stop)\n";
+    return kExitRunFailure;
+  }
+  return kExitOk;
+}
+
+// An empty task at `rate_hz` on the real clock: how late does the tick thread wake?
+int latency_command(double rate_hz, double seconds, const touchline::executive::RealtimeSetup& rt, bool json) {
+  touchline::drivers::MonotonicClock clock;
+  const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(1e9 / rate_hz)));
+  touchline::executive::Executive exec({period, rt}, clock);
+  exec.add_task({"empty", 1, 0}, [](const touchline::executive::TickContext&) {});
+  exec.load();
+  const auto ticks = static_cast<std::uint64_t>(std::llround(seconds * rate_hz));
+  exec.run_ticks(ticks);
+  exec.shutdown();
+  const auto& h = exec.wakeup_latency();
+  for (const auto& w : exec.realtime_warnings()) std::cerr << "touchline: warning: " << w << '\n';
+  if (json) {
+    std::printf("{\"rate_hz\": %.3f, \"seconds\": %.3f, \"rt_priority\": %d, \"samples\": %llu, \"slips\": %llu, "
+                "\"wakeup_latency_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f, \"mean\": %.2f}}\n",
+                rate_hz, seconds, rt.priority, static_cast<unsigned long long>(h.count()),
+                static_cast<unsigned long long>(exec.slips()), h.percentile_us(0.5), h.percentile_us(0.99), h.max_us(),
+                h.mean_us());
+  } else {
+    std::printf("wake-up latency over %llu ticks at %.1f Hz%s: p50 %.1f us, p99 %.1f us, max %.1f us (%llu slips)\n",
+                static_cast<unsigned long long>(h.count()), rate_hz,
+                rt.priority > 0 ? (" at SCHED_FIFO " + std::to_string(rt.priority)).c_str() : "",
+                h.percentile_us(0.5), h.percentile_us(0.99), h.max_us(), static_cast<unsigned long long>(exec.slips()));
   }
   return kExitOk;
 }
@@ -115,23 +162,33 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("touchline ") + touchline::kVersion);
   app.require_subcommand(1);
 
-  std::string board_file;
-  double duration = 0.0;
-  std::uint64_t seed = 1;
-  std::string summary_file;
-  bool realtime = false;
-  bool quiet = false;
-  std::vector<std::string> sim;
-
+  RunArgs ra;
   auto* run = app.add_subcommand("run", "Run a robot for one match and print what happened");
-  run->add_option("--board", board_file, "Board file (TOML)")->required()->check(CLI::ExistingFile);
-  auto* duration_opt = run->add_option("--duration", duration, "Match length in seconds (default: the board's [run] duration_s)")
+  run->add_option("--board", ra.board_file, "Board file (TOML)")->required()->check(CLI::ExistingFile);
+  auto* duration_opt = run->add_option("--duration", ra.duration, "Match length in seconds (default: the board's [run] duration_s)")
                            ->check(CLI::PositiveNumber);
-  run->add_option("--seed", seed, "Seed of every simulated noise source")->capture_default_str();
-  run->add_option("--summary", summary_file, "Write the JSON summary to this file");
-  run->add_flag("--realtime", realtime, "Pace the schedule on the real clock (virtual time is the default when every device is simulated)");
-  run->add_option("--sim", sim, "Switch a device to its sim backend (repeatable): --sim pan_tilt");
-  run->add_flag("--quiet,-q", quiet, "Print nothing but errors");
+  run->add_option("--seed", ra.seed, "Seed of every simulated noise source")->capture_default_str();
+  run->add_option("--summary", ra.summary_file, "Write the JSON summary to this file");
+  run->add_flag("--realtime", ra.realtime, "Pace the schedule on the real clock (virtual time is the default when every device is simulated)");
+  run->add_option("--sim", ra.sim, "Switch a device to its sim backend (repeatable): --sim pan_tilt");
+  run->add_flag("--quiet,-q", ra.quiet, "Print nothing but errors");
+  auto add_rt_options = [](CLI::App* cmd, touchline::executive::RealtimeSetup& rt) {
+    cmd->add_option("--rt-priority", rt.priority, "SCHED_FIFO priority of the tick thread (slower groups run below it)")
+        ->check(CLI::Range(1, 99));
+    cmd->add_flag("--lock-memory", rt.lock_memory, "Lock the process's memory (mlockall)");
+    cmd->add_option("--cpu", rt.cpu, "Pin the executive's threads to this CPU")->check(CLI::NonNegativeNumber);
+  };
+  add_rt_options(run, ra.rt);
+
+  double latency_rate = 1000.0;
+  double latency_seconds = 5.0;
+  bool latency_json = false;
+  touchline::executive::RealtimeSetup latency_rt;
+  auto* latency = app.add_subcommand("latency", "Measure how late the tick thread wakes on this machine, as cyclictest does");
+  latency->add_option("--rate", latency_rate, "Tick rate in Hz")->capture_default_str()->check(CLI::Range(1.0, 100000.0));
+  latency->add_option("--seconds", latency_seconds, "How long to measure")->capture_default_str()->check(CLI::PositiveNumber);
+  latency->add_flag("--json", latency_json, "Print one JSON object");
+  add_rt_options(latency, latency_rt);
 
   std::string check_file;
   std::vector<std::string> check_sim;
@@ -150,8 +207,10 @@ int main(int argc, char** argv) {
 
   try {
     if (*run) {
-      return run_command(board_file, sim, duration, duration_opt->count() > 0, seed, summary_file, realtime, quiet);
+      ra.duration_set = duration_opt->count() > 0;
+      return run_command(ra);
     }
+    if (*latency) return latency_command(latency_rate, latency_seconds, latency_rt, latency_json);
     if (*check) return check_board_command(check_file, check_sim);
     if (*backends) return backends_command();
   } catch (const BoardError& e) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <numeric>
 #include <set>
 #include <sstream>
 
@@ -31,7 +32,13 @@ const std::vector<ParamSpec>& task_keys() {
   static const std::vector<ParamSpec> keys = {
       required_integer("divisor", 1, 100000, "the task runs every `divisor` base periods"),
       optional_integer("offset", 0, 0, 99999, "... at ticks where tick % divisor == offset"),
-      optional_integer("budget_us", 0, 0, 10'000'000, "execution time allowed, microseconds; 0 = its period"),
+      optional_integer("budget_us", 0, 0, 10'000'000, "declared execution time, microseconds (0: none)"),
+      optional_string("overrun", "skip", "on a missed deadline: skip the next release, or stop the robot",
+                      {"skip", "stop"}),
+      optional_string("thread", "tick", "on the real clock, run in the tick thread or in a thread of its own",
+                      {"tick", "own"}),
+      optional_integer("inject_exec_us", 0, 0, 100'000'000,
+                       "virtual time only: the execution time to assume, to test overrun policies"),
   };
   return keys;
 }
@@ -97,11 +104,15 @@ std::string did_you_mean(const std::string& word, const std::vector<std::string>
 class Loader {
  public:
   Loader(const std::filesystem::path& path, const LoadOptions& options)
-      : path_(path), file_(path.string()), options_(options), registry_(Registry::builtin()) {}
+      : path_(path),
+        file_(path.string()),
+        options_(options),
+        registry_(options.registry ? *options.registry : Registry::builtin()) {}
 
   Board load() {
     const toml::table root = parse(path_, file_);
     board_.file = file_;
+    board_.registry = &registry_;
     check_known_keys(root, kTopLevelTables, file_, "the board file", diags_);
 
     load_board_table(root);
@@ -236,26 +247,75 @@ class Loader {
       ParamSet tp;
       validate_table(*tt, task_keys(), {}, file_, where, diags_, tp);
       present.insert(name);
-      if (!tp.has("divisor") || !tp.has("offset") || !tp.has("budget_us")) continue;
-      TaskSpec spec{name, static_cast<std::uint32_t>(tp.integer("divisor")),
-                    static_cast<std::uint32_t>(tp.integer("offset")), tp.integer("budget_us"), pos(node)};
+      if (!tp.has("divisor") || !tp.has("offset") || !tp.has("budget_us") || !tp.has("overrun") ||
+          !tp.has("thread") || !tp.has("inject_exec_us")) {
+        continue;
+      }
+      TaskSpec spec{name,
+                    static_cast<std::uint32_t>(tp.integer("divisor")),
+                    static_cast<std::uint32_t>(tp.integer("offset")),
+                    tp.integer("budget_us"),
+                    tp.string("overrun"),
+                    tp.string("thread"),
+                    tp.integer("inject_exec_us"),
+                    pos(node)};
       if (spec.offset >= spec.divisor) {
         diags_.error(file_, tp.position("offset"),
                      "'offset' in " + where + " must be less than its divisor " + std::to_string(spec.divisor) +
                          ", found " + std::to_string(spec.offset));
       }
-      if (board_.base_period_us > 0 && spec.budget_us > board_.base_period_us * spec.divisor) {
-        diags_.error(file_, tp.position("budget_us"),
-                     "'budget_us' in " + where + " must not exceed the task's period of " +
-                         std::to_string(board_.base_period_us * spec.divisor) + " us, found " +
-                         std::to_string(spec.budget_us));
-      }
       check_task_devices(*info, spec.position);
       board_.tasks.push_back(spec);
     }
+    check_groups();
+    check_hyperperiod();
     for (const auto& info : task_catalog()) {
       if (info.required && present.count(info.name) == 0) {
         diags_.error(file_, pos(*tasks), "[executive.tasks] is missing the task '" + info.name + "'", info.help);
+      }
+    }
+  }
+
+  // Tasks with the same divisor and offset form a rate group: they share a thread, and
+  // their budgets together must fit the period.
+  void check_groups() {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<const TaskSpec*>> groups;
+    for (const auto& t : board_.tasks) groups[{t.divisor, t.offset}].push_back(&t);
+    for (const auto& [rate, members] : groups) {
+      const std::int64_t period = board_.base_period_us * rate.first;
+      std::int64_t budgets = 0;
+      std::string names;
+      for (const TaskSpec* t : members) {
+        budgets += t->budget_us;
+        names += (names.empty() ? "'" : ", '") + t->name + "'";
+        if (t->thread != members.front()->thread) {
+          diags_.error(file_, t->position,
+                       "tasks '" + members.front()->name + "' and '" + t->name +
+                           "' share a rate group (same divisor and offset) but not their thread ('" +
+                           members.front()->thread + "' and '" + t->thread + "')",
+                       "a rate group runs in one thread: give both the same thread");
+        }
+      }
+      if (budgets > period) {
+        diags_.error(file_, members.back()->position,
+                     "the rate group of " + names + " (divisor " + std::to_string(rate.first) + ", offset " +
+                         std::to_string(rate.second) + ") declares budgets of " + std::to_string(budgets) +
+                         " us, more than its period of " + std::to_string(period) + " us");
+      }
+    }
+  }
+
+  // The executive wraps its phase counter at the least common multiple of the divisors
+  // and refuses one beyond 2^32 ticks: say so here, with the file, not at run time.
+  void check_hyperperiod() {
+    std::uint64_t lcm = 1;
+    for (const auto& t : board_.tasks) {
+      lcm = lcm / std::gcd(lcm, std::uint64_t{t.divisor}) * t.divisor;
+      if (lcm > (1ULL << 32)) {
+        diags_.error(file_, t.position,
+                     "the tasks' divisors have a least common multiple beyond 2^32 ticks (at task '" + t.name + "')",
+                     "choose divisors that share factors, e.g. 1, 2, 4, 12, 24");
+        return;
       }
     }
   }
@@ -340,7 +400,8 @@ class Loader {
     if (backend != nullptr) specs.insert(specs.end(), backend->params.begin(), backend->params.end());
     std::vector<std::string> other = {"backend"};
     const BackendSpec* sim = registry_.backend(rs.kind, "sim");
-    if (sim != nullptr && (backend == nullptr || backend->name != "sim")) other.push_back("sim");
+    const bool sim_table_allowed = sim != nullptr && (backend == nullptr || backend->name != "sim");
+    if (sim_table_allowed) other.push_back("sim");
     if (backend == nullptr) {
       // Without a known backend, its keys cannot be checked: check the role's only, and
       // do not call the others unknown.
@@ -352,13 +413,13 @@ class Loader {
       const bool of_role = std::any_of(rs.params.begin(), rs.params.end(), [&](const ParamSpec& s) { return s.key == key; });
       (of_role ? spec.role_params : spec.backend_params).set(key, entry);
     }
-    if (const toml::table* st = (sim && std::find(other.begin(), other.end(), "sim") != other.end())
-                                    ? subtable(t, "sim", file_, where, diags_)
-                                    : nullptr) {
+    const toml::table* st = sim_table_allowed ? subtable(t, "sim", file_, where, diags_) : nullptr;
+    if (st != nullptr) {
       validate_table(*st, sim->params, {}, file_, where.substr(0, where.size() - 1) + ".sim]", diags_,
                      sim_params_[rs.role]);
       sim_params_present_.insert(rs.role);
     }
+    if (diags_.items().size() != errors_before) devices_with_errors_.insert(rs.role);
     if (backend != nullptr && diags_.items().size() == errors_before) run_checks(rs, *backend, spec);
     board_.devices[rs.role] = std::move(spec);
   }
@@ -408,6 +469,8 @@ class Loader {
         validate_table(empty, sim->params, {}, file_, "[devices." + role + ".sim]", diags_, params);
       }
       spec.backend_params = params;
+      const RoleSpec* rs = registry_.role(role);
+      if (rs != nullptr && devices_with_errors_.count(role) == 0) run_checks(*rs, *sim, spec);
     }
   }
 
@@ -427,6 +490,12 @@ class Loader {
     if (!(f.length_m > 0.0)) return;
     auto inside = [&](double x, double y) { return std::abs(x) <= f.length_m / 2 && std::abs(y) <= f.width_m / 2; };
     if (any_simulated()) {
+      const double body = board_.world.number("body_radius_m");
+      if (!(2.0 * body < std::min(f.length_m, f.width_m))) {
+        diags_.error(file_, board_.world.position("body_radius_m"),
+                     "'body_radius_m' in [world] is too large for the field '" + f.name + "' (" + format_size(f) + ")");
+        return;
+      }
       const auto& start = board_.world.numbers("start");
       if (!inside(start[0], start[1])) {
         diags_.error(file_, board_.world.position("start"),
@@ -467,6 +536,7 @@ class Loader {
   Board board_;
   std::map<std::string, ParamSet> sim_params_;
   std::set<std::string> sim_params_present_;
+  std::set<std::string> devices_with_errors_;  // their cross-key checks would read missing keys
 };
 
 }  // namespace
@@ -508,7 +578,9 @@ std::string describe_board(const Board& board) {
   for (const auto& t : board.tasks) {
     const double hz = 1e6 / static_cast<double>(board.base_period_us * t.divisor);
     out << t.name << " = { divisor = " << t.divisor << ", offset = " << t.offset << ", budget_us = " << t.budget_us
-        << " }  # " << hz << " Hz\n";
+        << ", overrun = " << to_toml(t.overrun) << ", thread = " << to_toml(t.thread);
+    if (t.inject_exec_us > 0) out << ", inject_exec_us = " << t.inject_exec_us;
+    out << " }  # " << hz << " Hz\n";
   }
   out << "\n[localization]\n";
   describe_params(out, board.localization);

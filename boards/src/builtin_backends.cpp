@@ -91,7 +91,13 @@ void add_sim_backends(Registry& r) {
                    g.max_wheel_speed_rad_s = p.number("max_wheel_speed_rad_s");
                    return std::make_unique<mocks::SimDrive>(spec.role, world_of(ctx, spec), ctx.clock, g);
                  },
-                 "the simulated world's wheels (slip, motor lag, quantised encoders)", {}});
+                 "the simulated world's wheels (slip, motor lag, quantised encoders)",
+                 [](const DeviceSpec& spec, const ProblemReport& report) {
+                   if (spec.role_params.integer("wheel_count") != 2) {
+                     report("wheel_count", "must be 2 for the sim backend: the simulated world drives a differential "
+                                           "drive only");
+                   }
+                 }});
 
   r.add_backend({DeviceKind::compass, "sim",
                  {optional_number("bias_deg", 0.0, -180.0, 180.0, "constant heading error"),
@@ -101,10 +107,11 @@ void add_sim_backends(Registry& r) {
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& p = spec.backend_params;
                    mocks::SimCompassConfig c;
-                   // A compass measures from magnetic north; the task adds the board's
-                   // north offset to every backend's reading alike. So the simulated sensor
-                   // reports the field heading less that offset, plus its own bias.
-                   c.bias_rad = hal::deg_to_rad(p.number("bias_deg") - spec.role_params.number("north_offset_deg"));
+                   // The HAL's heading is in the field frame, the backend applying the board's
+                   // north offset. A real sensor reads magnetic north and adds it; the
+                   // simulated one reads the field frame directly, so the offset cancels out
+                   // and only its own bias remains.
+                   c.bias_rad = hal::deg_to_rad(p.number("bias_deg"));
                    c.noise_std_rad = hal::deg_to_rad(p.number("noise_deg"));
                    c.rate_hz = p.number("rate_hz");
                    return std::make_unique<mocks::SimCompass>(spec.role, world_of(ctx, spec), ctx.clock, c);

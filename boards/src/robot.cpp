@@ -13,6 +13,7 @@
 #include "touchline/control/path_follower.hpp"
 #include "touchline/drivers/monotonic_clock.hpp"
 #include "touchline/executive/executive.hpp"
+#include "touchline/executive/logical_clock.hpp"
 #include "touchline/executive/virtual_clock.hpp"
 #include "touchline/hal/compass.hpp"
 #include "touchline/hal/digital_io.hpp"
@@ -61,39 +62,44 @@ struct Truth {
   std::uint64_t ball_held_ticks = 0;
 };
 
-class Robot {
+}  // namespace
+
+class Robot::Impl {
  public:
-  Robot(const Board& board, const RunOptions& options) : board_(board), options_(options) {
+  Impl(const Board& board, const RunOptions& options) : board_(board), options_(options) {
     realtime_ = options.realtime || !board.all_simulated();
     if (realtime_) {
       clock_ = std::make_unique<drivers::MonotonicClock>();
     } else {
       clock_ = std::make_unique<executive::VirtualClock>();
     }
+    // Simulated devices read the release time of the group that calls them, so that a
+    // real-time run reads the world exactly as a virtual one does.
+    device_clock_ = std::make_unique<executive::LogicalClock>(*clock_);
     build_world();
     build_devices();
     exec_ = std::make_unique<Executive>(
-        executive::ExecutiveConfig{std::chrono::microseconds(board.base_period_us)}, *clock_);
+        executive::ExecutiveConfig{std::chrono::microseconds(board.base_period_us), options.realtime_setup}, *clock_);
     build_tasks();
   }
 
-  RunSummary run() {
+  ~Impl() { exec_->shutdown(); }
+
+  void start() {
     start_devices();
     exec_->load();
-    const auto period = std::chrono::microseconds(board_.base_period_us);
-    const auto total = static_cast<std::uint64_t>(std::llround(options_.duration_s * 1e6 /
-                                                               static_cast<double>(period.count())));
-    const auto wall_begin = std::chrono::steady_clock::now();
-    const std::uint64_t chunk = std::max<std::uint64_t>(1, total / 100);
-    for (std::uint64_t done = 0; done < total;) {
-      const std::uint64_t n = std::min(chunk, total - done);
-      exec_->run_ticks(n);
-      done += n;
-      if (options_.progress) options_.progress(static_cast<double>(done) / static_cast<double>(total));
-    }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count();
+  }
+
+  bool run_ticks(std::uint64_t n) { return exec_->run_ticks(n); }
+
+  RunSummary finish(double wall_s) {
+    exec_->shutdown();
     stop_devices();
-    return summarize(total, wall);
+    return summarize(wall_s);
+  }
+
+  std::uint64_t ticks_for(double duration_s) const {
+    return static_cast<std::uint64_t>(std::llround(duration_s * 1e6 / static_cast<double>(board_.base_period_us)));
   }
 
  private:
@@ -115,14 +121,15 @@ class Robot {
     c.robot.radius_error_std = w.number("radius_error_std");
     c.ball_m = {w.numbers("ball")[0], w.numbers("ball")[1]};
     c.seed = options_.seed;
-    c.start = clock_->now();
+    c.start = device_clock_->now();
     world_ = std::make_unique<mocks::SimWorld>(c);
   }
 
   void build_devices() {
-    BuildContext ctx{*clock_, world_.get()};
+    BuildContext ctx{*device_clock_, world_.get()};
     for (const auto& [role, spec] : board_.devices) {
-      const BackendSpec* backend = Registry::builtin().backend(spec.kind, spec.backend);
+      const Registry& registry = board_.registry ? *board_.registry : Registry::builtin();
+      const BackendSpec* backend = registry.backend(spec.kind, spec.backend);
       devices_[role] = backend->make(spec, ctx);
     }
   }
@@ -144,7 +151,13 @@ class Robot {
   }
 
   executive::TaskConfig task_config(const TaskSpec& t) const {
-    return {t.name, t.divisor, t.offset, std::chrono::microseconds(t.budget_us)};
+    return {t.name,
+            t.divisor,
+            t.offset,
+            std::chrono::microseconds(t.budget_us),
+            t.overrun == "stop" ? executive::OverrunPolicy::stop : executive::OverrunPolicy::skip,
+            t.thread == "own" ? executive::ThreadPlacement::own : executive::ThreadPlacement::tick,
+            std::chrono::microseconds(t.inject_exec_us)};
   }
 
   void build_tasks() {
@@ -203,13 +216,9 @@ class Robot {
       } else if (spec.name == "compass") {
         auto& heading = exec_->channel<hal::CompassSample>("compass_heading");
         auto* compass = as<hal::Compass>(devices_, "compass");
-        const double offset = hal::deg_to_rad(board_.device("compass")->role_params.number("north_offset_deg"));
-        const auto id = exec_->add_task(cfg, [this, compass, offset](const TickContext&) {
+        const auto id = exec_->add_task(cfg, [this, compass](const TickContext&) {
           auto sample = compass->read();
-          if (!sample) return;
-          hal::CompassSample s = *sample;
-          s.heading_rad = hal::wrap_angle(s.heading_rad + offset);
-          compass_writer_.write(s, s.stamp);
+          if (sample) compass_writer_.write(*sample, sample->stamp);
         });
         compass_writer_ = exec_->writes(id, heading);
       } else if (spec.name == "sensors") {
@@ -219,6 +228,17 @@ class Robot {
       }
     }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
+    exec_->set_safe_stop([this] { safe_stop(); });
+  }
+
+  // An overrun with policy `stop`: wheels to zero, the head holds where it is.
+  void safe_stop() {
+    if (auto* drive = as<hal::WheelDrive>(devices_, "drive")) (void)drive->set_wheel_speeds({});
+    if (auto* head = as<hal::PanTiltHead>(devices_, "pan_tilt")) {
+      if (auto s = head->read_state(std::chrono::milliseconds(2))) {
+        (void)head->command({s->pan_rad, s->tilt_rad, 0.0});
+      }
+    }
   }
 
   void add_sensors_task(const executive::TaskConfig& cfg) {
@@ -267,18 +287,21 @@ class Robot {
     head_writer_ = exec_->writes(id, state);
   }
 
-  // Outside the schedule and the trace: compares each new estimate with the truth.
+  // Outside the schedule and the trace, on the tick thread: compares each newly published
+  // estimate with the truth at the time of the data it came from.
   void monitor(const TickContext& ctx) {
     if (ball_channel_ && ball_channel_->peek().value.active) ++truth_.ball_held_ticks;
     if (!world_) return;
-    world_->advance_to(ctx.release);
-    const hal::Pose2 truth = world_->robot_pose();
-    if (truth_.have_last) truth_.distance += std::hypot(truth.x_m - truth_.last.x_m, truth.y_m - truth_.last.y_m);
-    truth_.last = truth;
+    const hal::Pose2 truth_now = world_->state_at(ctx.release).pose;
+    if (truth_.have_last) {
+      truth_.distance += std::hypot(truth_now.x_m - truth_.last.x_m, truth_now.y_m - truth_.last.y_m);
+    }
+    truth_.last = truth_now;
     truth_.have_last = true;
     const auto& est = estimate_channel_->peek();
     if (est.version == last_estimate_version_) return;
     last_estimate_version_ = est.version;
+    const hal::Pose2 truth = world_->state_at(est.stamp).pose;
     const double dp = std::hypot(est.value.pose.x_m - truth.x_m, est.value.pose.y_m - truth.y_m);
     const double dh = hal::wrap_angle(est.value.pose.theta_rad - truth.theta_rad);
     ++truth_.samples;
@@ -287,13 +310,13 @@ class Robot {
     truth_.position_max = std::max(truth_.position_max, dp);
   }
 
-  RunSummary summarize(std::uint64_t ticks, double wall_s) const {
+  RunSummary summarize(double wall_s) const {
     RunSummary s;
     s.touchline_version = kVersion;
     s.board = board_.file;
     s.seed = options_.seed;
     s.time_mode = realtime_ ? "real" : "virtual";
-    s.duration_s = static_cast<double>(ticks) * static_cast<double>(board_.base_period_us) * 1e-6;
+    s.duration_s = static_cast<double>(exec_->ticks_run()) * static_cast<double>(board_.base_period_us) * 1e-6;
     s.wall_time_s = wall_s;
     s.base_period_us = board_.base_period_us;
     s.ticks = exec_->ticks_run();
@@ -301,11 +324,42 @@ class Robot {
     s.slips = exec_->slips();
     s.hyperperiod_ticks = exec_->hyperperiod_ticks();
     s.utilization = exec_->measured_utilization();
+    s.budget_utilization = exec_->budget_utilization();
+    const auto& lat = exec_->wakeup_latency();
+    s.wakeup_latency = {lat.count(), lat.percentile_us(0.5), lat.percentile_us(0.99), lat.max_us(), lat.mean_us()};
+    s.realtime_warnings = exec_->realtime_warnings();
+    if (const auto& stop = exec_->stop_reason()) {
+      s.stopped_by_overrun = true;
+      s.stopped_task = stop->task;
+      s.stopped_at_tick = stop->tick;
+    }
     for (auto id : exec_->execution_order()) {
       const auto& c = exec_->task_config(id);
       const auto& st = exec_->task_stats(id);
-      s.tasks.push_back({c.name, c.divisor, c.offset, board_.base_period_us * c.divisor, st.releases, st.overruns,
-                         st.exec_us_mean(), static_cast<double>(st.exec_ns_max) / 1e3});
+      TaskReport t;
+      t.name = c.name;
+      t.divisor = c.divisor;
+      t.offset = c.offset;
+      t.period_us = board_.base_period_us * c.divisor;
+      t.rate_hz = 1e6 / static_cast<double>(t.period_us);
+      t.thread = std::string(executive::to_string(c.thread));
+      t.overrun_policy = std::string(executive::to_string(c.overrun));
+      t.releases = st.releases;
+      t.overruns = st.overruns;
+      t.skipped_releases = st.skipped_releases;
+      t.over_budget = st.over_budget;
+      t.budget_us = c.budget.count() / 1000;
+      t.exec_us_mean = st.exec_us_mean();
+      t.exec_us_max = static_cast<double>(st.exec_ns_max) / 1e3;
+      // Trailing empty buckets are left out.
+      const auto& b = st.exec_histogram.buckets();
+      std::size_t used = b.size();
+      while (used > 1 && b[used - 1] == 0) --used;
+      for (std::size_t i = 0; i < used; ++i) {
+        t.exec_histogram.push_back(b[i]);
+        t.exec_histogram_upper_us.push_back(executive::ExecHistogram::bucket_upper_us(i));
+      }
+      s.tasks.push_back(std::move(t));
     }
     s.localization.method = board_.localization.string("method");
     s.localization.samples = truth_.samples;
@@ -329,7 +383,7 @@ class Robot {
     s.laps = follower_ ? follower_->laps() : 0;
     s.wall_contacts = world_ ? world_->wall_contacts() : 0;
     s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * static_cast<double>(board_.base_period_us) * 1e-6;
-    s.trace_hash = exec_->trace().hex();
+    s.trace_hash = exec_->trace_hex();
     return s;
   }
 
@@ -337,6 +391,7 @@ class Robot {
   RunOptions options_;
   bool realtime_ = false;
   std::unique_ptr<hal::Clock> clock_;
+  std::unique_ptr<hal::Clock> device_clock_;
   std::unique_ptr<mocks::SimWorld> world_;
   std::map<std::string, std::unique_ptr<hal::Device>> devices_;
   std::unique_ptr<Executive> exec_;
@@ -362,19 +417,46 @@ class Robot {
   std::uint64_t last_estimate_version_ = 0;
 };
 
-}  // namespace
-
-RunSummary run_robot(const Board& board, const RunOptions& options) {
-  if (!(options.duration_s > 0.0)) throw RunError("the duration must be positive");
+Robot::Robot(const Board& board, const RunOptions& options) {
   try {
-    Robot robot(board, options);
-    return robot.run();
+    impl_ = std::make_unique<Impl>(board, options);
   } catch (const std::invalid_argument& e) {
     // A model (world, odometry, path) refused its configuration.
     throw RunError(e.what());
   } catch (const executive::ScheduleError& e) {
     throw RunError(std::string("schedule: ") + e.what());
   }
+}
+
+Robot::~Robot() = default;
+
+void Robot::start() {
+  try {
+    impl_->start();
+  } catch (const executive::ScheduleError& e) {
+    throw RunError(std::string("schedule: ") + e.what());
+  }
+}
+
+bool Robot::run_ticks(std::uint64_t n) { return impl_->run_ticks(n); }
+RunSummary Robot::finish(double wall_time_s) { return impl_->finish(wall_time_s); }
+std::uint64_t Robot::ticks_for(double duration_s) const { return impl_->ticks_for(duration_s); }
+
+RunSummary run_robot(const Board& board, const RunOptions& options) {
+  if (!(options.duration_s > 0.0)) throw RunError("the duration must be positive");
+  Robot robot(board, options);
+  robot.start();
+  const std::uint64_t total = robot.ticks_for(options.duration_s);
+  const auto wall_begin = std::chrono::steady_clock::now();
+  const std::uint64_t chunk = std::max<std::uint64_t>(1, total / 100);
+  for (std::uint64_t done = 0; done < total;) {
+    const std::uint64_t n = std::min(chunk, total - done);
+    if (!robot.run_ticks(n)) break;  // stopped by an overrun; the summary says so
+    done += n;
+    if (options.progress) options.progress(static_cast<double>(done) / static_cast<double>(total));
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count();
+  return robot.finish(wall);
 }
 
 }  // namespace touchline::boards

@@ -13,9 +13,20 @@ std::string summary_json(const RunSummary& s) {
   using json = nlohmann::ordered_json;
   json tasks = json::object();
   for (const auto& t : s.tasks) {
-    tasks[t.name] = {{"period_us", t.period_us}, {"divisor", t.divisor},        {"offset", t.offset},
-                     {"releases", t.releases},   {"overruns", t.overruns},      {"exec_us_mean", t.exec_us_mean},
-                     {"exec_us_max", t.exec_us_max}};
+    tasks[t.name] = {{"period_us", t.period_us},
+                     {"rate_hz", t.rate_hz},
+                     {"divisor", t.divisor},
+                     {"offset", t.offset},
+                     {"thread", t.thread},
+                     {"overrun_policy", t.overrun_policy},
+                     {"budget_us", t.budget_us},
+                     {"releases", t.releases},
+                     {"overruns", t.overruns},
+                     {"skipped_releases", t.skipped_releases},
+                     {"over_budget", t.over_budget},
+                     {"exec_us_mean", t.exec_us_mean},
+                     {"exec_us_max", t.exec_us_max},
+                     {"exec_histogram", {{"upper_us", t.exec_histogram_upper_us}, {"counts", t.exec_histogram}}}};
   }
   json devices = json::object();
   for (const auto& d : s.devices) {
@@ -34,8 +45,19 @@ std::string summary_json(const RunSummary& s) {
         {"ticks", s.ticks},
         {"overruns", s.overruns},
         {"slips", s.slips},
+        {"wakeup_latency_us",
+         {{"samples", s.wakeup_latency.samples},
+          {"p50", s.wakeup_latency.p50_us},
+          {"p99", s.wakeup_latency.p99_us},
+          {"max", s.wakeup_latency.max_us},
+          {"mean", s.wakeup_latency.mean_us}}},
         {"hyperperiod_ticks", s.hyperperiod_ticks},
         {"utilization", s.utilization},
+        {"budget_utilization", s.budget_utilization},
+        {"stopped_by_overrun", s.stopped_by_overrun},
+        {"stopped_task", s.stopped_task},
+        {"stopped_at_tick", s.stopped_at_tick},
+        {"realtime_warnings", s.realtime_warnings},
         {"tasks", tasks}}},
       {"localization",
        {{"method", s.localization.method},
@@ -66,12 +88,23 @@ std::string summary_text(const RunSummary& s) {
   out << "executive  " << s.ticks << " ticks of " << s.base_period_us << " us, " << s.overruns << " overruns, "
       << s.slips << " slips, hyperperiod " << s.hyperperiod_ticks << " ticks, CPU busy "
       << std::setprecision(2) << s.utilization * 100.0 << "% of the time\n";
-  out << "  task           rate      releases  overruns   mean us    max us\n";
+  if (s.wakeup_latency.samples > 0) {
+    out << "  wake-up latency  p50 " << std::setprecision(1) << s.wakeup_latency.p50_us << " us, p99 "
+        << s.wakeup_latency.p99_us << " us, max " << s.wakeup_latency.max_us << " us over "
+        << s.wakeup_latency.samples << " ticks\n";
+  }
+  for (const auto& w : s.realtime_warnings) out << "  warning: " << w << "\n";
+  if (s.stopped_by_overrun) {
+    out << "  STOPPED: task '" << s.stopped_task << "' overran its deadline at tick " << s.stopped_at_tick
+        << " and its policy is stop\n";
+  }
+  out << "  task           rate    thread  releases  overruns   skipped   mean us    max us\n";
   for (const auto& t : s.tasks) {
-    char line[160];
-    std::snprintf(line, sizeof line, "  %-12s %6.1f Hz %10llu %9llu %9.1f %9.1f\n", t.name.c_str(),
-                  1e6 / static_cast<double>(t.period_us), static_cast<unsigned long long>(t.releases),
-                  static_cast<unsigned long long>(t.overruns), t.exec_us_mean, t.exec_us_max);
+    char line[200];
+    std::snprintf(line, sizeof line, "  %-12s %6.2f Hz %-5s %9llu %9llu %9llu %9.1f %9.1f\n", t.name.c_str(),
+                  t.rate_hz, t.thread.c_str(), static_cast<unsigned long long>(t.releases),
+                  static_cast<unsigned long long>(t.overruns), static_cast<unsigned long long>(t.skipped_releases),
+                  t.exec_us_mean, t.exec_us_max);
     out << line;
   }
   out << "\nlocalization  method " << s.localization.method << ": position RMSE " << std::setprecision(3)

@@ -77,8 +77,10 @@ hal::WheelSpeeds PathFollower::update(const hal::Pose2& pose) {
   const double factor = 1.0 + std::abs(curvature) * half_b;
   const double v = std::min(config_.cruise_speed_m_s, v_max_wheel / factor);
   hal::WheelSpeeds out;
-  out.rad_s[0] = v * (1.0 - curvature * half_b) / config_.wheel_radius_m;
-  out.rad_s[1] = v * (1.0 + curvature * half_b) / config_.wheel_radius_m;
+  // Clamped as well: the scaling above can round a wheel one ulp past its limit.
+  const double limit = config_.max_wheel_speed_rad_s;
+  out.rad_s[0] = std::clamp(v * (1.0 - curvature * half_b) / config_.wheel_radius_m, -limit, limit);
+  out.rad_s[1] = std::clamp(v * (1.0 + curvature * half_b) / config_.wheel_radius_m, -limit, limit);
   return out;
 }
 

@@ -24,8 +24,7 @@ hal::Result<void> SimBallSensors::on_start() {
 
 void SimBallSensors::sample_all() {
   const hal::Timestamp now = clock_.now();
-  world_.advance_to(now);
-  const auto& pose = world_.robot_pose();
+  const auto pose = world_.state_at(now).pose;
   const auto ball = world_.ball_m();
   const double c = std::cos(pose.theta_rad);
   const double s = std::sin(pose.theta_rad);

@@ -14,14 +14,15 @@ hal::Result<hal::CompassSample> SimCompass::read() {
   if (auto active = require_active(); !active) return active.error();
   const hal::Timestamp now = clock_.now();
   const auto period = hal::from_seconds(1.0 / config_.rate_hz);
-  // The sensor produces a new sample once per period; between samples a read returns the
-  // last one again, with its own (older) stamp.
-  if (!have_sample_ || now - last_.stamp >= period) {
-    world_.advance_to(now);
-    last_.heading_rad = hal::wrap_angle(world_.robot_pose().theta_rad + config_.bias_rad +
+  // The sensor samples on its own grid from the world's start, whenever it is read;
+  // between samples a read returns the newest one again, with its own (older) stamp.
+  const auto start = world_.config().start;
+  const hal::Timestamp newest = start + period * ((now - start) / period);
+  if (!have_sample_ || newest > last_.stamp) {
+    last_.heading_rad = hal::wrap_angle(world_.state_at(newest).pose.theta_rad + config_.bias_rad +
                                         config_.noise_std_rad * noise_(rng_));
     last_.variance_rad2 = config_.noise_std_rad * config_.noise_std_rad;
-    last_.stamp = now;
+    last_.stamp = newest;
     have_sample_ = true;
   }
   return track(hal::Result<hal::CompassSample>(last_));

@@ -19,15 +19,13 @@ hal::Result<hal::ConfigureReport> SimDrive::on_configure() {
 }
 
 hal::Result<void> SimDrive::on_start() {
-  world_.advance_to(clock_.now());
   // Counts start at zero at start(), as a real driver's do.
-  for (std::size_t i = 0; i < 2; ++i) zero_angle_[i] = world_.wheel_angle_rad(i);
+  zero_angle_ = world_.state_at(clock_.now()).wheel_angle_rad;
   return hal::ok();
 }
 
 hal::Result<void> SimDrive::on_stop() {
-  world_.advance_to(clock_.now());
-  world_.command_wheel_speeds(0.0, 0.0);
+  world_.command_wheel_speeds(clock_.now(), 0.0, 0.0);
   return hal::ok();
 }
 
@@ -40,19 +38,18 @@ hal::Result<void> SimDrive::set_wheel_speeds(const hal::WheelSpeeds& speeds) {
           geometry_.max_wheel_speed_rad_s)));
     }
   }
-  world_.advance_to(clock_.now());
-  world_.command_wheel_speeds(speeds.rad_s[0], speeds.rad_s[1]);
+  world_.command_wheel_speeds(clock_.now(), speeds.rad_s[0], speeds.rad_s[1]);
   return track(hal::ok());
 }
 
 hal::Result<hal::EncoderSample> SimDrive::read_encoders() {
   if (auto active = require_active(); !active) return active.error();
   const hal::Timestamp now = clock_.now();
-  world_.advance_to(now);
+  const auto state = world_.state_at(now);
   hal::EncoderSample sample;
   const double counts_per_rad = geometry_.counts_per_revolution / (2.0 * std::numbers::pi);
   for (std::size_t i = 0; i < 2; ++i) {
-    sample.counts[i] = static_cast<std::int64_t>(std::floor((world_.wheel_angle_rad(i) - zero_angle_[i]) * counts_per_rad));
+    sample.counts[i] = static_cast<std::int64_t>(std::floor((state.wheel_angle_rad[i] - zero_angle_[i]) * counts_per_rad));
   }
   sample.stamp = now;
   return track(hal::Result<hal::EncoderSample>(sample));

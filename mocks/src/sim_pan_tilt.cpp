@@ -30,9 +30,13 @@ void SimPanTilt::advance(hal::Timestamp now) {
   const double max_step = speed_ * dt;
   auto move = [max_step](double& at, double goal) {
     const double d = goal - at;
-    const double step = std::clamp(d, -max_step, max_step);
+    if (std::abs(d) <= max_step) {  // arrive exactly, not an ulp short
+      at = goal;
+      return std::abs(d);
+    }
+    const double step = std::copysign(max_step, d);
     at += step;
-    return std::abs(step);
+    return max_step;
   };
   const double moved = std::max(move(state_.pan_rad, state_.commanded_pan_rad),
                                 move(state_.tilt_rad, state_.commanded_tilt_rad));

@@ -17,8 +17,7 @@ hal::Result<hal::ConfigureReport> SimRangeSensor::on_configure() {
 hal::Result<hal::RangeSample> SimRangeSensor::read() {
   if (auto active = require_active(); !active) return active.error();
   const hal::Timestamp now = clock_.now();
-  world_.advance_to(now);
-  const auto& pose = world_.robot_pose();
+  const auto pose = world_.state_at(now).pose;
   const double truth = world_.distance_to_wall(pose.x_m, pose.y_m, pose.theta_rad + config_.mount_angle_rad);
   const double measured = std::max(truth + config_.noise_std_m * noise_(rng_), config_.limits.min_m);
   hal::RangeSample sample;

@@ -6,6 +6,7 @@
 #include "temp_board.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
+#include "touchline/hal/device.hpp"
 
 namespace boards = touchline::boards;
 using touchline::testing::line_of;
@@ -162,11 +163,21 @@ TEST(Board, TaskOffsetsAndBudgetsMustFitTheirPeriod) {
   auto d = single(replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, offset = 4 }"));
   EXPECT_EQ(d.message, "'offset' in [executive.tasks.motion] must be less than its divisor 4, found 4");
   d = single(replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, budget_us = 20001 }"));
-  EXPECT_EQ(d.message, "'budget_us' in [executive.tasks.motion] must not exceed the task's period of 20000 us, found 20001");
+  EXPECT_EQ(d.message,
+            "the rate group of 'motion' (divisor 4, offset 0) declares budgets of 20001 us, more than its period of 20000 us");
+  // Budgets add up within a group: two tasks of 12 ms each do not fit a 20 ms period.
+  std::string text = replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, budget_us = 12000 }");
+  text = replaced(text, "compass      = { divisor = 4, offset = 1 }", "compass      = { divisor = 4, budget_us = 12000 }");
+  d = single(text);
+  EXPECT_EQ(d.message,
+            "the rate group of 'compass', 'motion' (divisor 4, offset 0) declares budgets of 24000 us, more than its period of 20000 us");
+  text = replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, thread = \"own\" }");
+  d = single(replaced(text, "compass      = { divisor = 4, offset = 1 }", "compass      = { divisor = 4 }"));
+  EXPECT_EQ(d.message, "tasks 'compass' and 'motion' share a rate group (same divisor and offset) but not their thread ('tick' and 'own')");
 }
 
 TEST(Board, RequiredTasksMustBeThere) {
-  const auto d = single(replaced(sim_board_text(), "localization = { divisor = 20, offset = 3 }", ""));
+  const auto d = single(replaced(sim_board_text(), "localization = { divisor = 20, offset = 3, thread = \"own\" }", ""));
   EXPECT_EQ(d.message, "[executive.tasks] is missing the task 'localization'");
 }
 
@@ -201,13 +212,89 @@ TEST(Board, EveryErrorIsReportedInOneGo) {
   EXPECT_EQ(diagnose(text).size(), 3u);
 }
 
-TEST(Board, SimSwitchesADeviceToItsSimBackend) {
-  TempBoardDir dir;
-  const auto path = dir.write("board.toml", sim_board_text());
-  const auto board = boards::load_board(path, {{"compass"}});
-  EXPECT_EQ(board.device("compass")->backend, "sim");
-  EXPECT_THAT(boards::describe_board(board), HasSubstr("[devices.compass]  # compass"));
+namespace {
+// The built-in registry plus a compass backend that is not `sim`, so that --sim has
+// something to switch. Its factory is never called by these tests.
+boards::Registry with_serial_compass() {
+  boards::Registry r = boards::Registry::builtin();
+  r.add_backend({touchline::hal::DeviceKind::compass, "serialcompass",
+                 {boards::required_string("device", "the serial port")}, false,
+                 [](const boards::DeviceSpec&, boards::BuildContext&) -> std::unique_ptr<touchline::hal::Device> {
+                   return nullptr;
+                 },
+                 "a compass on a serial port", {}});
+  return r;
+}
+const std::string kSerialCompass =
+    "[devices.compass]\nbackend = \"serialcompass\"\ndevice = \"/dev/ttyUSB0\"\n\n[devices.compass.sim]\nnoise_deg = 4.0\n";
+}  // namespace
 
+TEST(Board, SimSwitchesADeviceToItsSimBackend) {
+  const auto registry = with_serial_compass();
+  std::string text = sim_board_text();
+  const auto from = text.find("[devices.compass]");
+  text.replace(from, text.find("[devices.sonar]") - from, kSerialCompass + "\n");
+  TempBoardDir dir;
+  const auto path = dir.write("board.toml", text);
+
+  const auto real = boards::load_board(path, {{}, &registry});
+  EXPECT_EQ(real.device("compass")->backend, "serialcompass");
+  EXPECT_EQ(real.device("compass")->backend_params.string("device"), "/dev/ttyUSB0");
+  EXPECT_FALSE(real.all_simulated());
+
+  const auto switched = boards::load_board(path, {{"compass"}, &registry});
+  const auto* compass = switched.device("compass");
+  EXPECT_EQ(compass->backend, "sim");
+  EXPECT_EQ(compass->board_backend, "serialcompass");
+  EXPECT_DOUBLE_EQ(compass->backend_params.number("noise_deg"), 4.0);  // from [devices.compass.sim]
+  EXPECT_DOUBLE_EQ(compass->backend_params.number("rate_hz"), 20.0);   // the sim backend's default
+  EXPECT_FALSE(compass->backend_params.has("device"));
+  EXPECT_TRUE(switched.all_simulated());
+  EXPECT_THAT(boards::describe_board(switched),
+              HasSubstr("[devices.compass]  # compass, switched from 'serialcompass' by --sim\nbackend = \"sim\"\n"));
+
+  // A typo in the sim table is found whether or not --sim is given.
+  const auto bad = diagnose(replaced(text, "noise_deg = 4.0", "noise_dge = 4.0"), {{}, &registry});
+  ASSERT_EQ(bad.size(), 1u);
+  EXPECT_EQ(bad[0].message, "unknown key 'noise_dge' in [devices.compass.sim]");
+}
+
+TEST(Board, SimRunsTheSimBackendsChecksAfterSwitching) {
+  boards::Registry r = boards::Registry::builtin();
+  r.add_backend({touchline::hal::DeviceKind::digital_inputs, "gpio", {}, false,
+                 [](const boards::DeviceSpec&, boards::BuildContext&) -> std::unique_ptr<touchline::hal::Device> {
+                   return nullptr;
+                 },
+                 "lines on a GPIO chip", {}});
+  std::string text = replaced(sim_board_text(), "[devices.ball_sensors]\nbackend = \"sim\"",
+                              "[devices.ball_sensors]\nbackend = \"gpio\"");
+  text = replaced(text, "positions = [[0.1, 0.03], [0.1, -0.03]]\nrange_m = 0.05",
+                  "[devices.ball_sensors.sim]\npositions = [[0.1, 0.03]]");
+  EXPECT_TRUE(diagnose(text, {{}, &r}).empty());  // gpio has no positions to check
+  const auto d = single(text, {{"ball_sensors"}, &r});
+  EXPECT_EQ(d.message, "'positions' in [devices.ball_sensors] needs one point per channel: 2 channels, 1 points");
+}
+
+TEST(Board, TheSimDriveDrivesTwoWheels) {
+  const auto d = single(replaced(sim_board_text(), "wheel_radius_m = 0.025", "wheel_count = 3\nwheel_radius_m = 0.025"));
+  EXPECT_EQ(d.message, "'wheel_count' in [devices.drive] must be 2 for the sim backend: the simulated world drives a "
+                       "differential drive only");
+}
+
+TEST(Board, DivisorsWithAHugeLeastCommonMultipleAreAnError) {
+  std::string text = replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 99991 }");
+  text = replaced(text, "compass      = { divisor = 4, offset = 1 }", "compass      = { divisor = 99989, offset = 1 }");
+  text = replaced(text, "head         = { divisor = 4, offset = 2 }", "head         = { divisor = 99971, offset = 2 }");
+  const auto d = single(text);
+  EXPECT_THAT(d.message, HasSubstr("least common multiple beyond 2^32 ticks"));
+}
+
+TEST(Board, ABodyTooLargeForTheField) {
+  const auto d = single(replaced(sim_board_text(), "radius_error_std = 0.002", "radius_error_std = 0.002\nbody_radius_m = 0.7"));
+  EXPECT_THAT(d.message, HasSubstr("'body_radius_m' in [world] is too large for the field 'ballblaster'"));
+}
+
+TEST(Board, SimNamesAnUnknownDevice) {
   const auto d = single(sim_board_text(), {{"compas"}});
   EXPECT_EQ(d.file, "--sim");
   EXPECT_EQ(d.message, "the board has no device 'compas'");
@@ -219,7 +306,7 @@ TEST(Board, DescribeMarksDefaults) {
   const auto text = boards::describe_board(board);
   EXPECT_THAT(text, HasSubstr("wheel_count = 2  # default\n"));
   EXPECT_THAT(text, HasSubstr("wheel_radius_m = 0.025\n"));
-  EXPECT_THAT(text, HasSubstr("localization = { divisor = 20, offset = 3, budget_us = 0 }  # 10 Hz\n"));
+  EXPECT_THAT(text, HasSubstr("localization = { divisor = 20, offset = 3, budget_us = 0, overrun = \"skip\", thread = \"own\" }  # 10 Hz\n"));
   EXPECT_THAT(text, HasSubstr("channels = [\"ball_left\", \"ball_right\"]\n"));
 }
 

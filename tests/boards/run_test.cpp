@@ -8,7 +8,9 @@
 
 #include "temp_board.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/hal/compass.hpp"
 
 namespace boards = touchline::boards;
 using touchline::testing::replaced;
@@ -43,13 +45,26 @@ TEST(Run, DifferentSeedsGiveDifferentTraceHashes) {
   EXPECT_NE(a.localization.position_rmse_m, b.localization.position_rmse_m);
 }
 
-TEST(Run, SwitchingADeviceToSimKeepsTheTraceOfAnAllSimBoard) {
-  // --sim on a device that is already simulated changes nothing.
+TEST(Run, SwitchingADeviceToSimGivesTheSameRunAsASimBoard) {
+  // A board whose compass is on a serial port, switched back with --sim, plays exactly
+  // like the all-sim board with the same sim parameters.
+  boards::Registry r = boards::Registry::builtin();
+  r.add_backend({touchline::hal::DeviceKind::compass, "serialcompass", {boards::required_string("device", "port")},
+                 false,
+                 [](const boards::DeviceSpec&, boards::BuildContext&) -> std::unique_ptr<touchline::hal::Device> {
+                   throw std::logic_error("the serial compass must not be built when --sim switched it");
+                 },
+                 "a compass on a serial port", {}});
+  std::string serial = replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\nbias_deg",
+                                "[devices.compass]\nbackend = \"serialcompass\"\ndevice = \"/dev/ttyUSB0\"\n"
+                                "[devices.compass.sim]\nbias_deg");
   TempBoardDir dir;
-  const auto path = dir.write("b.toml", sim_board_text());
-  const auto plain = run(boards::load_board(path), 3, 2.0);
-  const auto switched = run(boards::load_board(path, {{"compass", "pan_tilt"}}), 3, 2.0);
+  const auto sim_path = dir.write("sim.toml", sim_board_text());
+  const auto serial_path = dir.write("serial.toml", serial);
+  const auto plain = run(boards::load_board(sim_path), 3, 2.0);
+  const auto switched = run(boards::load_board(serial_path, {{"compass"}, &r}), 3, 2.0);
   EXPECT_EQ(plain.trace_hash, switched.trace_hash);
+  EXPECT_EQ(switched.time_mode, "virtual");
 }
 
 TEST(Run, CountsReleasesInVirtualTimeAndMeasuresTheTruth) {
@@ -70,7 +85,8 @@ TEST(Run, CountsReleasesInVirtualTimeAndMeasuresTheTruth) {
   EXPECT_LT(pos("odometry"), pos("motion"));
   EXPECT_LT(pos("odometry"), pos("localization"));
   // Ground truth: one comparison per estimate; odometry alone drifts, but not wildly in 10 s.
-  EXPECT_EQ(s.localization.samples, 100u);
+  // 100 estimates, of which the last is published after the run ends (LET: at its deadline).
+  EXPECT_EQ(s.localization.samples, 99u);
   EXPECT_GT(s.localization.position_rmse_m, 0.0);
   EXPECT_LT(s.localization.position_rmse_m, 0.3);
   EXPECT_GT(s.distance_driven_m, 2.5);  // ~0.35 m/s, slower in the corners
@@ -108,17 +124,50 @@ TEST(Run, TheJsonSummaryHasTheRequiredFields) {
   EXPECT_EQ(s.trace_hash.size(), 16u);
 }
 
+namespace {
+// A compass whose device is never there: configure() fails as a missing port would.
+class AbsentCompass final : public touchline::hal::Compass {
+ public:
+  using Compass::Compass;
+  touchline::hal::Result<touchline::hal::CompassSample> read() override { return error(touchline::hal::ErrorCode::io, "x"); }
+
+ private:
+  touchline::hal::Result<touchline::hal::ConfigureReport> on_configure() override {
+    return error(touchline::hal::ErrorCode::disconnected, "/dev/ttyUSB0: no such device");
+  }
+  touchline::hal::Result<void> on_start() override { return touchline::hal::ok(); }
+  touchline::hal::Result<void> on_stop() override { return touchline::hal::ok(); }
+};
+}  // namespace
+
 TEST(Run, ADeviceThatCannotConfigureIsARunError) {
+  boards::Registry r = boards::Registry::builtin();
+  r.add_backend({touchline::hal::DeviceKind::compass, "absent", {}, false,
+                 [](const boards::DeviceSpec& spec, boards::BuildContext&) -> std::unique_ptr<touchline::hal::Device> {
+                   return std::make_unique<AbsentCompass>(spec.role);
+                 },
+                 "a compass that is not there", {}});
   TempBoardDir dir;
-  // The simulated world drives two wheels only; the drive refuses three at configure().
-  const auto path = dir.write("b.toml", replaced(sim_board_text(), "wheel_radius_m = 0.025", "wheel_count = 3\nwheel_radius_m = 0.025"));
-  const auto board = boards::load_board(path);
+  const auto path = dir.write("b.toml", replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\nbias_deg = 2.0\nnoise_deg = 1.5\nrate_hz = 20.0",
+                                                 "[devices.compass]\nbackend = \"absent\""));
+  const auto board = boards::load_board(path, {{}, &r});
   try {
     (void)run(board, 1, 1.0);
     FAIL() << "expected a RunError";
   } catch (const boards::RunError& e) {
-    EXPECT_STREQ(e.what(), "configuring drive: the simulated world drives two wheels (differential drive) only");
+    EXPECT_STREQ(e.what(), "configuring compass: /dev/ttyUSB0: no such device");
   }
+}
+
+TEST(Run, AStopPolicyOverrunEndsTheRunAndSaysSo) {
+  TempBoardDir dir;
+  const auto path = dir.write("b.toml", replaced(sim_board_text(), "motion       = { divisor = 4 }",
+                                                 "motion       = { divisor = 4, inject_exec_us = 30000, overrun = \"stop\" }"));
+  const auto s = run(boards::load_board(path), 1, 10.0);
+  EXPECT_TRUE(s.stopped_by_overrun);
+  EXPECT_EQ(s.stopped_task, "motion");
+  EXPECT_EQ(s.stopped_at_tick, 4u);
+  EXPECT_EQ(s.ticks, 4u);
 }
 
 TEST(Run, RealTimePacesTheScheduleOnTheClock) {

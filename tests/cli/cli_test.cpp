@@ -105,13 +105,17 @@ TEST(Cli, RunWritesTheSummaryAndExitsWithZero) {
   EXPECT_THAT(json, HasSubstr("\"trace_hash\": \""));
 }
 
-TEST(Cli, ARunTimeFailureExitsWithOne) {
+TEST(Cli, AnOverrunWithPolicyStopExitsWithOne) {
   TempBoardDir dir;
-  const auto path =
-      dir.write("three.toml", replaced(sim_board_text(), "wheel_radius_m = 0.025", "wheel_count = 3\nwheel_radius_m = 0.025"));
-  const auto r = touchline_cli("run --quiet --board '" + path.string() + "'");
+  const auto path = dir.write("stop.toml", replaced(sim_board_text(), "motion       = { divisor = 4 }",
+                                                    "motion       = { divisor = 4, inject_exec_us = 25000, overrun = \"stop\" }"));
+  const auto summary = dir.path() / "s.json";
+  const auto r = touchline_cli("run --quiet --board '" + path.string() + "' --summary '" + summary.string() + "'");
   EXPECT_EQ(r.status, 1);
-  EXPECT_THAT(r.err, HasSubstr("touchline: configuring drive: the simulated world drives two wheels"));
+  EXPECT_THAT(r.err, HasSubstr("touchline: stopped: task 'motion' overran its deadline (policy stop)"));
+  std::ifstream in(summary);
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(json, HasSubstr("\"stopped_by_overrun\": true"));  // the summary is still written
 }
 
 TEST(Cli, AnUnwritableSummaryExitsWithOne) {

@@ -93,7 +93,7 @@ TEST(Executive, AWriterRunsBeforeItsReadersWhateverTheOrderOfDeclaration) {
 }
 
 TEST(Executive, ReadersSeeValueVersionAndCaptureStamp) {
-  ex::VirtualClock clock;
+  ex::VirtualClock clock(hal::Timestamp::from_ns(100'000'000));
   ex::Executive exec(five_ms(), clock);
   auto& ch = exec.channel<int>("count");
   ex::Writer<int> writer;
@@ -106,13 +106,69 @@ TEST(Executive, ReadersSeeValueVersionAndCaptureStamp) {
   writer = exec.writes(w, ch);
   reader = exec.reads(r, ch);
   exec.load();
-  exec.run_ticks(4);
-  ASSERT_EQ(seen.size(), 4u);
-  EXPECT_EQ(seen[1].value, 0);
-  EXPECT_EQ(seen[1].version, 1u);
-  EXPECT_EQ(seen[2].value, 2);
-  EXPECT_EQ(seen[2].version, 2u);
-  EXPECT_EQ(seen[3].stamp.ns, 10'000'000 - 1'000'000);  // written at tick 2 (10 ms), captured 1 ms before
+  exec.run_ticks(6);
+  ASSERT_EQ(seen.size(), 6u);
+  // w's output of tick 0 becomes visible at its deadline, tick 2 (LET), and stays until tick 4.
+  EXPECT_EQ(seen[0].version, 0u);
+  EXPECT_EQ(seen[1].version, 0u);
+  EXPECT_EQ(seen[2].value, 0);
+  EXPECT_EQ(seen[2].version, 1u);
+  EXPECT_EQ(seen[3].version, 1u);
+  EXPECT_EQ(seen[4].value, 2);
+  EXPECT_EQ(seen[4].version, 2u);
+  EXPECT_EQ(seen[4].stamp.ns, 100'000'000 + 10'000'000 - 1'000'000);  // tick 2 at 10 ms, captured 1 ms before
+}
+
+TEST(Executive, ASlowGroupsOutputIsInvisibleToTheFastGroupUntilItsDeadline) {
+  ex::VirtualClock clock;
+  ex::Executive exec(five_ms(), clock);
+  auto& percept = exec.channel<int>("ball_percept");
+  ex::Writer<int> vision_out;
+  ex::Reader<int> odometry_in;
+  std::vector<std::uint64_t> versions;
+  const auto vision = exec.add_task({"vision", 13, 0}, [&](const ex::TickContext& c) {
+    vision_out.write(static_cast<int>(c.tick), c.release);
+  });
+  const auto odometry = exec.add_task({"odometry", 1, 0}, [&](const ex::TickContext&) {
+    versions.push_back(odometry_in.read().version);
+  });
+  vision_out = exec.writes(vision, percept);
+  odometry_in = exec.reads(odometry, percept);
+  exec.load();
+  exec.run_ticks(27);
+  // Written at tick 0 (and 13, 26); seen from tick 13 (and 26) on, never earlier.
+  for (std::size_t t = 0; t < 27; ++t) {
+    const std::uint64_t expected = t < 13 ? 0 : (t < 26 ? 1 : 2);
+    EXPECT_EQ(versions[t], expected) << "tick " << t;
+  }
+}
+
+TEST(Executive, ALoopBetweenRateGroupsIsAllowed) {
+  // The head tracks the ball that vision sees, and vision reads the head's angles: a loop,
+  // but between two groups, so LET delays it by a period and it has an order.
+  ex::VirtualClock clock;
+  ex::Executive exec(five_ms(), clock);
+  auto& ball = exec.channel<double>("ball");
+  auto& head = exec.channel<double>("head");
+  ex::Writer<double> ball_out, head_out;
+  ex::Reader<double> ball_in, head_in;
+  const auto vision = exec.add_task({"vision", 4, 0}, [&](const ex::TickContext& c) {
+    ball_out.write(head_in.read().value + 1.0, c.release);
+  });
+  const auto pan = exec.add_task({"pan", 1, 0}, [&](const ex::TickContext& c) {
+    head_out.write(ball_in.read().value * 0.5, c.release);
+  });
+  ball_out = exec.writes(vision, ball);
+  head_in = exec.reads(vision, head);
+  head_out = exec.writes(pan, head);
+  ball_in = exec.reads(pan, ball);
+  EXPECT_NO_THROW(exec.load());
+  exec.run_ticks(9);
+  EXPECT_EQ(exec.group_count(), 2u);
+  // tick 0: vision sees head 0 -> ball 1 (published at 4). pan sees ball 0 until 4, then 1.
+  // tick 4: vision latches head 0 (pan's tick-3 output, 0*0.5) -> ball 1; tick 8: head 0.5 -> ball 1.5.
+  EXPECT_DOUBLE_EQ(head.peek().value, 0.5);
+  EXPECT_EQ(head.peek().version, 8u);  // pan's writes of ticks 0..7 published by tick 8
 }
 
 TEST(Executive, TwoWritersOfAChannelAreAnErrorNamingBoth) {
@@ -161,12 +217,17 @@ TEST(Executive, ATaskMayReadItsOwnOutput) {
   auto& ch = exec.channel<int>("state");
   ex::Reader<int> r;
   ex::Writer<int> w;
-  const auto t = exec.add_task({"filter", 1, 0}, [&](const ex::TickContext& c) { w.write(r.read().value + 1, c.release); });
+  std::vector<int> seen;
+  const auto t = exec.add_task({"filter", 1, 0}, [&](const ex::TickContext& c) {
+    seen.push_back(r.read().value);
+    w.write(seen.back() + 1, c.release);
+  });
   r = exec.reads(t, ch);
   w = exec.writes(t, ch);
   exec.load();
   exec.run_ticks(5);
-  EXPECT_EQ(ch.peek().value, 5);
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(ch.peek().value, 4);  // published: the write of tick 3, at its deadline (tick 4)
 }
 
 TEST(Executive, BadTaskConfigurationsAreRejected) {
@@ -182,13 +243,43 @@ TEST(Executive, BadTaskConfigurationsAreRejected) {
   }
   exec.add_task({"odometry", 1, 0}, nop);
   EXPECT_THROW(exec.add_task({"odometry", 2, 0}, nop), ex::ScheduleError);
-  exec.add_task({"slow", 2, 0, 11ms}, nop);
+  exec.add_task({"slow", 2, 0, 6ms}, nop);
+  exec.add_task({"slower", 2, 0, 5ms}, nop);
   try {
     exec.load();
     FAIL();
   } catch (const ex::ScheduleError& e) {
-    EXPECT_STREQ(e.what(), "task 'slow': budget 11000 us exceeds its period 10000 us");
+    EXPECT_STREQ(e.what(),
+                 "the rate group (divisor 2, offset 0) of 'slow', 'slower' declares budgets of 11000 us, more than its "
+                 "period of 10000 us");
   }
+}
+
+TEST(Executive, TasksOfOneGroupShareTheirThread) {
+  ex::VirtualClock clock;
+  ex::Executive exec(five_ms(), clock);
+  auto nop = [](const ex::TickContext&) {};
+  exec.add_task({"vision", 13, 0}, nop);
+  ex::TaskConfig c{"balls", 13, 0};
+  c.thread = ex::ThreadPlacement::own;
+  exec.add_task(c, nop);
+  try {
+    exec.load();
+    FAIL();
+  } catch (const ex::ScheduleError& e) {
+    EXPECT_STREQ(e.what(), "tasks 'vision' and 'balls' share the rate group (divisor 13, offset 0) but not its thread "
+                           "(tick and own)");
+  }
+}
+
+TEST(Executive, BudgetsGiveTheUtilization) {
+  ex::VirtualClock clock;
+  ex::Executive exec(five_ms(), clock);
+  auto nop = [](const ex::TickContext&) {};
+  exec.add_task({"odometry", 1, 0, 1ms}, nop);   // 20%
+  exec.add_task({"vision", 13, 0, 26ms}, nop);   // 40%
+  exec.load();
+  EXPECT_DOUBLE_EQ(exec.budget_utilization(), 0.6);
 }
 
 TEST(Executive, NothingChangesAfterLoad) {
@@ -200,7 +291,7 @@ TEST(Executive, NothingChangesAfterLoad) {
   EXPECT_THROW(exec.channel<int>("late"), ex::ScheduleError);
 }
 
-TEST(Executive, CountsABudgetOverrun) {
+TEST(Executive, CountsAnExecutionOverItsBudget) {
   ex::VirtualClock clock;
   ex::Executive exec(five_ms(), clock);
   touchline::drivers::MonotonicClock real;
@@ -209,9 +300,102 @@ TEST(Executive, CountsABudgetOverrun) {
   });
   exec.load();
   exec.run_ticks(3);
-  EXPECT_EQ(exec.task_stats(0).overruns, 1u);
+  EXPECT_EQ(exec.task_stats(0).over_budget, 1u);
   EXPECT_GE(exec.task_stats(0).exec_ns_max, 2'000'000);
-  EXPECT_EQ(exec.overruns(), 1u);
+  EXPECT_EQ(exec.overruns(), 0u);  // in virtual time a task takes its injected time: no deadline missed
+  std::uint64_t in_histogram = 0;
+  for (auto n : exec.task_stats(0).exec_histogram.buckets()) in_histogram += n;
+  EXPECT_EQ(in_histogram, 3u);
+  EXPECT_EQ(exec.task_stats(0).exec_histogram.buckets()[12], 1u);  // [2048, 4096) us
+}
+
+namespace {
+// vision (divisor 4) writes the tick it was released at; odometry (every tick) reads it.
+struct OverrunRig {
+  ex::VirtualClock clock;
+  ex::Executive exec{five_ms(), clock};
+  ex::Writer<std::uint64_t> out;
+  ex::Reader<std::uint64_t> in;
+  std::vector<std::uint64_t> vision_ticks;
+  std::vector<std::uint64_t> seen_values;
+  std::vector<std::uint64_t> seen_versions;
+  int safe_stops = 0;
+
+  explicit OverrunRig(ex::TaskConfig vision) {
+    auto& ch = exec.channel<std::uint64_t>("percept");
+    const auto v = exec.add_task(vision, [this](const ex::TickContext& c) {
+      vision_ticks.push_back(c.tick);
+      out.write(c.tick, c.release);
+    });
+    const auto o = exec.add_task({"odometry", 1, 0}, [this](const ex::TickContext&) {
+      seen_values.push_back(in.read().value);
+      seen_versions.push_back(in.read().version);
+    });
+    out = exec.writes(v, ch);
+    in = exec.reads(o, ch);
+    exec.set_safe_stop([this] { ++safe_stops; });
+    exec.load();
+  }
+};
+}  // namespace
+
+TEST(Executive, SkipPolicySkipsTheNextReleaseAndPublishesLate) {
+  ex::TaskConfig vision{"vision", 4, 0};
+  vision.injected_exec = 25ms;  // its period is 20 ms: every execution misses its deadline by 5 ms
+  OverrunRig rig(vision);
+  ASSERT_TRUE(rig.exec.run_ticks(17));
+  // Released at 0; not done at 4 (overrun, release skipped); done by 8: published, released again.
+  EXPECT_EQ(rig.vision_ticks, (std::vector<std::uint64_t>{0, 8, 16}));
+  EXPECT_EQ(rig.exec.task_stats(0).overruns, 2u);
+  EXPECT_EQ(rig.exec.task_stats(0).skipped_releases, 2u);
+  EXPECT_EQ(rig.exec.task_stats(0).releases, 3u);
+  // Odometry sees the old version until the late output is published at tick 8.
+  EXPECT_EQ(rig.seen_versions[4], 0u);
+  EXPECT_EQ(rig.seen_versions[7], 0u);
+  EXPECT_EQ(rig.seen_versions[8], 1u);
+  EXPECT_EQ(rig.seen_values[8], 0u);
+  EXPECT_EQ(rig.seen_versions[16], 2u);
+  EXPECT_EQ(rig.seen_values[16], 8u);
+  EXPECT_EQ(rig.safe_stops, 0);
+}
+
+TEST(Executive, AnExecutionOnTimeIsNoOverrun) {
+  ex::TaskConfig vision{"vision", 4, 0};
+  vision.injected_exec = 20ms;  // exactly its period: finished at its deadline
+  OverrunRig rig(vision);
+  ASSERT_TRUE(rig.exec.run_ticks(12));
+  EXPECT_EQ(rig.vision_ticks, (std::vector<std::uint64_t>{0, 4, 8}));
+  EXPECT_EQ(rig.exec.overruns(), 0u);
+}
+
+TEST(Executive, StopPolicyCallsTheSafeStopAndEndsTheRun) {
+  ex::TaskConfig vision{"vision", 4, 0};
+  vision.injected_exec = 21ms;
+  vision.overrun = ex::OverrunPolicy::stop;
+  OverrunRig rig(vision);
+  EXPECT_FALSE(rig.exec.run_ticks(100));
+  EXPECT_EQ(rig.safe_stops, 1);
+  ASSERT_TRUE(rig.exec.stop_reason().has_value());
+  EXPECT_EQ(rig.exec.stop_reason()->task, "vision");
+  EXPECT_EQ(rig.exec.stop_reason()->tick, 4u);
+  EXPECT_EQ(rig.exec.ticks_run(), 4u);   // ticks 0..3 ran; tick 4 found the overrun
+  EXPECT_EQ(rig.seen_values.size(), 4u);
+  EXPECT_FALSE(rig.exec.run_ticks(1));  // a stopped executive stays stopped
+}
+
+TEST(Executive, TheOverrunIsCountedAgainstTheTaskThatWasRunning) {
+  ex::VirtualClock clock;
+  ex::Executive exec(five_ms(), clock);
+  ex::TaskConfig a{"a", 2, 0};
+  a.injected_exec = 4ms;
+  ex::TaskConfig b{"b", 2, 0};
+  b.injected_exec = 7ms;  // a ends at 4 ms, b at 11 ms: past the 10 ms deadline
+  exec.add_task(a, [](const ex::TickContext&) {});
+  exec.add_task(b, [](const ex::TickContext&) {});
+  exec.load();
+  exec.run_ticks(4);
+  EXPECT_EQ(exec.task_stats(0).overruns, 0u);
+  EXPECT_EQ(exec.task_stats(1).overruns, 1u);
 }
 
 namespace {
@@ -231,7 +415,7 @@ std::string trace_of(double gain, std::uint64_t ticks = 50) {
   wb = exec.writes(q, b);
   exec.load();
   exec.run_ticks(ticks);
-  return exec.trace().hex();
+  return exec.trace_hex();
 }
 }  // namespace
 

@@ -36,11 +36,11 @@ TEST(PathFollower, DrivesLapsOfASquareAndStaysNearIt) {
   control::PathFollower follower(square());
   double worst = 0.0;
   for (int i = 1; i <= 3000; ++i) {  // 60 s at 50 Hz
-    const auto& p = world.robot_pose();
+    const auto p = world.robot_pose();
     const auto cmd = follower.update(p);
-    EXPECT_LE(std::abs(cmd.rad_s[0]), 30.0 + 1e-9);
-    EXPECT_LE(std::abs(cmd.rad_s[1]), 30.0 + 1e-9);
-    world.command_wheel_speeds(cmd.rad_s[0], cmd.rad_s[1]);
+    EXPECT_LE(std::abs(cmd.rad_s[0]), 30.0);  // the drive refuses anything beyond, even by an ulp
+    EXPECT_LE(std::abs(cmd.rad_s[1]), 30.0);
+    world.command_wheel_speeds(world.time(), cmd.rad_s[0], cmd.rad_s[1]);
     world.advance_to(hal::Timestamp::from_ns(i * 20'000'000LL));
     // Distance outside the square's outline (pure pursuit cuts corners inward).
     const double outside = std::max(std::abs(p.x_m), std::abs(p.y_m)) - 0.5;

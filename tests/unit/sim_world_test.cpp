@@ -27,18 +27,18 @@ hal::Timestamp at(double s) { return hal::Timestamp::from_seconds(s); }
 
 TEST(SimWorld, DrivesStraightAtTheWheelsRimSpeed) {
   mocks::SimWorld w(ideal());
-  w.command_wheel_speeds(10.0, 10.0);  // 0.25 m/s
+  w.command_wheel_speeds(w.time(), 10.0, 10.0);  // 0.25 m/s
   w.advance_to(at(2.0));
   EXPECT_NEAR(w.robot_pose().x_m, 0.5, 1e-9);
   EXPECT_NEAR(w.robot_pose().y_m, 0.0, 1e-12);
-  EXPECT_NEAR(w.wheel_angle_rad(0), 20.0, 1e-9);
+  EXPECT_NEAR(w.current().wheel_angle_rad[0], 20.0, 1e-9);
   EXPECT_EQ(w.time(), at(2.0));
 }
 
 TEST(SimWorld, TurnsOnTheSpot) {
   mocks::SimWorld w(ideal());
   // omega = (v_r - v_l) / b = 2 * 0.025 * 6 / 0.15 = 2 rad/s
-  w.command_wheel_speeds(-6.0, 6.0);
+  w.command_wheel_speeds(w.time(), -6.0, 6.0);
   w.advance_to(at(0.5));
   EXPECT_NEAR(w.robot_pose().theta_rad, 1.0, 1e-9);
   EXPECT_NEAR(std::hypot(w.robot_pose().x_m, w.robot_pose().y_m), 0.0, 1e-12);
@@ -48,19 +48,19 @@ TEST(SimWorld, MotorLagIsFirstOrder) {
   auto c = ideal();
   c.robot.motor_time_constant_s = 0.1;
   mocks::SimWorld w(c);
-  w.command_wheel_speeds(10.0, 10.0);
+  w.command_wheel_speeds(w.time(), 10.0, 10.0);
   w.advance_to(at(0.1));
-  EXPECT_NEAR(w.wheel_speed_rad_s(0), 10.0 * (1.0 - std::exp(-1.0)), 1e-9);
+  EXPECT_NEAR(w.current().wheel_speed_rad_s[0], 10.0 * (1.0 - std::exp(-1.0)), 1e-9);
 }
 
 TEST(SimWorld, StopsAtTheWallWhileTheWheelsTurn) {
   auto c = ideal();
   c.robot.body_radius_m = 0.1;
   mocks::SimWorld w(c);
-  w.command_wheel_speeds(40.0, 40.0);  // 1 m/s toward +x; the wall is 2 m away
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);  // 1 m/s toward +x; the wall is 2 m away
   w.advance_to(at(5.0));
   EXPECT_NEAR(w.robot_pose().x_m, 2.0 - 0.1, 1e-12);
-  EXPECT_NEAR(w.wheel_angle_rad(0), 200.0, 1e-6);
+  EXPECT_NEAR(w.current().wheel_angle_rad[0], 200.0, 1e-6);
   EXPECT_EQ(w.wall_contacts(), 1u);
 }
 
@@ -78,8 +78,8 @@ TEST(SimWorld, TheTrajectoryDoesNotDependOnWhenItIsObserved) {
   c.robot.radius_error_std = 0.01;
   c.robot.motor_time_constant_s = 0.05;
   mocks::SimWorld coarse(c), fine(c);
-  coarse.command_wheel_speeds(8.0, 9.0);
-  fine.command_wheel_speeds(8.0, 9.0);
+  coarse.command_wheel_speeds(coarse.time(), 8.0, 9.0);
+  fine.command_wheel_speeds(fine.time(), 8.0, 9.0);
   coarse.advance_to(at(3.0));
   for (int i = 1; i <= 3000; ++i) fine.advance_to(at(i * 0.001 + 0.0004));
   EXPECT_EQ(coarse.robot_pose(), fine.robot_pose());
@@ -93,7 +93,7 @@ TEST(SimWorld, SeedsChangeTheNoiseAndOnlyTheNoise) {
     auto cfg = c;
     cfg.seed = seed;
     mocks::SimWorld w(cfg);
-    w.command_wheel_speeds(8.0, 9.0);
+    w.command_wheel_speeds(w.time(), 8.0, 9.0);
     w.advance_to(at(3.0));
     return w.robot_pose();
   };
@@ -101,6 +101,21 @@ TEST(SimWorld, SeedsChangeTheNoiseAndOnlyTheNoise) {
   EXPECT_NE(run(7), run(8));
   const auto p = run(8);
   EXPECT_NEAR(std::hypot(p.x_m, p.y_m), 0.6, 0.2);  // still roughly where 3 s at ~0.21 m/s goes
+}
+
+TEST(SimWorld, AReadAtAPastTimeGetsThatTimesState) {
+  mocks::SimWorld w(ideal());
+  w.command_wheel_speeds(w.time(), 10.0, 10.0);  // 0.25 m/s
+  const auto later = w.state_at(at(2.0));
+  const auto past = w.state_at(at(1.0005));  // the grid point at or before: 1.000 s
+  EXPECT_EQ(later.time, at(2.0));
+  EXPECT_EQ(past.time, at(1.0));
+  EXPECT_NEAR(past.pose.x_m, 0.25, 1e-9);
+  EXPECT_EQ(w.time(), at(2.0));  // reading the past does not move the world back
+  EXPECT_EQ(w.history_misses(), 0u);
+  w.advance_to(at(10.0));
+  (void)w.state_at(at(1.0));  // older than the history
+  EXPECT_EQ(w.history_misses(), 1u);
 }
 
 TEST(SimWorld, DeviceSeedsDifferByNameAndBySeed) {

@@ -13,6 +13,8 @@
 
 namespace touchline::boards {
 
+class Registry;
+
 struct FieldSpec {
   std::string file;
   std::string name;
@@ -25,7 +27,10 @@ struct TaskSpec {
   std::string name;
   std::uint32_t divisor = 1;
   std::uint32_t offset = 0;
-  std::int64_t budget_us = 0;  // 0: the task's period
+  std::int64_t budget_us = 0;       // declared execution time; 0 = none declared
+  std::string overrun = "skip";     // skip or stop
+  std::string thread = "tick";      // tick or own
+  std::int64_t inject_exec_us = 0;  // virtual time only: the execution time to assume
   SourcePosition position;
 };
 
@@ -46,13 +51,14 @@ struct Board {
   FieldSpec field;
 
   std::int64_t base_period_us = 5000;
-  std::vector<TaskSpec> tasks;  // in file order
+  std::vector<TaskSpec> tasks;  // by name (TOML tables are unordered; toml++ sorts them)
 
   ParamSet localization;  // [localization]
   ParamSet motion;        // [motion]
   ParamSet world;         // [world]; defaults only when no device is simulated
   ParamSet run;           // [run]
   std::map<std::string, DeviceSpec> devices;  // by role
+  const Registry* registry = nullptr;          // that validated it, and builds its devices
 
   bool all_simulated() const;
   const DeviceSpec* device(const std::string& role) const;
@@ -62,6 +68,8 @@ struct Board {
 struct LoadOptions {
   // Roles to switch to their `sim` backend (the --sim option).
   std::vector<std::string> simulate;
+  // The roles and backends to validate against; nullptr: Registry::builtin().
+  const Registry* registry = nullptr;
 };
 
 // Loads, validates and resolves a board file and the field it names. Throws BoardError

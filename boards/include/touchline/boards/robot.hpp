@@ -5,11 +5,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "touchline/boards/board.hpp"
+#include "touchline/executive/realtime.hpp"
 
 namespace touchline::boards {
 
@@ -32,6 +34,7 @@ struct RunOptions {
   double duration_s = 60.0;
   std::uint64_t seed = 1;
   bool realtime = false;  // pace on the real clock even when everything is simulated
+  executive::RealtimeSetup realtime_setup;  // priorities, locked memory, CPU (real clock only)
   // Called now and then with the fraction done (0..1); for a progress bar.
   std::function<void(double)> progress;
 };
@@ -41,10 +44,27 @@ struct TaskReport {
   std::uint32_t divisor = 0;
   std::uint32_t offset = 0;
   std::int64_t period_us = 0;
+  double rate_hz = 0.0;  // achieved: 1 / period (15 Hz asked of a 5 ms tick gives 15.38 Hz at divisor 13)
+  std::string thread;    // tick or own
+  std::string overrun_policy;
   std::uint64_t releases = 0;
   std::uint64_t overruns = 0;
+  std::uint64_t skipped_releases = 0;
+  std::uint64_t over_budget = 0;
+  std::int64_t budget_us = 0;
   double exec_us_mean = 0.0;
   double exec_us_max = 0.0;
+  // Execution-time histogram: counts in buckets whose upper bounds are exec_histogram_upper_us.
+  std::vector<std::uint64_t> exec_histogram;
+  std::vector<double> exec_histogram_upper_us;
+};
+
+struct LatencyReport {
+  std::uint64_t samples = 0;  // one per tick on the real clock; none in virtual time
+  double p50_us = 0.0;
+  double p99_us = 0.0;
+  double max_us = 0.0;
+  double mean_us = 0.0;
 };
 
 struct DeviceReport {
@@ -82,7 +102,13 @@ struct RunSummary {
   std::uint64_t slips = 0;
   std::uint64_t hyperperiod_ticks = 0;
   double utilization = 0.0;  // measured: share of time spent in tasks
+  double budget_utilization = 0.0;  // declared budgets over periods
+  LatencyReport wakeup_latency;
   std::vector<TaskReport> tasks;  // in execution order
+  std::vector<std::string> realtime_warnings;
+  bool stopped_by_overrun = false;  // a task with policy `stop` overran: the run ended early
+  std::string stopped_task;
+  std::uint64_t stopped_at_tick = 0;
 
   LocalizationReport localization;
   std::vector<DeviceReport> devices;  // by role
@@ -92,6 +118,30 @@ struct RunSummary {
   double ball_held_s = 0.0;
 
   std::string trace_hash;
+};
+
+// A robot assembled from a board, for callers that drive the ticks themselves (tests
+// that count allocations in steady state). run_robot() is start(), run_ticks() until
+// the duration, finish().
+class Robot {
+ public:
+  // Builds the world, the devices and the schedule. Throws RunError.
+  Robot(const Board& board, const RunOptions& options);
+  ~Robot();
+  Robot(const Robot&) = delete;
+  Robot& operator=(const Robot&) = delete;
+
+  // Configures and starts every device and loads the schedule. Throws RunError.
+  void start();
+  // Runs n base ticks; false when an overrun with policy `stop` ended the run.
+  bool run_ticks(std::uint64_t n);
+  // Stops the devices and the threads, and scores the run.
+  RunSummary finish(double wall_time_s);
+  std::uint64_t ticks_for(double duration_s) const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 // Plays one match. Throws RunError when a device cannot be configured or started.

@@ -1,24 +1,45 @@
 #pragma once
-// The cyclic executive. One base period; each task runs when
-//   tick % divisor == offset
-// and the tick counter wraps at the least common multiple of the divisors, so it never
-// overflows and the phase of every rate group is exact. Within a tick, tasks run in an
-// order derived from their declared channels (a writer before its readers), fixed when
-// the schedule loads.
+// The deterministic cyclic executive.
 //
-// Time comes from a hal::Clock: the VirtualClock steps the schedule as fast as the CPU
-// allows; the real clock sleeps to absolute release times. The loop is the same code.
+// Schedule. One base period. A task runs when tick % divisor == offset; tasks with the
+// same divisor and offset form a rate group. The counter tested wraps at the least common
+// multiple of the divisors, so it never overflows and no phase drifts.
+//
+// Data. Tasks declare the channels they read and write (one writer per channel). Within a
+// rate group, tasks run writer before reader; between groups, data moves by logical
+// execution time (channel.hpp): a group reads its inputs at its release, and its outputs
+// become visible to other groups at its deadline, its next release. A cycle within a
+// group is an error; a loop between groups is not (LET delays it by a period).
+//
+// Threads. In virtual time every group runs on the calling thread. On the real clock a
+// group placed `own` runs in a thread of its own, at a lower priority, and the tick thread
+// keeps its period; because of LET the data flow is the same, so the trace hash equals
+// the virtual run's when no deadline was missed.
+//
+// Overruns. An execution that has not finished by its deadline is an overrun, counted
+// against the task that was running. Policy `skip`: the group's next release is skipped
+// and its outputs are published one release late (readers see the old version until
+// then). Policy `stop`: the safe-stop hook runs and run_ticks() returns false. A late
+// wake-up of the tick thread by a period or more skips the missed ticks (slips); there
+// is no rush to catch up.
 //
 // Set-up (channels, tasks, load) allocates; run_ticks() does not.
 
+#include <atomic>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <semaphore>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "touchline/executive/channel.hpp"
+#include "touchline/executive/realtime.hpp"
+#include "touchline/executive/statistics.hpp"
 #include "touchline/executive/trace_hash.hpp"
 #include "touchline/hal/clock.hpp"
 
@@ -29,33 +50,50 @@ class ScheduleError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+enum class OverrunPolicy : unsigned char { skip, stop };
+enum class ThreadPlacement : unsigned char { tick, own };
+std::string_view to_string(OverrunPolicy policy);
+std::string_view to_string(ThreadPlacement placement);
+
 struct TaskConfig {
   std::string name;
   std::uint32_t divisor = 1;  // runs every `divisor` base ticks
   std::uint32_t offset = 0;   // ... at ticks where tick % divisor == offset
-  hal::Duration budget{0};    // execution time allowed; 0 means the task's period
+  hal::Duration budget{0};    // declared execution time, checked against the period; 0 = none
+  OverrunPolicy overrun = OverrunPolicy::skip;
+  ThreadPlacement thread = ThreadPlacement::tick;  // all tasks of a group must agree
+  // In virtual time, how long the task takes (to test overrun policies deterministically).
+  hal::Duration injected_exec{0};
 };
 
 struct ExecutiveConfig {
   hal::Duration base_period = std::chrono::milliseconds(5);
+  RealtimeSetup realtime{};
 };
 
 struct TaskStats {
   std::uint64_t releases = 0;
-  std::uint64_t overruns = 0;  // releases whose execution took longer than the budget
-  std::int64_t exec_ns_total = 0;
+  std::uint64_t overruns = 0;          // executions that missed their deadline while this task ran
+  std::uint64_t skipped_releases = 0;  // releases of its group skipped after an overrun
+  std::uint64_t over_budget = 0;       // executions longer than the declared budget
+  std::int64_t exec_ns_total = 0;      // measured on the CPU, in either time mode
   std::int64_t exec_ns_max = 0;
   std::int64_t exec_ns_last = 0;
+  ExecHistogram exec_histogram;
 
   double exec_us_mean() const {
     return releases ? static_cast<double>(exec_ns_total) / static_cast<double>(releases) / 1e3 : 0.0;
   }
 };
 
-// What a task's step function is told about the release it runs in.
 struct TickContext {
-  std::uint64_t tick = 0;   // ticks since start, never wraps (2^64 ticks of 1 us is 584,000 years)
-  hal::Timestamp release;   // the release time of this tick
+  std::uint64_t tick = 0;   // the release tick, counted from the start, never wraps
+  hal::Timestamp release;   // the release time
+};
+
+struct StopReason {
+  std::string task;    // the task whose overrun stopped the run
+  std::uint64_t tick;  // the deadline it missed
 };
 
 using TaskId = std::size_t;
@@ -81,104 +119,125 @@ class Executive {
 
   template <ChannelValue T>
   Reader<T> reads(TaskId task, Channel<T>& ch) {
-    declare(task, ch.index(), false);
-    return Reader<T>(this, &ch, task);
+    return Reader<T>(&ch, &declare(task, ch.index(), false));
   }
   template <ChannelValue T>
   Writer<T> writes(TaskId task, Channel<T>& ch) {
-    declare(task, ch.index(), true);
-    return Writer<T>(this, &ch, task);
+    return Writer<T>(&ch, &declare(task, ch.index(), true));
   }
 
-  // Checks the schedule and fixes the order; throws ScheduleError naming what is wrong.
+  // Runs on the tick thread when a task with policy `stop` overruns: wheels to zero,
+  // servos hold.
+  void set_safe_stop(std::function<void()> hook) { safe_stop_ = std::move(hook); }
+  // Runs on the tick thread after every tick, outside the schedule and the trace.
+  void set_after_tick(std::function<void(const TickContext&)> hook) { after_tick_ = std::move(hook); }
+
+  // Checks the schedule, forms the rate groups and fixes the order; throws ScheduleError
+  // naming what is wrong.
   void load();
 
-  // Runs `n` base ticks from where the last call stopped. The first call starts the
-  // schedule at the clock's current time.
-  void run_ticks(std::uint64_t n);
-
-  // Called after every tick, outside the schedule and the trace (ground-truth monitors).
-  void set_after_tick(std::function<void(const TickContext&)> hook) { after_tick_ = std::move(hook); }
+  // Runs `n` base ticks from where the last call stopped; the first call starts the
+  // schedule at the clock's current time (and the threads, on the real clock). Returns
+  // false when an overrun with policy `stop` ended the run.
+  bool run_ticks(std::uint64_t n);
+  // Waits for every group's execution to finish and stops the threads. Called by the
+  // destructor too.
+  void shutdown();
 
   const ExecutiveConfig& config() const { return config_; }
   std::size_t task_count() const { return tasks_.size(); }
   const TaskConfig& task_config(TaskId id) const { return tasks_[id].config; }
   const TaskStats& task_stats(TaskId id) const { return tasks_[id].stats; }
-  // Task ids in the order they run within a tick.
-  const std::vector<TaskId>& execution_order() const { return order_; }
+  // Task ids in the order they run: by group (fastest first), then writer before reader.
+  std::vector<TaskId> execution_order() const;
+  std::size_t group_count() const { return groups_.size(); }
   std::uint64_t hyperperiod_ticks() const { return hyperperiod_; }
   std::uint64_t ticks_run() const { return ticks_run_; }
-  // Ticks whose release found the previous tick still running (real time only).
   std::uint64_t slips() const { return slips_; }
   std::uint64_t overruns() const;
-  // Sum over tasks of budget / period: what the schedule claims at most.
+  const LatencyHistogram& wakeup_latency() const { return wakeup_latency_; }
+  const std::optional<StopReason>& stop_reason() const { return stop_reason_; }
+  // Sum over groups of declared budgets / period.
   double budget_utilization() const;
   // Share of the elapsed ticks' time spent executing tasks, measured.
   double measured_utilization() const;
-  const TraceHasher& trace() const { return trace_; }
+  // The data-flow hash: every group's trace, in group order.
+  std::uint64_t trace_hash() const;
+  std::string trace_hex() const;
+  // Warnings from the real-time set-up (missing rights).
+  const std::vector<std::string>& realtime_warnings() const { return realtime_warnings_; }
 
  private:
-  template <ChannelValue U> friend class Reader;
-  template <ChannelValue U> friend class Writer;
   static constexpr TaskId kNoTask = static_cast<TaskId>(-1);
 
   struct Task {
     TaskConfig config;
     std::function<void(const TickContext&)> step;
-    std::vector<std::size_t> reads;
-    std::vector<std::size_t> writes;
+    std::vector<ChannelBinding*> reads;
+    std::vector<ChannelBinding*> writes;
+    std::size_t group = 0;
     TaskStats stats;
   };
 
-  void declare(TaskId task, std::size_t channel, bool write);
-  void require_not_loaded(const char* what) const;
-  void order_tasks();
+  enum class GroupState : unsigned char { idle, executed, running };
 
-  template <class T>
-  void trace_read(std::size_t task, const Channel<T>& ch) {
-    hash_append(trace_, current_tick_);
-    hash_append(trace_, task);
-    hash_append(trace_, ch.index());
-    hash_append(trace_, ch.sample_.version);
-  }
-  template <class T>
-  void trace_write(std::size_t task, const Channel<T>& ch) {
-    trace_read(task, ch);
-    hash_append(trace_, ch.sample_.stamp.ns);
-    hash_append(trace_, ch.sample_.value);
-  }
+  struct Group {
+    std::uint32_t divisor = 1;
+    std::uint32_t offset = 0;
+    ThreadPlacement thread = ThreadPlacement::tick;
+    std::vector<TaskId> tasks;                  // in execution order
+    std::vector<std::size_t> written_channels;  // published at the deadline
+    std::vector<std::pair<std::size_t, std::size_t>> latches;  // (channel, slot) latched at release
+    TraceHasher trace;
+    std::uint64_t release_tick = 0;    // of the execution in progress or last done
+    hal::Timestamp release_time;
+    hal::Timestamp deadline;
+    hal::Timestamp completion;         // when the last execution finished (logical or measured)
+    std::vector<hal::Timestamp> task_end;  // per task of the last execution
+    GroupState state = GroupState::idle;
+    bool late = false;                 // the execution missed its deadline (already counted)
+    bool release_now = false;          // decided in the first pass over a tick
+    // Threaded groups only.
+    std::unique_ptr<std::thread> worker;
+    std::unique_ptr<std::binary_semaphore> go;
+    std::atomic<bool> done{true};
+    std::atomic<int> running_task{-1};
+    std::atomic<bool> quit{false};
+  };
+
+  ChannelBinding& declare(TaskId task, std::size_t channel, bool write);
+  void require_not_loaded(const char* what) const;
+  void form_groups();
+  void order_group(Group& group);
+  void start_threads();
+  bool process_tick(hal::Timestamp release);
+  bool resolve(Group& g, hal::Timestamp release);  // true: release it now
+  void release_group(Group& g, hal::Timestamp release);
+  void execute_group(Group& g);                    // runs the tasks (inline or in the worker)
+  void worker_loop(Group& g);
+  void record_overrun(Group& g);
 
   ExecutiveConfig config_;
   hal::Clock& clock_;
   std::vector<std::unique_ptr<ChannelBase>> channels_;
   std::vector<TaskId> channel_writer_;
+  std::deque<ChannelBinding> bindings_;  // stable addresses
   std::vector<Task> tasks_;
-  std::vector<TaskId> order_;
+  std::deque<Group> groups_;             // fastest first; stable addresses for the workers
+  std::function<void()> safe_stop_;
   std::function<void(const TickContext&)> after_tick_;
-  TraceHasher trace_;
   bool loaded_ = false;
   bool started_ = false;
+  bool threaded_ = false;
   std::uint64_t hyperperiod_ = 1;
   std::uint64_t tick_in_cycle_ = 0;  // wraps at hyperperiod_
   std::uint64_t ticks_run_ = 0;
   std::uint64_t current_tick_ = 0;
   std::uint64_t slips_ = 0;
   hal::Timestamp start_;
+  LatencyHistogram wakeup_latency_;
+  std::optional<StopReason> stop_reason_;
+  std::vector<std::string> realtime_warnings_;
 };
-
-template <ChannelValue T>
-const Sample<T>& Reader<T>::read() const {
-  exec_->trace_read(task_, *channel_);
-  return channel_->sample_;
-}
-
-template <ChannelValue T>
-void Writer<T>::write(const T& value, hal::Timestamp capture_stamp) {
-  auto& s = channel_->sample_;
-  s.value = value;
-  s.stamp = capture_stamp;
-  ++s.version;
-  exec_->trace_write(task_, *channel_);
-}
 
 }  // namespace touchline::executive

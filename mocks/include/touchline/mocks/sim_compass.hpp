@@ -1,6 +1,6 @@
 #pragma once
-// The simulated compass: the true heading plus a fixed bias and white noise, sampled at
-// the sensor's own rate (a read between samples returns the last one).
+// The simulated compass: the true heading plus a fixed bias and white noise, sampled on
+// the sensor's own grid of `rate_hz` (a read between samples returns the newest one).
 
 #include <random>
 

@@ -6,6 +6,12 @@
 // seed: the same board and seed give the same match. A device calls advance_to(now)
 // before it samples.
 //
+// Devices may read the world from the executive's threads at once (a slow rate group in
+// its own thread reads at its release time, which may be behind the world's time), so
+// the world is locked per call and keeps a few seconds of history: a read at a past time
+// gets the state of that time, and so the same answer in real time as in virtual time.
+// The lock is a simulation artefact; no real backend shares one with another thread.
+//
 // The robot is a differential drive. Each wheel follows its commanded speed through a
 // first-order motor lag; the ground moves under each wheel with a random slip, so the
 // encoders (which count wheel rotation) and the true motion drift apart, as on a real
@@ -14,7 +20,9 @@
 
 #include <array>
 #include <cstdint>
+#include <mutex>
 #include <random>
+#include <vector>
 #include <string_view>
 
 #include "touchline/hal/geometry.hpp"
@@ -47,23 +55,38 @@ struct SimWorldConfig {
   hal::Timestamp start;
 };
 
+// What the world was at one instant of its 1 ms grid.
+struct SimWorldState {
+  hal::Timestamp time;
+  hal::Pose2 pose;
+  std::array<double, 2> wheel_angle_rad{};  // total rotation since the start (ideal encoder)
+  std::array<double, 2> wheel_speed_rad_s{};
+};
+
 class SimWorld {
  public:
+  static constexpr std::size_t kHistory = 4096;  // grid steps kept for reads at past times
+
   // Throws std::invalid_argument for a configuration that cannot be simulated.
   explicit SimWorld(const SimWorldConfig& config);
 
   // Steps the physics to the last grid point at or before `t`. Never goes back.
   void advance_to(hal::Timestamp t);
-  hal::Timestamp time() const { return time_; }
+  hal::Timestamp time() const;
 
-  void command_wheel_speeds(double left_rad_s, double right_rad_s);
-  const hal::Pose2& robot_pose() const { return pose_; }
-  // Total rotation of each wheel since the start (what an ideal encoder measures).
-  double wheel_angle_rad(std::size_t wheel) const { return wheel_angle_[wheel]; }
-  double wheel_speed_rad_s(std::size_t wheel) const { return wheel_speed_[wheel]; }
+  // The state at the last grid point at or before `t`: stepped to it when `t` is ahead,
+  // from the history when it is behind (the oldest kept state when it is older still,
+  // counted in history_misses()).
+  SimWorldState state_at(hal::Timestamp t);
+  // New wheel speed goals from time `t` on (the world is first stepped to `t`).
+  void command_wheel_speeds(hal::Timestamp t, double left_rad_s, double right_rad_s);
+
+  SimWorldState current() const;
+  hal::Pose2 robot_pose() const { return current().pose; }
   std::array<double, 2> ball_m() const { return config_.ball_m; }
   // Times the robot touched a wall.
-  std::uint64_t wall_contacts() const { return wall_contacts_; }
+  std::uint64_t wall_contacts() const;
+  std::uint64_t history_misses() const;
 
   // Distance from `origin` along `bearing_rad` (field frame) to the field's walls.
   double distance_to_wall(double x_m, double y_m, double bearing_rad) const;
@@ -74,18 +97,20 @@ class SimWorld {
   std::uint64_t device_seed(std::string_view device_name) const;
 
  private:
+  void advance_locked(hal::Timestamp t);
   void step_once(double dt);
   static constexpr double kSlipCorrelation_s = 0.1;
 
   SimWorldConfig config_;
-  hal::Timestamp time_;
-  hal::Pose2 pose_;
+  mutable std::mutex mutex_;
+  SimWorldState state_;
+  std::int64_t step_index_ = 0;  // grid steps since the start
+  std::vector<SimWorldState> history_;  // ring, indexed by step_index_ % kHistory
   std::array<double, 2> command_{};
-  std::array<double, 2> wheel_speed_{};
-  std::array<double, 2> wheel_angle_{};
   std::array<double, 2> slip_{};
   std::array<double, 2> radius_error_{};
   std::uint64_t wall_contacts_ = 0;
+  std::uint64_t history_misses_ = 0;
   bool touching_wall_ = false;
   std::mt19937_64 rng_;
   std::normal_distribution<double> unit_normal_{0.0, 1.0};
