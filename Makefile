@@ -4,7 +4,7 @@
 #   make run     build, and run the default simulated robot (boards/sim.toml)
 #   make test    build, and run every test
 #
-# Others: make build, make deps, make asan, make tsan, make clean, make help.
+# Others: make build, make deps, make bench, make asan, make tsan, make clean, make help.
 
 PRESET ?= default
 BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
@@ -12,7 +12,7 @@ BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
 WERROR := $(if $(CI),ON,OFF)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build run test asan tsan clean help
+.PHONY: all deps configure build run test bench asan tsan clean help
 
 all: build
 
@@ -33,6 +33,17 @@ run: build
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
+
+# Every benchmark, 10 repetitions, medians in build/bench/NAME.json; then the pairs compared.
+BENCHMARKS := executive_bench
+bench: build
+	@mkdir -p $(BUILD_DIR)/bench
+	@for b in $(BENCHMARKS); do \
+	  echo "== $$b"; \
+	  $(BUILD_DIR)/tests/$$b --benchmark_repetitions=10 --benchmark_report_aggregates_only=true \
+	    --benchmark_out=$(BUILD_DIR)/bench/$$b.json --benchmark_out_format=json || exit 1; \
+	done
+	@$(BUILD_DIR)/tests/bench-compare $(BUILD_DIR)/bench/*.json
 
 asan:
 	@$(MAKE) --no-print-directory test PRESET=asan

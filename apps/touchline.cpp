@@ -177,6 +177,8 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 99));
     cmd->add_flag("--lock-memory", rt.lock_memory, "Lock the process's memory (mlockall)");
     cmd->add_option("--cpu", rt.cpu, "Pin the executive's threads to this CPU")->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--no-deep-idle", rt.no_deep_idle,
+                  "Hold /dev/cpu_dma_latency at 0 while running (keeps CPUs out of deep idle, as cyclictest does)");
   };
   add_rt_options(run, ra.rt);
 

@@ -18,6 +18,8 @@ function(touchline_sanitize target)
     target_compile_options(${target} PRIVATE -fsanitize=${_san} -fno-omit-frame-pointer
                            -fno-sanitize-recover=all)
     target_link_options(${target} PRIVATE -fsanitize=${_san})
+    # Timing tests relax their deadlines under a sanitizer, which slows code several times.
+    target_compile_definitions(${target} PRIVATE TOUCHLINE_UNDER_SANITIZER=1)
   endif()
 endfunction()
 

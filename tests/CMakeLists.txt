@@ -21,5 +21,12 @@ touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)
+touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp DEPENDS touchline::boards)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
 add_dependencies(cli_test touchline)
+
+# Benchmarks (make bench): Google Benchmark programs, each case paired with its baseline.
+find_package(benchmark REQUIRED)
+touchline_executable(executive_bench SOURCES benchmarks/executive_bench.cpp
+  DEPENDS touchline::executive benchmark::benchmark)
+touchline_executable(bench-compare SOURCES benchmarks/bench_compare.cpp DEPENDS nlohmann_json::nlohmann_json)

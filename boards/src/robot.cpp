@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 
@@ -86,7 +87,15 @@ class Robot::Impl {
   ~Impl() { exec_->shutdown(); }
 
   void start() {
-    start_devices();
+    // Tick 0, the world's start and the devices' start are one instant; on the real clock a
+    // little ahead, so that set-up does not eat into the first periods.
+    const hal::Timestamp t0 = realtime_ ? clock_->now() + std::chrono::milliseconds(20) : clock_->now();
+    if (world_) world_->set_start(t0);
+    exec_->set_start_time(t0);
+    {
+      const executive::LogicalTimeScope at_start(t0);
+      start_devices();
+    }
     exec_->load();
   }
 
@@ -229,6 +238,10 @@ class Robot::Impl {
     }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
     exec_->set_safe_stop([this] { safe_stop(); });
+    exec_->set_overrun_log([](const std::string& task, std::uint64_t tick, std::uint64_t count) {
+      std::fprintf(stderr, "touchline: overrun: task '%s' missed its deadline at tick %llu (%llu so far)\n",
+                   task.c_str(), static_cast<unsigned long long>(tick), static_cast<unsigned long long>(count));
+    });
   }
 
   // An overrun with policy `stop`: wheels to zero, the head holds where it is.

@@ -258,6 +258,13 @@ void Executive::shutdown() {
     g.worker.reset();
   }
   threaded_ = false;
+  idle_guard_.reset();
+}
+
+void Executive::set_start_time(hal::Timestamp start) {
+  if (started_) throw ScheduleError("set_start_time() after the schedule started");
+  start_ = start;
+  start_set_ = true;
 }
 
 bool Executive::run_ticks(std::uint64_t n) {
@@ -270,11 +277,14 @@ bool Executive::run_ticks(std::uint64_t n) {
       realtime_warnings_.insert(realtime_warnings_.end(), w.begin(), w.end());
       w = lock_memory_if_asked(config_.realtime);
       realtime_warnings_.insert(realtime_warnings_.end(), w.begin(), w.end());
+      idle_guard_ = std::make_unique<IdleStateGuard>(config_.realtime);
+      realtime_warnings_.insert(realtime_warnings_.end(), idle_guard_->warnings().begin(), idle_guard_->warnings().end());
       threaded_ = std::any_of(groups_.begin(), groups_.end(),
                               [](const Group& g) { return g.thread == ThreadPlacement::own; });
       if (threaded_) start_threads();
     }
-    start_ = clock_.now();
+    if (!start_set_) start_ = clock_.now();
+    for (auto& g : groups_) g.trace.set_epoch(start_);
   }
   const hal::Duration period = config_.base_period;
   const std::uint64_t end = ticks_run_ + n;
@@ -365,6 +375,13 @@ void Executive::record_overrun(Group& g) {
   }
   Task& t = tasks_[g.tasks[culprit]];
   ++t.stats.overruns;
+  const auto ticks_per_second =
+      static_cast<std::uint64_t>(std::max<std::int64_t>(1, std::chrono::seconds(1) / config_.base_period));
+  if (overrun_log_ && (!t.logged || current_tick_ - t.last_logged_tick >= ticks_per_second)) {
+    t.logged = true;
+    t.last_logged_tick = current_tick_;
+    overrun_log_(t.config.name, current_tick_, t.stats.overruns);
+  }
   if (t.config.overrun == OverrunPolicy::stop && !stop_reason_) {
     stop_reason_ = StopReason{t.config.name, current_tick_};
   }

@@ -2,10 +2,13 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <fcntl.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 
 namespace touchline::executive {
@@ -54,6 +57,23 @@ std::vector<std::string> lock_memory_if_asked(const RealtimeSetup& setup) {
     return {"cannot lock memory with mlockall" + rights_hint(err) + "; pages may be swapped or faulted in late"};
   }
   return {};
+}
+
+IdleStateGuard::IdleStateGuard(const RealtimeSetup& setup) {
+  if (!setup.no_deep_idle) return;
+  fd_ = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  if (fd_ < 0) {
+    warnings_.push_back("cannot open /dev/cpu_dma_latency" + rights_hint(errno) + "; deep idle states stay allowed");
+    return;
+  }
+  const std::int32_t zero = 0;
+  if (::write(fd_, &zero, sizeof zero) != static_cast<ssize_t>(sizeof zero)) {
+    warnings_.push_back("cannot write /dev/cpu_dma_latency" + rights_hint(errno));
+  }
+}
+
+IdleStateGuard::~IdleStateGuard() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 }  // namespace touchline::executive

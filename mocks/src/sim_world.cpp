@@ -38,6 +38,14 @@ std::uint64_t SimWorld::device_seed(std::string_view device_name) const {
   return z ^ (z >> 31);
 }
 
+void SimWorld::set_start(hal::Timestamp t) {
+  std::lock_guard lock(mutex_);
+  if (step_index_ != 0) throw std::logic_error("sim world: set_start() after the world has stepped");
+  config_.start = t;
+  state_.time = t;
+  history_[0] = state_;
+}
+
 void SimWorld::command_wheel_speeds(hal::Timestamp t, double left_rad_s, double right_rad_s) {
   std::lock_guard lock(mutex_);
   advance_locked(t);

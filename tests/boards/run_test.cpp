@@ -170,6 +170,33 @@ TEST(Run, AStopPolicyOverrunEndsTheRunAndSaysSo) {
   EXPECT_EQ(s.ticks, 4u);
 }
 
+TEST(Run, OnTheRealClockTheDataFlowIsTheVirtualOne) {
+  // sim.toml runs localization in a thread of its own on the real clock. With no slip and
+  // no overrun, LET and the logical clock make the run's trace equal the virtual one's.
+  const auto board = default_board();
+  const auto virtual_run = run(board, 9, 1.0);
+  bool clean = false;
+  for (int attempt = 0; attempt < 3 && !clean; ++attempt) {
+    boards::RunOptions o;
+    o.duration_s = 1.0;
+    o.seed = 9;
+    o.realtime = true;
+    const auto real_run = boards::run_robot(board, o);
+    EXPECT_EQ(real_run.time_mode, "real");
+    EXPECT_GT(real_run.wakeup_latency.samples, 0u);
+    clean = real_run.slips == 0 && real_run.overruns == 0;
+    if (clean) {
+      EXPECT_EQ(real_run.trace_hash, virtual_run.trace_hash);
+      EXPECT_EQ(real_run.localization.position_rmse_m, virtual_run.localization.position_rmse_m);
+    }
+  }
+#ifndef TOUCHLINE_UNDER_SANITIZER
+  // (Under a sanitizer the code runs several times slower: the threads are still checked
+  // for races, but a clean real-time run is not required.)
+  EXPECT_TRUE(clean) << "no run of three was free of slips and overruns";
+#endif
+}
+
 TEST(Run, RealTimePacesTheScheduleOnTheClock) {
   boards::RunOptions o;
   o.duration_s = 0.2;

@@ -124,6 +124,31 @@ TEST(Cli, AnUnwritableSummaryExitsWithOne) {
   EXPECT_THAT(r.err, HasSubstr("cannot write the summary to /nonexistent/dir/s.json"));
 }
 
+TEST(Cli, LatencyMeasuresWakeUps) {
+  auto r = touchline_cli("latency --rate 500 --seconds 0.2 --json");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("\"rate_hz\": 500.000"));
+  EXPECT_THAT(r.out, HasSubstr("\"wakeup_latency_us\": {\"p50\": "));
+  r = touchline_cli("latency --rate 500 --seconds 0.1");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, HasSubstr("wake-up latency over "));
+  EXPECT_EQ(touchline_cli("latency --rate 0").status, 2);
+  EXPECT_EQ(touchline_cli("latency --rt-priority 100").status, 2);
+}
+
+TEST(Cli, RunReportsTheExecutiveStatistics) {
+  TempBoardDir dir;
+  const auto summary = dir.path() / "s.json";
+  const auto r = touchline_cli("run --quiet --board boards/sim.toml --duration 1 --summary '" + summary.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream in(summary);
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* key : {"\"wakeup_latency_us\"", "\"p99\"", "\"slips\"", "\"exec_histogram\"", "\"skipped_releases\"",
+                          "\"rate_hz\"", "\"thread\": \"own\"", "\"overrun_policy\": \"skip\"", "\"budget_utilization\""}) {
+    EXPECT_THAT(json, HasSubstr(key));
+  }
+}
+
 TEST(Cli, BackendsListsRolesAndParameters) {
   const auto r = touchline_cli("backends");
   EXPECT_EQ(r.status, 0);

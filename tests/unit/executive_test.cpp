@@ -3,10 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <string>
 #include <vector>
 
+#include <thread>
+
 #include "touchline/drivers/monotonic_clock.hpp"
+#include "touchline/executive/logical_clock.hpp"
 #include "touchline/executive/executive.hpp"
 #include "touchline/executive/virtual_clock.hpp"
 
@@ -359,6 +363,21 @@ TEST(Executive, SkipPolicySkipsTheNextReleaseAndPublishesLate) {
   EXPECT_EQ(rig.safe_stops, 0);
 }
 
+TEST(Executive, OverrunsAreLoggedAtMostOncePerSecond) {
+  ex::TaskConfig vision{"vision", 4, 0};
+  vision.injected_exec = 25ms;  // an overrun every 40 ms: 25 per second
+  OverrunRig rig(vision);
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> logged;  // (tick, overruns so far)
+  rig.exec.set_overrun_log([&](const std::string& task, std::uint64_t tick, std::uint64_t count) {
+    EXPECT_EQ(task, "vision");
+    logged.emplace_back(tick, count);
+  });
+  ASSERT_TRUE(rig.exec.run_ticks(500));  // 2.5 s
+  EXPECT_EQ(rig.exec.task_stats(0).overruns, 62u);
+  // The first at tick 4, then one per second (200 ticks) at the next overrun after that.
+  EXPECT_EQ(logged, (std::vector<std::pair<std::uint64_t, std::uint64_t>>{{4, 1}, {204, 26}, {404, 51}}));
+}
+
 TEST(Executive, AnExecutionOnTimeIsNoOverrun) {
   ex::TaskConfig vision{"vision", 4, 0};
   vision.injected_exec = 20ms;  // exactly its period: finished at its deadline
@@ -426,18 +445,163 @@ TEST(Executive, TheTraceHashIsRepeatableAndSensitive) {
   EXPECT_EQ(trace_of(1.5).size(), 16u);
 }
 
-TEST(Executive, RealTimeKeepsAnAbsoluteSchedule) {
-  touchline::drivers::MonotonicClock clock;
-  ex::Executive exec({2ms}, clock);
-  std::vector<hal::Timestamp> wakes;
-  exec.add_task({"t", 1, 0}, [&](const ex::TickContext&) { wakes.push_back(clock.now()); });
+namespace {
+// A real (not virtual) clock under the test's control: sleep_until() records the deadline
+// and wakes `late_by` after it on the chosen call, on time otherwise.
+class ScriptedRealClock final : public hal::Clock {
+ public:
+  hal::Timestamp now() const override { return now_; }
+  void sleep_until(hal::Timestamp deadline) override {
+    deadlines.push_back(deadline);
+    if (deadline > now_) now_ = deadline;
+    if (deadlines.size() == late_call) now_ += late_by;
+  }
+  bool is_virtual() const override { return false; }
+  std::vector<hal::Timestamp> deadlines;
+  std::size_t late_call = 0;
+  hal::Duration late_by{0};
+
+ private:
+  hal::Timestamp now_ = hal::Timestamp::from_ns(1'000'000'000);
+};
+}  // namespace
+
+TEST(Executive, ALateWakeUpSkipsTicksAndKeepsTheGrid) {
+  ScriptedRealClock clock;
+  clock.late_call = 3;      // the wake-up for tick 2 comes 12 ms late
+  clock.late_by = 12ms;
+  ex::Executive exec(five_ms(), clock);
+  std::vector<std::uint64_t> ticks;
+  exec.add_task({"t", 1, 0}, [&](const ex::TickContext& c) { ticks.push_back(c.tick); });
   exec.load();
-  const auto begin = clock.now();
-  exec.run_ticks(10);
-  const auto elapsed = clock.now() - begin;
-  // 10 ticks start at 0, 2, ..., 18 ms: at least 18 ms pass; a shared machine may add
-  // some lateness but never a drift that grows per tick (relative sleeps would).
-  EXPECT_GE(elapsed, 18ms);
-  EXPECT_LT(elapsed, 18ms + 50ms);
-  EXPECT_EQ(wakes.size() + exec.slips(), 10u);
+  exec.run_ticks(8);
+  // 12 ms late at tick 2 (10 ms): ticks 2 and 3 are lost; tick 4 runs at once; the grid holds.
+  EXPECT_EQ(ticks, (std::vector<std::uint64_t>{0, 1, 4, 5, 6, 7}));
+  EXPECT_EQ(exec.slips(), 2u);
+  ASSERT_EQ(clock.deadlines.size(), 6u);
+  for (std::size_t i = 0; i < clock.deadlines.size(); ++i) {
+    EXPECT_EQ((clock.deadlines[i].ns - 1'000'000'000) % 5'000'000, 0) << "deadline " << i << " is off the grid";
+  }
+  EXPECT_EQ(clock.deadlines[3].ns, 1'000'000'000 + 25'000'000);  // tick 5, absolute: no drift from lateness
+  EXPECT_EQ(exec.wakeup_latency().count(), 6u);
+  EXPECT_DOUBLE_EQ(exec.wakeup_latency().max_us(), 12'000.0);
+}
+
+TEST(Executive, SlipsNeverRunPastTheTicksAskedFor) {
+  ScriptedRealClock clock;
+  clock.late_call = 2;
+  clock.late_by = 100ms;  // 20 periods late, with 3 ticks left to run
+  ex::Executive exec(five_ms(), clock);
+  int runs = 0;
+  exec.add_task({"t", 1, 0}, [&](const ex::TickContext&) { ++runs; });
+  exec.load();
+  exec.run_ticks(4);
+  EXPECT_EQ(exec.ticks_run(), 4u);
+  EXPECT_EQ(runs, 1);
+}
+
+namespace {
+// A fast task every 2 ms and a slow one every 16 ms that computes for 6 ms; the slow one
+// reads the fast one's output and the fast one reads the slow one's.
+struct TwoRateRig {
+  hal::Clock& clock;
+  ex::Executive exec;
+  ex::Writer<std::uint64_t> fast_out, slow_out;
+  ex::Reader<std::uint64_t> fast_in, slow_in;
+  std::vector<hal::Timestamp> fast_wakes;
+
+  TwoRateRig(hal::Clock& c, bool busy) : clock(c), exec({2ms}, c) {
+    auto& a = exec.channel<std::uint64_t>("fast_count");
+    auto& b = exec.channel<std::uint64_t>("slow_sum");
+    fast_wakes.reserve(1000);
+    const auto fast = exec.add_task({"fast", 1, 0}, [this](const ex::TickContext& t) {
+      fast_wakes.push_back(clock.now());
+      fast_out.write(t.tick + slow_in.read().value, t.release);
+    });
+    ex::TaskConfig slow_cfg{"slow", 8, 3};
+    slow_cfg.thread = ex::ThreadPlacement::own;
+    const auto slow = exec.add_task(slow_cfg, [this, busy](const ex::TickContext& t) {
+      const auto v = fast_in.read().value;
+      if (busy) {  // burn 6 ms of CPU: three fast periods
+        const auto until = std::chrono::steady_clock::now() + 6ms;
+        while (std::chrono::steady_clock::now() < until) {
+        }
+      }
+      slow_out.write(v * 3 + 1, t.release);
+    });
+    fast_out = exec.writes(fast, a);
+    fast_in = exec.reads(slow, a);
+    slow_out = exec.writes(slow, b);
+    slow_in = exec.reads(fast, b);
+    exec.load();
+  }
+};
+}  // namespace
+
+TEST(Executive, OnTheRealClockTheFastGroupKeepsItsPeriodWhileASlowOneComputesInItsThread) {
+  // The machine is shared: try a few times for a run without a slip or an overrun, and
+  // compare that run's data flow with the virtual one.
+  ex::VirtualClock virtual_clock;
+  TwoRateRig reference(virtual_clock, false);
+  ASSERT_TRUE(reference.exec.run_ticks(200));
+  bool clean = false;
+  for (int attempt = 0; attempt < 3 && !clean; ++attempt) {
+    touchline::drivers::MonotonicClock real;
+    TwoRateRig rig(real, true);
+    ASSERT_TRUE(rig.exec.run_ticks(200));
+    rig.exec.shutdown();
+    EXPECT_EQ(rig.exec.task_stats(1).releases + rig.exec.task_stats(1).skipped_releases, 25u);
+    // The fast group ran every tick it was not slipped, on time: its median wake-up is
+    // well within its period although each slow execution spans three of them.
+    EXPECT_EQ(rig.exec.task_stats(0).releases + rig.exec.slips(), 200u);
+    EXPECT_LT(rig.exec.wakeup_latency().percentile_us(0.5), 1000.0);
+    clean = rig.exec.slips() == 0 && rig.exec.overruns() == 0;
+    if (clean) {
+      EXPECT_EQ(rig.exec.task_stats(1).releases, 25u);
+      EXPECT_EQ(rig.exec.trace_hex(), reference.exec.trace_hex());
+      EXPECT_GE(rig.exec.task_stats(1).exec_ns_max, 6'000'000);
+    }
+  }
+#ifndef TOUCHLINE_UNDER_SANITIZER
+  // (Under a sanitizer the code runs several times slower: the threads are still checked
+  // for races, but a clean real-time run is not required.)
+  EXPECT_TRUE(clean) << "no run of three was free of slips and overruns";
+#endif
+}
+
+TEST(Executive, OnTheRealClockASlowGroupThatOverrunsIsSkippedNotWaitedFor) {
+  touchline::drivers::MonotonicClock real;
+  ex::Executive exec({2ms}, real);
+  std::atomic<int> slow_runs{0};
+  int fast_runs = 0;
+  exec.add_task({"fast", 1, 0}, [&](const ex::TickContext&) { ++fast_runs; });
+  ex::TaskConfig slow{"slow", 4, 0};  // 8 ms period
+  slow.thread = ex::ThreadPlacement::own;
+  exec.add_task(slow, [&](const ex::TickContext&) {
+    ++slow_runs;
+    std::this_thread::sleep_for(12ms);  // misses every deadline
+  });
+  exec.load();
+  ASSERT_TRUE(exec.run_ticks(40));  // 80 ms
+  exec.shutdown();
+  EXPECT_GE(fast_runs + static_cast<int>(exec.slips()), 40);
+  EXPECT_GE(exec.task_stats(1).overruns, 3u);
+  EXPECT_GE(exec.task_stats(1).skipped_releases, 3u);
+  EXPECT_LE(slow_runs.load(), 6);  // at most every other release of 10
+}
+
+TEST(Executive, TheLogicalClockReadsTheReleaseOfTheGroupThatRuns) {
+  touchline::drivers::MonotonicClock real;
+  ex::LogicalClock logical(real);
+  ex::Executive exec({2ms}, real);
+  std::vector<std::int64_t> offsets;  // logical now - release, seen from the worker
+  ex::TaskConfig slow{"slow", 2, 1};
+  slow.thread = ex::ThreadPlacement::own;
+  exec.add_task(slow, [&](const ex::TickContext& t) { offsets.push_back((logical.now() - t.release).count()); });
+  exec.add_task({"fast", 1, 0}, [](const ex::TickContext&) {});
+  exec.load();
+  ASSERT_TRUE(exec.run_ticks(10));
+  exec.shutdown();
+  EXPECT_EQ(offsets, std::vector<std::int64_t>(offsets.size(), 0));
+  EXPECT_FALSE(offsets.empty());
 }

@@ -120,7 +120,7 @@ class Writer {
     hash_append(h, binding_->task);
     hash_append(h, binding_->channel);
     hash_append(h, s.version);
-    hash_append(h, s.stamp.ns);
+    h.add_time(s.stamp);
     hash_append(h, s.value);
   }
   bool bound() const { return channel_ != nullptr; }

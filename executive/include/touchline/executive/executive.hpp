@@ -129,6 +129,11 @@ class Executive {
   // Runs on the tick thread when a task with policy `stop` overruns: wheels to zero,
   // servos hold.
   void set_safe_stop(std::function<void()> hook) { safe_stop_ = std::move(hook); }
+  // Told of overruns on the tick thread, throttled: a task's first overrun, then at most one
+  // report per second of schedule time, with the count so far (what was not reported is in
+  // the count). For a log line; it should not block.
+  using OverrunLog = std::function<void(const std::string& task, std::uint64_t tick, std::uint64_t overruns)>;
+  void set_overrun_log(OverrunLog log) { overrun_log_ = std::move(log); }
   // Runs on the tick thread after every tick, outside the schedule and the trace.
   void set_after_tick(std::function<void(const TickContext&)> hook) { after_tick_ = std::move(hook); }
 
@@ -136,9 +141,13 @@ class Executive {
   // naming what is wrong.
   void load();
 
+  // The time of tick 0, when the caller must line it up with something (the simulated
+  // world's start). Before the first run_ticks(); without it, the first call's now().
+  void set_start_time(hal::Timestamp start);
+
   // Runs `n` base ticks from where the last call stopped; the first call starts the
-  // schedule at the clock's current time (and the threads, on the real clock). Returns
-  // false when an overrun with policy `stop` ended the run.
+  // schedule (and the threads, on the real clock). Returns false when an overrun with
+  // policy `stop` ended the run.
   bool run_ticks(std::uint64_t n);
   // Waits for every group's execution to finish and stops the threads. Called by the
   // destructor too.
@@ -177,6 +186,8 @@ class Executive {
     std::vector<ChannelBinding*> writes;
     std::size_t group = 0;
     TaskStats stats;
+    std::uint64_t last_logged_tick = 0;
+    bool logged = false;
   };
 
   enum class GroupState : unsigned char { idle, executed, running };
@@ -226,8 +237,10 @@ class Executive {
   std::deque<Group> groups_;             // fastest first; stable addresses for the workers
   std::function<void()> safe_stop_;
   std::function<void(const TickContext&)> after_tick_;
+  OverrunLog overrun_log_;
   bool loaded_ = false;
   bool started_ = false;
+  bool start_set_ = false;
   bool threaded_ = false;
   std::uint64_t hyperperiod_ = 1;
   std::uint64_t tick_in_cycle_ = 0;  // wraps at hyperperiod_
@@ -238,6 +251,7 @@ class Executive {
   LatencyHistogram wakeup_latency_;
   std::optional<StopReason> stop_reason_;
   std::vector<std::string> realtime_warnings_;
+  std::unique_ptr<IdleStateGuard> idle_guard_;
 };
 
 }  // namespace touchline::executive

@@ -25,4 +25,13 @@ class LogicalClock final : public hal::Clock {
   hal::Clock& base_;
 };
 
+// Code outside the schedule (device start-up) that must read a given logical time.
+class LogicalTimeScope {
+ public:
+  explicit LogicalTimeScope(hal::Timestamp t) { LogicalClock::enter_release(t); }
+  ~LogicalTimeScope() { LogicalClock::leave_release(); }
+  LogicalTimeScope(const LogicalTimeScope&) = delete;
+  LogicalTimeScope& operator=(const LogicalTimeScope&) = delete;
+};
+
 }  // namespace touchline::executive

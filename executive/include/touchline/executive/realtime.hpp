@@ -13,6 +13,24 @@ struct RealtimeSetup {
   int priority = 0;        // SCHED_FIFO priority of the tick thread (1..99); 0 = leave as is
   bool lock_memory = false;  // mlockall(MCL_CURRENT | MCL_FUTURE)
   int cpu = -1;            // pin every executive thread to this CPU; -1 = leave as is
+  // Hold /dev/cpu_dma_latency at 0 while running, as cyclictest does: keeps the CPUs out of
+  // deep idle states, whose exit latency (large in a virtual machine) adds to every wake-up.
+  bool no_deep_idle = false;
+};
+
+// Holds /dev/cpu_dma_latency at 0 for its lifetime (the kernel drops the request when
+// the file is closed). Does nothing unless asked; warns where it cannot.
+class IdleStateGuard {
+ public:
+  explicit IdleStateGuard(const RealtimeSetup& setup);
+  ~IdleStateGuard();
+  IdleStateGuard(const IdleStateGuard&) = delete;
+  IdleStateGuard& operator=(const IdleStateGuard&) = delete;
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  int fd_ = -1;
+  std::vector<std::string> warnings_;
 };
 
 // Applies the priority and CPU of `setup` to a thread, with `priority_drop` subtracted

@@ -11,6 +11,8 @@
 #include <string_view>
 #include <type_traits>
 
+#include "touchline/hal/time.hpp"
+
 namespace touchline::executive {
 
 class TraceHasher {
@@ -22,6 +24,13 @@ class TraceHasher {
       state_ *= kPrime;
     }
   }
+  // Times are hashed relative to the epoch (the schedule's start): a run on the real clock
+  // then hashes like the same run in virtual time, which starts at zero.
+  void set_epoch(hal::Timestamp epoch) { epoch_ = epoch; }
+  void add_time(hal::Timestamp t) {
+    const std::int64_t relative = (t - epoch_).count();
+    add_bytes(&relative, sizeof relative);
+  }
   std::uint64_t value() const { return state_; }
   // 16 lower-case hex digits.
   std::string hex() const;
@@ -30,6 +39,7 @@ class TraceHasher {
   static constexpr std::uint64_t kOffsetBasis = 0xcbf29ce484222325ULL;
   static constexpr std::uint64_t kPrime = 0x100000001b3ULL;
   std::uint64_t state_ = kOffsetBasis;
+  hal::Timestamp epoch_;
 };
 
 // Arithmetic values by their exact bits; -0.0 and 0.0 differ, as they may in a filter.

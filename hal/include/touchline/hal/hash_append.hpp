@@ -4,7 +4,9 @@
 // over them would differ between two identical runs.
 //
 // H is any hasher for which `hash_append(h, x)` is defined for arithmetic x (found by
-// argument-dependent lookup in the hasher's namespace), so hal depends on no hasher.
+// argument-dependent lookup in the hasher's namespace), and which hashes a timestamp with
+// `h.add_time(t)` (relative to its own epoch, so that runs started at different moments
+// hash alike). So hal depends on no hasher.
 
 #include <cstddef>
 
@@ -18,7 +20,7 @@
 
 namespace touchline::hal {
 
-template <class H> void hash_append(H& h, const Timestamp& t) { hash_append(h, t.ns); }
+template <class H> void hash_append(H& h, const Timestamp& t) { h.add_time(t); }
 
 template <class H> void hash_append(H& h, const Pose2& p) {
   hash_append(h, p.x_m);

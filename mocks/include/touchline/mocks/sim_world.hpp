@@ -70,6 +70,10 @@ class SimWorld {
   // Throws std::invalid_argument for a configuration that cannot be simulated.
   explicit SimWorld(const SimWorldConfig& config);
 
+  // Moves the start (and so the grid) to `t`, before anything has happened; throws
+  // std::logic_error once the world has stepped.
+  void set_start(hal::Timestamp t);
+
   // Steps the physics to the last grid point at or before `t`. Never goes back.
   void advance_to(hal::Timestamp t);
   hal::Timestamp time() const;
