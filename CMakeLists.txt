@@ -23,6 +23,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
 #   apps -> boards -> executive, localization, control, drivers, mocks -> hal
 add_subdirectory(hal)
+add_subdirectory(field)
 add_subdirectory(executive)
 add_subdirectory(localization)
 add_subdirectory(control)

@@ -126,6 +126,12 @@ int check_board_command(const std::string& board_file, const std::vector<std::st
   return kExitOk;
 }
 
+int check_field_command(const std::string& file) {
+  const auto f = touchline::boards::load_field(file);
+  std::cout << touchline::boards::describe_field(f) << "# " << file << ": ok\n";
+  return kExitOk;
+}
+
 int backends_command() {
   const auto& registry = touchline::boards::Registry::builtin();
   auto print_params = [](const std::vector<touchline::boards::ParamSpec>& params) {
@@ -198,6 +204,12 @@ int main(int argc, char** argv) {
   check->add_option("file", check_file, "Board file (TOML)")->required()->check(CLI::ExistingFile);
   check->add_option("--sim", check_sim, "Switch a device to its sim backend (repeatable)");
 
+  std::string field_file;
+  auto* check_field = app.add_subcommand("check-field", "Validate a field file and print what it holds");
+  check_field->add_option("file", field_file, "Field file (TOML), e.g. boards/fields/ballblaster.toml")
+      ->required()
+      ->check(CLI::ExistingFile);
+
   auto* backends = app.add_subcommand("backends", "List the device roles a board may name, their backends and parameters");
 
   try {
@@ -214,6 +226,7 @@ int main(int argc, char** argv) {
     }
     if (*latency) return latency_command(latency_rate, latency_seconds, latency_rt, latency_json);
     if (*check) return check_board_command(check_file, check_sim);
+    if (*check_field) return check_field_command(field_file);
     if (*backends) return backends_command();
   } catch (const BoardError& e) {
     print_board_error(e);

@@ -6,11 +6,12 @@ touchline_library(boards SOURCES
   src/diagnostics.cpp
   src/schema.cpp
   src/board_loader.cpp
+  src/field_loader.cpp
   src/registry.cpp
   src/builtin_backends.cpp
   src/robot.cpp
   src/run_summary.cpp
-  DEPENDS touchline::hal touchline::executive touchline::localization touchline::control
+  DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control
           touchline::drivers touchline::mocks
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 target_include_directories(touchline_boards PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)

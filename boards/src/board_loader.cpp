@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "field_loader.hpp"
 #include "toml_schema.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
@@ -79,16 +80,6 @@ const std::vector<ParamSpec>& world_keys() {
 const std::vector<ParamSpec>& run_keys() {
   static const std::vector<ParamSpec> keys = {
       optional_number("duration_s", 60.0, 0.001, 86400.0, "match length when --duration is not given"),
-  };
-  return keys;
-}
-
-const std::vector<ParamSpec>& field_keys() {
-  static const std::vector<ParamSpec> keys = {
-      required_string("name", "the field's name"),
-      optional_string("source", "", "where the dimensions come from"),
-      required_number("length_m", 0.1, 100.0, "inside length of the field along x, metres"),
-      required_number("width_m", 0.1, 100.0, "inside width along y, metres"),
   };
   return keys;
 }
@@ -190,20 +181,12 @@ class Loader {
                    known.empty() ? "" : did_you_mean(name, known));
       return;
     }
-    const std::string field_file = field_path.string();
-    const toml::table root = parse(field_path, field_file);
-    check_known_keys(root, {"field"}, field_file, "the field file", diags_);
-    const toml::table* t = subtable(root, "field", field_file, "the field file", diags_);
-    if (t == nullptr) {
-      diags_.error(field_file, {1, 1}, "the field file has no [field] table");
-      return;
-    }
     FieldSpec& f = board_.field;
-    f.file = field_file;
-    validate_table(*t, field_keys(), {}, field_file, "[field]", diags_, f.params);
-    if (f.params.has("name")) f.name = f.params.string("name");
-    if (f.params.has("length_m")) f.length_m = f.params.number("length_m");
-    if (f.params.has("width_m")) f.width_m = f.params.number("width_m");
+    f.file = field_path.string();
+    load_field_file(field_path, diags_, f.model);
+    f.name = f.model.name;
+    f.length_m = f.model.area_length_m();
+    f.width_m = f.model.area_width_m();
   }
 
   void load_executive(const toml::table& root) {
@@ -265,6 +248,12 @@ class Loader {
                          ", found " + std::to_string(spec.offset));
       }
       check_task_devices(*info, spec.position);
+      if (spec.thread == "own" && !info->own_thread_ok) {
+        diags_.error(file_, tp.position("thread"),
+                     "task '" + name + "' cannot run in a thread of its own: it commands an actuator or shares a "
+                     "device with another task",
+                     "only tasks that read their own devices or channels may (localization, compass)");
+      }
       board_.tasks.push_back(spec);
     }
     check_groups();
@@ -542,6 +531,45 @@ class Loader {
 }  // namespace
 
 Board load_board(const std::filesystem::path& file, const LoadOptions& options) { return Loader(file, options).load(); }
+
+field::Field load_field(const std::filesystem::path& file) {
+  Diagnostics diags;
+  field::Field f;
+  if (!std::filesystem::is_regular_file(file)) {
+    diags.error(file.string(), {}, "cannot read the file: no such file");
+  } else {
+    load_field_file(file, diags, f);
+  }
+  diags.throw_if_any();
+  return f;
+}
+
+std::string describe_field(const field::Field& f) {
+  std::ostringstream out;
+  out << f.name << ": " << f.length_m << " m x " << f.width_m << " m";
+  if (f.border_m > 0) out << " with a " << f.border_m << " m border (area " << f.area_length_m() << " m x " << f.area_width_m() << " m)";
+  out << (f.walled ? ", walled" : "") << "\n";
+  if (!f.source.empty()) out << "  source: " << f.source << "\n";
+  out << "  " << f.lines.size() << " lines, " << f.circles.size() << " circles, " << f.goals.size() << " goals, "
+      << f.poles.size() << " poles, " << f.beacons.size() << " beacons, " << f.coded_landmarks.size()
+      << " coded landmarks, " << f.corners.size() << " corners, " << f.walls.size() << " walls\n";
+  for (const auto& g : f.goals) out << "  goal " << g.name << " at [" << g.center[0] << ", " << g.center[1] << "]\n";
+  for (const auto& p : f.poles) {
+    out << "  pole " << p.id << " at [" << p.position[0] << ", " << p.position[1] << "]:";
+    for (const auto& s : p.segment_names) out << " " << s;
+    out << "\n";
+  }
+  for (const auto& b : f.beacons) {
+    out << "  beacon " << b.id << " at [" << b.position[0] << ", " << b.position[1] << ", " << b.position[2] << "]\n";
+  }
+  for (const auto& c : f.coded_landmarks) {
+    out << "  coded landmark " << c.id << " \"" << c.payload << "\" at [" << c.center[0] << ", " << c.center[1] << ", "
+        << c.center[2] << "]\n";
+  }
+  for (const auto& c : f.corners) out << "  corner " << c.id << " (" << c.kind << ") at [" << c.position[0] << ", " << c.position[1] << "]\n";
+  if (f.grid) out << "  grid: " << f.grid->columns << " x " << f.grid->rows << " blocks of " << f.grid->block_m << " m\n";
+  return out.str();
+}
 
 bool Board::all_simulated() const {
   return std::all_of(devices.begin(), devices.end(), [](const auto& d) { return d.second.backend == "sim"; });

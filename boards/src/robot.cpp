@@ -30,12 +30,12 @@ namespace touchline::boards {
 
 const std::vector<TaskInfo>& task_catalog() {
   static const std::vector<TaskInfo> catalog = {
-      {"odometry", {"drive"}, {}, true, "reads the wheel encoders and integrates the pose"},
-      {"motion", {"drive"}, {}, true, "follows the [motion] path by pure pursuit on the odometry pose"},
-      {"localization", {}, {}, true, "publishes the pose estimate by the [localization] method"},
-      {"compass", {"compass"}, {}, false, "reads the compass"},
-      {"sensors", {}, {"ball_sensors", "sonar"}, false, "reads ball sensors (driving the roller) and sonar"},
-      {"head", {"pan_tilt"}, {}, false, "sweeps the pan/tilt head across its pan range"},
+      {"odometry", {"drive"}, {}, true, false, "reads the wheel encoders and integrates the pose"},
+      {"motion", {"drive"}, {}, true, false, "follows the [motion] path by pure pursuit on the odometry pose"},
+      {"localization", {}, {}, true, true, "publishes the pose estimate by the [localization] method"},
+      {"compass", {"compass"}, {}, false, true, "reads the compass"},
+      {"sensors", {}, {"ball_sensors", "sonar"}, false, false, "reads ball sensors (driving the roller) and sonar"},
+      {"head", {"pan_tilt"}, {}, false, false, "sweeps the pan/tilt head across its pan range"},
   };
   return catalog;
 }
@@ -99,7 +99,11 @@ class Robot::Impl {
     exec_->load();
   }
 
-  bool run_ticks(std::uint64_t n) { return exec_->run_ticks(n); }
+  bool run_ticks(std::uint64_t n) {
+    const bool going = exec_->run_ticks(n);
+    drain_overrun_log();
+    return going;
+  }
 
   RunSummary finish(double wall_s) {
     exec_->shutdown();
@@ -238,9 +242,14 @@ class Robot::Impl {
     }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
     exec_->set_safe_stop([this] { safe_stop(); });
-    exec_->set_overrun_log([](const std::string& task, std::uint64_t tick, std::uint64_t count) {
-      std::fprintf(stderr, "touchline: overrun: task '%s' missed its deadline at tick %llu (%llu so far)\n",
-                   task.c_str(), static_cast<unsigned long long>(tick), static_cast<unsigned long long>(count));
+    // The tick thread must not block on stderr: overruns go into a fixed ring, printed
+    // between chunks of ticks by drain_overrun_log().
+    exec_->set_overrun_log([this](const std::string& task, std::uint64_t tick, std::uint64_t count) {
+      if (overrun_log_count_ == overrun_log_.size()) {
+        ++overrun_log_lost_;
+        return;
+      }
+      overrun_log_[overrun_log_count_++] = {task.c_str(), tick, count};
     });
   }
 
@@ -364,6 +373,8 @@ class Robot::Impl {
       t.budget_us = c.budget.count() / 1000;
       t.exec_us_mean = st.exec_us_mean();
       t.exec_us_max = static_cast<double>(st.exec_ns_max) / 1e3;
+      t.start_latency_p99_us = st.start_latency.percentile_us(0.99);
+      t.start_latency_max_us = st.start_latency.max_us();
       // Trailing empty buckets are left out.
       const auto& b = st.exec_histogram.buckets();
       std::size_t used = b.size();
@@ -395,6 +406,7 @@ class Robot::Impl {
     s.distance_driven_m = truth_.distance;
     s.laps = follower_ ? follower_->laps() : 0;
     s.wall_contacts = world_ ? world_->wall_contacts() : 0;
+    s.world_history_misses = world_ ? world_->history_misses() : 0;
     s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * static_cast<double>(board_.base_period_us) * 1e-6;
     s.trace_hash = exec_->trace_hex();
     return s;
@@ -428,6 +440,30 @@ class Robot::Impl {
 
   Truth truth_;
   std::uint64_t last_estimate_version_ = 0;
+
+  struct OverrunNote {
+    const char* task = nullptr;  // the executive's own copy of the name: stable
+    std::uint64_t tick = 0;
+    std::uint64_t count = 0;
+  };
+  std::array<OverrunNote, 32> overrun_log_{};
+  std::size_t overrun_log_count_ = 0;
+  std::uint64_t overrun_log_lost_ = 0;
+
+ public:
+  void drain_overrun_log() {
+    for (std::size_t i = 0; i < overrun_log_count_; ++i) {
+      const auto& n = overrun_log_[i];
+      std::fprintf(stderr, "touchline: overrun: task '%s' missed its deadline at tick %llu (%llu so far)\n", n.task,
+                   static_cast<unsigned long long>(n.tick), static_cast<unsigned long long>(n.count));
+    }
+    if (overrun_log_lost_ > 0) {
+      std::fprintf(stderr, "touchline: overrun: %llu more reports not shown\n",
+                   static_cast<unsigned long long>(overrun_log_lost_));
+    }
+    overrun_log_count_ = 0;
+    overrun_log_lost_ = 0;
+  }
 };
 
 Robot::Robot(const Board& board, const RunOptions& options) {

@@ -26,6 +26,7 @@ std::string summary_json(const RunSummary& s) {
                      {"over_budget", t.over_budget},
                      {"exec_us_mean", t.exec_us_mean},
                      {"exec_us_max", t.exec_us_max},
+                     {"start_latency_us", {{"p99", t.start_latency_p99_us}, {"max", t.start_latency_max_us}}},
                      {"exec_histogram", {{"upper_us", t.exec_histogram_upper_us}, {"counts", t.exec_histogram}}}};
   }
   json devices = json::object();
@@ -72,6 +73,7 @@ std::string summary_json(const RunSummary& s) {
        {{"distance_driven_m", s.distance_driven_m},
         {"laps", s.laps},
         {"wall_contacts", s.wall_contacts},
+        {"world_history_misses", s.world_history_misses},
         {"ball_held_s", s.ball_held_s}}},
       {"wall_time_s", s.wall_time_s},
       {"trace_hash", s.trace_hash},

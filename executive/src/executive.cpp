@@ -4,6 +4,7 @@
 #include <chrono>
 #include <map>
 #include <numeric>
+#include <cstdio>
 #include <queue>
 #include <sstream>
 
@@ -239,6 +240,8 @@ void Executive::start_threads() {
 }
 
 void Executive::worker_loop(Group& g) {
+  // Without SCHED_FIFO the worker still yields to the tick thread: a higher nice value.
+  if (config_.realtime.priority <= 0) lower_this_thread_priority(5 + static_cast<int>(g.divisor > 1));
   for (;;) {
     g.go->acquire();
     if (g.quit.load(std::memory_order_acquire)) return;
@@ -248,7 +251,29 @@ void Executive::worker_loop(Group& g) {
   }
 }
 
+bool Executive::wait_for_workers(hal::Duration limit) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  for (auto& g : groups_) {
+    if (!g.worker) continue;
+    while (!g.done.load(std::memory_order_acquire)) {
+      if (std::chrono::steady_clock::now() >= until) return false;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+  return true;
+}
+
 void Executive::shutdown() {
+  if (threaded_ && !wait_for_workers(std::chrono::seconds(2))) {
+    // A task that never returns cannot be stopped from outside; say which, then wait.
+    for (const auto& g : groups_) {
+      if (g.worker && !g.done.load(std::memory_order_acquire)) {
+        const int r = g.running_task.load(std::memory_order_relaxed);
+        std::fprintf(stderr, "touchline: task '%s' is still running 2 s after the end; waiting for it\n",
+                     tasks_[g.tasks[r >= 0 ? static_cast<std::size_t>(r) : 0]].config.name.c_str());
+      }
+    }
+  }
   for (auto& g : groups_) {
     if (!g.worker) continue;
     g.done.wait(false, std::memory_order_acquire);  // let a running execution finish
@@ -272,6 +297,10 @@ bool Executive::run_ticks(std::uint64_t n) {
   if (stop_reason_) return false;
   if (!started_) {
     started_ = true;
+    const auto& rt = config_.realtime;
+    if (clock_.is_virtual() && (rt.priority > 0 || rt.lock_memory || rt.cpu >= 0 || rt.no_deep_idle)) {
+      realtime_warnings_.push_back("real-time set-up is ignored in virtual time (add --realtime to pace on the clock)");
+    }
     if (!clock_.is_virtual()) {
       auto w = apply_to_this_thread(config_.realtime, 0, "tick");
       realtime_warnings_.insert(realtime_warnings_.end(), w.begin(), w.end());
@@ -299,6 +328,13 @@ bool Executive::run_ticks(std::uint64_t n) {
       if (late >= period) {
         const auto skipped = std::min(static_cast<std::uint64_t>(late / period), end - ticks_run_);
         slips_ += skipped;
+        for (std::uint64_t k = 0; k < skipped; ++k) {  // the releases those ticks would have had
+          const std::uint64_t phase = (tick_in_cycle_ + k) % hyperperiod_;
+          for (const auto& g : groups_) {
+            if (phase % g.divisor != g.offset) continue;
+            for (TaskId id : g.tasks) ++tasks_[id].stats.skipped_releases;
+          }
+        }
         ticks_run_ += skipped;
         tick_in_cycle_ = (tick_in_cycle_ + skipped) % hyperperiod_;
         release = start_ + period * static_cast<std::int64_t>(ticks_run_);
@@ -321,6 +357,9 @@ bool Executive::process_tick(hal::Timestamp release) {
     g.release_now = tick_in_cycle_ % g.divisor == g.offset && resolve(g, release);
   }
   if (stop_reason_) {
+    // The safe stop must be the last word to the devices: let running workers finish
+    // first (bounded; a worker that never finishes is reported by shutdown()).
+    wait_for_workers(std::chrono::milliseconds(500));
     if (safe_stop_) safe_stop_();
     LogicalClock::leave_release();
     return false;
@@ -395,6 +434,7 @@ void Executive::release_group(Group& g, hal::Timestamp release) {
   if (threaded_ && g.thread == ThreadPlacement::own) {
     g.state = GroupState::running;
     g.done.store(false, std::memory_order_relaxed);
+    g.running_task.store(0, std::memory_order_relaxed);  // an overrun before it starts is its first task's
     g.go->release();
     return;
   }
@@ -410,6 +450,7 @@ void Executive::execute_group(Group& g) {
   for (std::size_t i = 0; i < g.tasks.size(); ++i) {
     Task& t = tasks_[g.tasks[i]];
     g.running_task.store(static_cast<int>(i), std::memory_order_relaxed);
+    if (!logical) t.stats.start_latency.add((clock_.now() - g.release_time).count());
     const auto begin = std::chrono::steady_clock::now();
     t.step(ctx);
     const std::int64_t ns =
@@ -427,7 +468,6 @@ void Executive::execute_group(Group& g) {
     g.task_end[i] = logical ? logical_end : clock_.now();
   }
   g.completion = logical ? logical_end : clock_.now();
-  g.running_task.store(-1, std::memory_order_relaxed);
   LogicalClock::leave_release();
 }
 

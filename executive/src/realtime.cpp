@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -48,6 +49,13 @@ std::vector<std::string> apply_to_thread(std::thread::native_handle_type thread,
 std::vector<std::string> apply_to_this_thread(const RealtimeSetup& setup, int priority_drop,
                                               const std::string& thread_name) {
   return apply_to_thread(pthread_self(), setup, priority_drop, thread_name);
+}
+
+void lower_this_thread_priority(int steps) {
+  // On Linux, setpriority(PRIO_PROCESS, 0) applies to the calling thread alone.
+  errno = 0;
+  const int current = getpriority(PRIO_PROCESS, 0);
+  if (errno == 0) (void)setpriority(PRIO_PROCESS, 0, std::min(19, current + steps));
 }
 
 std::vector<std::string> lock_memory_if_asked(const RealtimeSetup& setup) {

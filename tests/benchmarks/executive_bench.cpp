@@ -76,9 +76,9 @@ void BM_TwoGroups_baseline(benchmark::State& s) { run_plain_loop(s, kTwoGroups);
 
 }  // namespace
 
-BENCHMARK(BM_OneGroup_touchline)->Name("OneGroup/touchline");
-BENCHMARK(BM_OneGroup_baseline)->Name("OneGroup/baseline");
-BENCHMARK(BM_TwoGroups_touchline)->Name("TwoGroups/touchline");
-BENCHMARK(BM_TwoGroups_baseline)->Name("TwoGroups/baseline");
+BENCHMARK(BM_OneGroup_touchline)->Name("OneGroup/touchline")->UseRealTime();
+BENCHMARK(BM_OneGroup_baseline)->Name("OneGroup/baseline")->UseRealTime();
+BENCHMARK(BM_TwoGroups_touchline)->Name("TwoGroups/touchline")->UseRealTime();
+BENCHMARK(BM_TwoGroups_baseline)->Name("TwoGroups/baseline")->UseRealTime();
 
 BENCHMARK_MAIN();

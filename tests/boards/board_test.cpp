@@ -171,9 +171,16 @@ TEST(Board, TaskOffsetsAndBudgetsMustFitTheirPeriod) {
   d = single(text);
   EXPECT_EQ(d.message,
             "the rate group of 'compass', 'motion' (divisor 4, offset 0) declares budgets of 24000 us, more than its period of 20000 us");
-  text = replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 4, thread = \"own\" }");
-  d = single(replaced(text, "compass      = { divisor = 4, offset = 1 }", "compass      = { divisor = 4 }"));
-  EXPECT_EQ(d.message, "tasks 'compass' and 'motion' share a rate group (same divisor and offset) but not their thread ('tick' and 'own')");
+  d = single(replaced(sim_board_text(), "compass      = { divisor = 4, offset = 1 }", "compass      = { divisor = 4, thread = \"own\" }"));
+  EXPECT_EQ(d.message, "tasks 'compass' and 'motion' share a rate group (same divisor and offset) but not their thread ('own' and 'tick')");
+}
+
+TEST(Board, OnlyTasksWithoutActuatorsMayRunInTheirOwnThread) {
+  const auto d = single(replaced(sim_board_text(), "motion       = { divisor = 4 }", "motion       = { divisor = 3, thread = \"own\" }"));
+  EXPECT_EQ(d.message, "task 'motion' cannot run in a thread of its own: it commands an actuator or shares a device "
+                       "with another task");
+  EXPECT_TRUE(diagnose(replaced(sim_board_text(), "compass      = { divisor = 4, offset = 1 }",
+                                "compass      = { divisor = 4, offset = 1, thread = \"own\" }")).empty());
 }
 
 TEST(Board, RequiredTasksMustBeThere) {

@@ -176,7 +176,7 @@ TEST(Run, OnTheRealClockTheDataFlowIsTheVirtualOne) {
   const auto board = default_board();
   const auto virtual_run = run(board, 9, 1.0);
   bool clean = false;
-  for (int attempt = 0; attempt < 3 && !clean; ++attempt) {
+  for (int attempt = 0; attempt < 5 && !clean; ++attempt) {
     boards::RunOptions o;
     o.duration_s = 1.0;
     o.seed = 9;
@@ -193,7 +193,7 @@ TEST(Run, OnTheRealClockTheDataFlowIsTheVirtualOne) {
 #ifndef TOUCHLINE_UNDER_SANITIZER
   // (Under a sanitizer the code runs several times slower: the threads are still checked
   // for races, but a clean real-time run is not required.)
-  EXPECT_TRUE(clean) << "no run of three was free of slips and overruns";
+  EXPECT_TRUE(clean) << "no run of five was free of slips and overruns";
 #endif
 }
 

@@ -26,6 +26,17 @@ void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
   return std::malloc(size == 0 ? 1 : size);
 }
 void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept { return operator new(size, tag); }
+void* operator new(std::size_t size, std::align_val_t align) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  const auto a = static_cast<std::size_t>(align);
+  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
@@ -47,6 +58,22 @@ TEST(SteadyState, TenThousandTicksAllocateNothing) {
   EXPECT_EQ(during, 0u);
   const auto summary = robot.finish(0.0);
   EXPECT_EQ(summary.ticks, 10'100u);
+}
+
+TEST(SteadyState, OnTheRealClockWithAThreadedGroupTicksAllocateNothing) {
+  // The same board on the real clock: localization runs in its own thread, released by a
+  // semaphore; 200 ticks (one second) after a warm-up allocate nothing either.
+  const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim.toml");
+  boards::RunOptions options;
+  options.realtime = true;
+  boards::Robot robot(board, options);
+  robot.start();
+  ASSERT_TRUE(robot.run_ticks(40));
+  const std::uint64_t before = allocations.load();
+  ASSERT_TRUE(robot.run_ticks(200));
+  const std::uint64_t during = allocations.load() - before;
+  EXPECT_EQ(during, 0u);
+  (void)robot.finish(0.0);
 }
 
 TEST(SteadyState, TheCounterCountsAllocations) {

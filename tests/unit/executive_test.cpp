@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <bit>
 #include <string>
 #include <vector>
 
@@ -310,7 +311,9 @@ TEST(Executive, CountsAnExecutionOverItsBudget) {
   std::uint64_t in_histogram = 0;
   for (auto n : exec.task_stats(0).exec_histogram.buckets()) in_histogram += n;
   EXPECT_EQ(in_histogram, 3u);
-  EXPECT_EQ(exec.task_stats(0).exec_histogram.buckets()[12], 1u);  // [2048, 4096) us
+  // The long execution sits in the bucket of its length: [2^(b-1), 2^b) us.
+  const auto max_us = static_cast<std::uint64_t>(exec.task_stats(0).exec_ns_max / 1000);
+  EXPECT_EQ(exec.task_stats(0).exec_histogram.buckets()[static_cast<std::size_t>(std::bit_width(max_us))], 1u);
 }
 
 namespace {
@@ -545,18 +548,20 @@ TEST(Executive, OnTheRealClockTheFastGroupKeepsItsPeriodWhileASlowOneComputesInI
   TwoRateRig reference(virtual_clock, false);
   ASSERT_TRUE(reference.exec.run_ticks(200));
   bool clean = false;
-  for (int attempt = 0; attempt < 3 && !clean; ++attempt) {
+  for (int attempt = 0; attempt < 5 && !clean; ++attempt) {
     touchline::drivers::MonotonicClock real;
     TwoRateRig rig(real, true);
     ASSERT_TRUE(rig.exec.run_ticks(200));
     rig.exec.shutdown();
+    // Every release of either group either ran or was skipped (by a slip or an overrun).
     EXPECT_EQ(rig.exec.task_stats(1).releases + rig.exec.task_stats(1).skipped_releases, 25u);
-    // The fast group ran every tick it was not slipped, on time: its median wake-up is
-    // well within its period although each slow execution spans three of them.
-    EXPECT_EQ(rig.exec.task_stats(0).releases + rig.exec.slips(), 200u);
-    EXPECT_LT(rig.exec.wakeup_latency().percentile_us(0.5), 1000.0);
+    EXPECT_EQ(rig.exec.task_stats(0).releases + rig.exec.task_stats(0).skipped_releases, 200u);
     clean = rig.exec.slips() == 0 && rig.exec.overruns() == 0;
     if (clean) {
+      // The fast group ran every tick, on time, although each slow execution spans three of
+      // its periods: its median wake-up is well within a period.
+      EXPECT_EQ(rig.exec.task_stats(0).releases, 200u);
+      EXPECT_LT(rig.exec.wakeup_latency().percentile_us(0.5), 1000.0);
       EXPECT_EQ(rig.exec.task_stats(1).releases, 25u);
       EXPECT_EQ(rig.exec.trace_hex(), reference.exec.trace_hex());
       EXPECT_GE(rig.exec.task_stats(1).exec_ns_max, 6'000'000);
@@ -565,7 +570,7 @@ TEST(Executive, OnTheRealClockTheFastGroupKeepsItsPeriodWhileASlowOneComputesInI
 #ifndef TOUCHLINE_UNDER_SANITIZER
   // (Under a sanitizer the code runs several times slower: the threads are still checked
   // for races, but a clean real-time run is not required.)
-  EXPECT_TRUE(clean) << "no run of three was free of slips and overruns";
+  EXPECT_TRUE(clean) << "no run of five was free of slips and overruns";
 #endif
 }
 

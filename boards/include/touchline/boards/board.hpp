@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "touchline/boards/schema.hpp"
+#include "touchline/field/field.hpp"
 #include "touchline/hal/device.hpp"
 
 namespace touchline::boards {
@@ -18,9 +19,9 @@ class Registry;
 struct FieldSpec {
   std::string file;
   std::string name;
-  double length_m = 0.0;
+  double length_m = 0.0;  // the area the robot moves in: the field and its border
   double width_m = 0.0;
-  ParamSet params;
+  field::Field model;
 };
 
 struct TaskSpec {
@@ -75,6 +76,11 @@ struct LoadOptions {
 // Loads, validates and resolves a board file and the field it names. Throws BoardError
 // with every problem found (file, line, column, message, hint).
 Board load_board(const std::filesystem::path& file, const LoadOptions& options = {});
+
+// Loads and validates a field file on its own. Throws BoardError with every problem.
+field::Field load_field(const std::filesystem::path& file);
+// What a field holds, a few lines for people (`touchline check-field`).
+std::string describe_field(const field::Field& field);
 
 // The resolved board as TOML text, defaults marked, for `touchline check-board`.
 std::string describe_board(const Board& board);

@@ -21,6 +21,10 @@ struct TaskInfo {
   std::vector<std::string> needs_devices;      // every one of these
   std::vector<std::string> needs_any_device;   // at least one of these, if not empty
   bool required = false;
+  // May run in a thread of its own: it commands no actuator and shares no device with a
+  // task of another group (devices are used from one thread; actuator commands must come
+  // at their release time, which only the tick thread keeps exactly).
+  bool own_thread_ok = false;
   std::string help;
 };
 const std::vector<TaskInfo>& task_catalog();
@@ -54,6 +58,8 @@ struct TaskReport {
   std::int64_t budget_us = 0;
   double exec_us_mean = 0.0;
   double exec_us_max = 0.0;
+  double start_latency_p99_us = 0.0;  // real clock: release to start, 99th percentile
+  double start_latency_max_us = 0.0;
   // Execution-time histogram: counts in buckets whose upper bounds are exec_histogram_upper_us.
   std::vector<std::uint64_t> exec_histogram;
   std::vector<double> exec_histogram_upper_us;
@@ -115,6 +121,7 @@ struct RunSummary {
   double distance_driven_m = 0.0;     // ground truth
   std::uint64_t laps = 0;
   std::uint64_t wall_contacts = 0;
+  std::uint64_t world_history_misses = 0;  // reads older than the world's history (should be 0)
   double ball_held_s = 0.0;
 
   std::string trace_hash;

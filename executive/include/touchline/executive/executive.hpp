@@ -80,6 +80,9 @@ struct TaskStats {
   std::int64_t exec_ns_max = 0;
   std::int64_t exec_ns_last = 0;
   ExecHistogram exec_histogram;
+  // On the real clock: from the group's release to the task's start (for a group in its
+  // own thread, how long the lower priority kept it waiting).
+  LatencyHistogram start_latency;
 
   double exec_us_mean() const {
     return releases ? static_cast<double>(exec_ns_total) / static_cast<double>(releases) / 1e3 : 0.0;
@@ -156,6 +159,8 @@ class Executive {
   const ExecutiveConfig& config() const { return config_; }
   std::size_t task_count() const { return tasks_.size(); }
   const TaskConfig& task_config(TaskId id) const { return tasks_[id].config; }
+  // Statistics and the trace are written by the worker threads while they run: read them
+  // between run_ticks() calls in virtual time, or after shutdown() on the real clock.
   const TaskStats& task_stats(TaskId id) const { return tasks_[id].stats; }
   // Task ids in the order they run: by group (fastest first), then writer before reader.
   std::vector<TaskId> execution_order() const;
@@ -227,6 +232,7 @@ class Executive {
   void execute_group(Group& g);                    // runs the tasks (inline or in the worker)
   void worker_loop(Group& g);
   void record_overrun(Group& g);
+  bool wait_for_workers(hal::Duration limit);  // false when one is still running at the limit
 
   ExecutiveConfig config_;
   hal::Clock& clock_;

@@ -39,6 +39,8 @@ std::vector<std::string> apply_to_thread(std::thread::native_handle_type thread,
                                          int priority_drop, const std::string& thread_name);
 std::vector<std::string> apply_to_this_thread(const RealtimeSetup& setup, int priority_drop,
                                               const std::string& thread_name);
+// Raises the calling thread's nice value by `steps` (lower priority needs no rights).
+void lower_this_thread_priority(int steps);
 // mlockall, if asked. Returns warnings.
 std::vector<std::string> lock_memory_if_asked(const RealtimeSetup& setup);
 
