@@ -134,7 +134,8 @@ void add_sim_backends(Registry& r) {
   r.add_backend({DeviceKind::digital_inputs, "sim",
                  {ParamSpec{"positions", ParamType::point_list, false, std::nullopt, -1.0, 1.0, 0, {},
                             "each channel's [x, y] on the robot, metres, robot frame (default: 0.1 m ahead)"},
-                  optional_number("range_m", 0.06, 0.0, 1.0, "distance from a detector at which it sees the ball")},
+                  optional_number("range_m", 0.06, 0.0, 1.0, "distance from a detector at which it sees the ball"),
+                  optional_number("noise_m", 0.003, 0.0, 0.5, "noise on the distance the signal implies")},
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& names = spec.role_params.strings("channels");
@@ -149,7 +150,7 @@ void add_sim_backends(Registry& r) {
                      channels.push_back(ch);
                    }
                    return std::make_unique<mocks::SimBallSensors>(spec.role, world_of(ctx, spec), ctx.clock,
-                                                                  std::move(channels));
+                                                                  std::move(channels), p.number("noise_m"));
                  },
                  "detectors that see the simulated ball within range",
                  [](const DeviceSpec& spec, const ProblemReport& report) {
@@ -163,18 +164,27 @@ void add_sim_backends(Registry& r) {
 
   r.add_backend({DeviceKind::digital_output, "sim", {}, true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
-                   return std::make_unique<mocks::SimDigitalOutput>(spec.role, ctx.clock);
+                   std::function<void(hal::Timestamp, bool)> effect;
+                   if (spec.role == "roller" && ctx.world != nullptr) {  // the roller grips the simulated ball
+                     mocks::SimWorld* world = ctx.world;
+                     effect = [world](hal::Timestamp t, bool on) { world->command_roller(t, on); };
+                   }
+                   return std::make_unique<mocks::SimDigitalOutput>(spec.role, ctx.clock, std::move(effect));
                  },
-                 "an output that records its level", {}});
+                 "an output that records its level (the roller grips the simulated ball)", {}});
 
-  r.add_backend({DeviceKind::pan_tilt, "sim", {}, true,
+  r.add_backend({DeviceKind::pan_tilt, "sim",
+                 {optional_number("resolution_deg", 300.0 / 1024.0, 0.0, 10.0,
+                                  "reading resolution (an AX-12: 300 degrees over 1024 steps)")},
+                 true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& p = spec.role_params;
                    hal::PanTiltLimits l{hal::deg_to_rad(p.number("pan_min_deg")), hal::deg_to_rad(p.number("pan_max_deg")),
                                         hal::deg_to_rad(p.number("tilt_min_deg")),
                                         hal::deg_to_rad(p.number("tilt_max_deg")),
                                         hal::deg_to_rad(p.number("max_speed_deg_s"))};
-                   return std::make_unique<mocks::SimPanTilt>(spec.role, ctx.clock, l);
+                   return std::make_unique<mocks::SimPanTilt>(spec.role, world_of(ctx, spec), ctx.clock, l,
+                                                              hal::deg_to_rad(spec.backend_params.number("resolution_deg")));
                  },
                  "a head that slews at its speed limit", {}});
 }

@@ -123,7 +123,11 @@ class Robot::Impl {
     const auto& w = board_.world;
     const auto* drive = board_.device("drive");
     mocks::SimWorldConfig c;
-    c.field = {board_.field.length_m, board_.field.width_m};
+    const auto& model = board_.field.model;
+    c.field.length_m = board_.field.length_m;
+    c.field.width_m = board_.field.width_m;
+    c.field.walled = model.walled;
+    for (const auto& wall : model.walls) c.field.walls.push_back({wall.from, wall.to});
     const auto& start = w.numbers("start");
     c.robot.start = {start[0], start[1], hal::wrap_angle(hal::deg_to_rad(start[2]))};
     c.robot.wheel_radius_m = drive->role_params.number("wheel_radius_m");
@@ -132,7 +136,15 @@ class Robot::Impl {
     c.robot.motor_time_constant_s = w.number("motor_time_constant_s");
     c.robot.slip_std = w.number("slip_std");
     c.robot.radius_error_std = w.number("radius_error_std");
-    c.ball_m = {w.numbers("ball")[0], w.numbers("ball")[1]};
+    c.ball.start_m = {w.numbers("ball")[0], w.numbers("ball")[1]};
+    c.ball.radius_m = w.number("ball_radius_m");
+    c.ball.rolling_decel_m_s2 = w.number("ball_rolling_decel_m_s2");
+    c.kidnap.at_s = w.number("kidnap_at_s");
+    const auto& to = w.numbers("kidnap_to");
+    c.kidnap.to = {to[0], to[1], hal::wrap_angle(hal::deg_to_rad(to[2]))};
+    if (const auto* head = board_.device("pan_tilt")) {
+      c.head.max_speed_rad_s = hal::deg_to_rad(head->role_params.number("max_speed_deg_s"));
+    }
     c.seed = options_.seed;
     c.start = device_clock_->now();
     world_ = std::make_unique<mocks::SimWorld>(c);

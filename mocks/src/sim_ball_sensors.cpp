@@ -5,9 +5,14 @@
 namespace touchline::mocks {
 
 SimBallSensors::SimBallSensors(std::string name, SimWorld& world, const hal::Clock& clock,
-                               std::vector<SimBallSensorChannel> channels)
-    : DigitalInputs(std::move(name)), world_(world), clock_(clock), channels_(std::move(channels)),
-      levels_(channels_.size()) {}
+                               std::vector<SimBallSensorChannel> channels, double noise_std_m)
+    : DigitalInputs(std::move(name)),
+      world_(world),
+      clock_(clock),
+      channels_(std::move(channels)),
+      levels_(channels_.size()),
+      noise_std_m_(noise_std_m),
+      rng_(world.device_seed(this->name())) {}
 
 hal::Result<hal::ConfigureReport> SimBallSensors::on_configure() {
   if (channels_.empty()) return error(hal::ErrorCode::invalid_argument, "no channels");
@@ -24,15 +29,19 @@ hal::Result<void> SimBallSensors::on_start() {
 
 void SimBallSensors::sample_all() {
   const hal::Timestamp now = clock_.now();
-  const auto pose = world_.state_at(now).pose;
-  const auto ball = world_.ball_m();
+  const auto state = world_.state_at(now);
+  const auto& pose = state.pose;
+  const auto& ball = state.ball_m;
   const double c = std::cos(pose.theta_rad);
   const double s = std::sin(pose.theta_rad);
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     const auto& ch = channels_[i];
     const double sx = pose.x_m + c * ch.x_m - s * ch.y_m;
     const double sy = pose.y_m + s * ch.x_m + c * ch.y_m;
-    const bool active = std::hypot(ball[0] - sx, ball[1] - sy) <= ch.range_m;
+    // The detector's signal falls with distance; it reads "ball" below its threshold
+    // distance, blurred by noise, so a ball at the edge of its reach flickers.
+    const double seen = std::hypot(ball[0] - sx, ball[1] - sy) + noise_std_m_ * noise_(rng_);
+    const bool active = seen <= ch.range_m;
     if (active != levels_[i].active) {
       if (edge_count_ == kEdgeCapacity) {
         ++edges_dropped_;

@@ -20,8 +20,13 @@ SimWorld::SimWorld(const SimWorldConfig& config) : config_(config), history_(kHi
     throw std::invalid_argument("sim world: the robot starts outside the field");
   }
   for (auto& e : radius_error_) e = r.radius_error_std * unit_normal_(rng_);
+  if (config.ball.radius_m <= 0.0 || config.head.max_speed_rad_s <= 0.0) {
+    throw std::invalid_argument("sim world: the ball radius and the head's speed must be positive");
+  }
   state_.time = config.start;
   state_.pose = config.robot.start;
+  state_.ball_m = config.ball.start_m;
+  head_speed_ = config.head.max_speed_rad_s;
   history_[0] = state_;
 }
 
@@ -50,6 +55,25 @@ void SimWorld::command_wheel_speeds(hal::Timestamp t, double left_rad_s, double 
   std::lock_guard lock(mutex_);
   advance_locked(t);
   command_ = {left_rad_s, right_rad_s};
+}
+
+void SimWorld::command_head(hal::Timestamp t, double pan_rad, double tilt_rad, double speed_rad_s) {
+  std::lock_guard lock(mutex_);
+  advance_locked(t);
+  head_goal_ = {pan_rad, tilt_rad};
+  head_speed_ = speed_rad_s > 0.0 ? std::min(speed_rad_s, config_.head.max_speed_rad_s) : config_.head.max_speed_rad_s;
+}
+
+void SimWorld::command_roller(hal::Timestamp t, bool on) {
+  std::lock_guard lock(mutex_);
+  advance_locked(t);
+  roller_on_ = on;
+  if (!on) state_.ball_held = false;
+}
+
+std::uint64_t SimWorld::kidnaps() const {
+  std::lock_guard lock(mutex_);
+  return kidnaps_;
 }
 
 void SimWorld::advance_to(hal::Timestamp t) {
@@ -104,6 +128,32 @@ std::uint64_t SimWorld::history_misses() const {
 }
 
 void SimWorld::step_once(double dt) {
+  step_robot(dt);
+  step_ball(dt);
+  step_head(dt);
+  const auto& k = config_.kidnap;
+  // step_index_ counts the steps before this one: this step ends at (step_index_ + 1) dt.
+  if (k.at_s >= 0.0 && step_index_ + 1 == static_cast<std::int64_t>(std::llround(k.at_s / dt))) {
+    state_.pose = k.to;
+    state_.ball_held = false;
+    ++kidnaps_;
+  }
+}
+
+// Is (x, y) closer than the body's radius to an inner wall?
+bool SimWorld::blocked_by_wall(double x, double y) const {
+  const double r = config_.robot.body_radius_m;
+  for (const auto& w : config_.field.walls) {
+    const double dx = w.to[0] - w.from[0];
+    const double dy = w.to[1] - w.from[1];
+    const double len2 = dx * dx + dy * dy;
+    const double t = len2 > 0.0 ? std::clamp(((x - w.from[0]) * dx + (y - w.from[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+    if (std::hypot(x - (w.from[0] + t * dx), y - (w.from[1] + t * dy)) < r) return true;
+  }
+  return false;
+}
+
+void SimWorld::step_robot(double dt) {
   const auto& r = config_.robot;
   const double alpha = r.motor_time_constant_s > 0.0 ? 1.0 - std::exp(-dt / r.motor_time_constant_s) : 1.0;
   std::array<double, 2> ground{};
@@ -127,28 +177,112 @@ void SimWorld::step_once(double dt) {
   const double x = pose.x_m + v * dt * std::cos(heading);
   const double y = pose.y_m + v * dt * std::sin(heading);
   pose.theta_rad = hal::wrap_angle(pose.theta_rad + w * dt);
+  state_.speed_m_s = v;
+  state_.turn_rad_s = w;
 
   const double max_x = config_.field.length_m / 2.0 - r.body_radius_m;
   const double max_y = config_.field.width_m / 2.0 - r.body_radius_m;
-  const double cx = std::clamp(x, -max_x, max_x);
-  const double cy = std::clamp(y, -max_y, max_y);
-  const bool touching = cx != x || cy != y;
+  double cx = std::clamp(x, -max_x, max_x);
+  double cy = std::clamp(y, -max_y, max_y);
+  bool touching = cx != x || cy != y;
+  if (blocked_by_wall(cx, cy)) {  // an inner wall: the body stays where it was
+    cx = pose.x_m;
+    cy = pose.y_m;
+    touching = true;
+  }
   if (touching && !touching_wall_) ++wall_contacts_;
   touching_wall_ = touching;
   pose.x_m = cx;
   pose.y_m = cy;
 }
 
+void SimWorld::step_ball(double dt) {
+  const auto& b = config_.ball;
+  const auto& pose = state_.pose;
+  const double reach = config_.robot.body_radius_m + b.radius_m;  // centre distance at contact
+  const double c = std::cos(pose.theta_rad);
+  const double s = std::sin(pose.theta_rad);
+  auto& p = state_.ball_m;
+  auto& v = state_.ball_velocity_m_s;
+  if (state_.ball_held) {  // in the roller: carried in front of the robot
+    p = {pose.x_m + c * reach, pose.y_m + s * reach};
+    v = {c * state_.speed_m_s, s * state_.speed_m_s};
+    return;
+  }
+  // Rolling friction: a constant deceleration until it stops.
+  const double speed = std::hypot(v[0], v[1]);
+  if (speed > 0.0) {
+    const double slower = std::max(0.0, speed - b.rolling_decel_m_s2 * dt);
+    v = {v[0] * slower / speed, v[1] * slower / speed};
+  }
+  p = {p[0] + v[0] * dt, p[1] + v[1] * dt};
+  // The area's edges: a bounce off walls, else the ball stops at the carpet's edge.
+  const std::array<double, 2> half = {config_.field.length_m / 2.0 - b.radius_m, config_.field.width_m / 2.0 - b.radius_m};
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (std::abs(p[i]) > half[i]) {
+      p[i] = std::copysign(half[i], p[i]);
+      v[i] = config_.field.walled ? -v[i] * b.restitution : 0.0;
+    }
+  }
+  // The robot: the ball is pushed out of the body and takes the body's speed along the
+  // line of centres (plus a bounce of what it brought).
+  const double dx = p[0] - pose.x_m;
+  const double dy = p[1] - pose.y_m;
+  const double d = std::hypot(dx, dy);
+  if (d < reach && d > 1e-9) {
+    const double nx = dx / d;
+    const double ny = dy / d;
+    p = {pose.x_m + nx * reach, pose.y_m + ny * reach};
+    const double body_n = state_.speed_m_s * (c * nx + s * ny);  // body speed toward the ball
+    const double ball_n = v[0] * nx + v[1] * ny;
+    if (ball_n < body_n) {
+      const double new_n = body_n + (body_n - ball_n) * b.restitution;
+      v = {v[0] + (new_n - ball_n) * nx, v[1] + (new_n - ball_n) * ny};
+    }
+    // The roller takes a ball that touches the front (within 30 degrees of the heading).
+    if (roller_on_ && c * nx + s * ny > std::cos(0.52)) state_.ball_held = true;
+  }
+}
+
+void SimWorld::step_head(double dt) {
+  const double max_step = head_speed_ * dt;
+  auto move = [max_step](double& at, double goal) {
+    const double d = goal - at;
+    if (std::abs(d) <= max_step) {
+      at = goal;
+    } else {
+      at += std::copysign(max_step, d);
+    }
+  };
+  move(state_.head_pan_rad, head_goal_[0]);
+  move(state_.head_tilt_rad, head_goal_[1]);
+  state_.head_moving = state_.head_pan_rad != head_goal_[0] || state_.head_tilt_rad != head_goal_[1];
+}
+
 double SimWorld::distance_to_wall(double x_m, double y_m, double bearing_rad) const {
-  const double hx = config_.field.length_m / 2.0;
-  const double hy = config_.field.width_m / 2.0;
   const double dx = std::cos(bearing_rad);
   const double dy = std::sin(bearing_rad);
   double best = std::numeric_limits<double>::infinity();
-  if (dx > 1e-12) best = std::min(best, (hx - x_m) / dx);
-  if (dx < -1e-12) best = std::min(best, (-hx - x_m) / dx);
-  if (dy > 1e-12) best = std::min(best, (hy - y_m) / dy);
-  if (dy < -1e-12) best = std::min(best, (-hy - y_m) / dy);
+  if (config_.field.walled) {
+    const double hx = config_.field.length_m / 2.0;
+    const double hy = config_.field.width_m / 2.0;
+    if (dx > 1e-12) best = std::min(best, (hx - x_m) / dx);
+    if (dx < -1e-12) best = std::min(best, (-hx - x_m) / dx);
+    if (dy > 1e-12) best = std::min(best, (hy - y_m) / dy);
+    if (dy < -1e-12) best = std::min(best, (-hy - y_m) / dy);
+  }
+  for (const auto& w : config_.field.walls) {
+    // Ray (x, y) + t (dx, dy) against the segment from + u (to - from), 0 <= u <= 1.
+    const double ex = w.to[0] - w.from[0];
+    const double ey = w.to[1] - w.from[1];
+    const double denom = dx * ey - dy * ex;
+    if (std::abs(denom) < 1e-12) continue;
+    const double fx = w.from[0] - x_m;
+    const double fy = w.from[1] - y_m;
+    const double t = (fx * ey - fy * ex) / denom;
+    const double u = (fx * dy - fy * dx) / denom;
+    if (t >= 0.0 && u >= 0.0 && u <= 1.0) best = std::min(best, t);
+  }
   return std::max(best, 0.0);
 }
 

@@ -26,7 +26,7 @@ control::PathFollowerConfig square() {
 
 TEST(PathFollower, DrivesLapsOfASquareAndStaysNearIt) {
   mocks::SimWorldConfig wc;
-  wc.field = {3.0, 3.0};
+  wc.field = {3.0, 3.0, true, {}};
   wc.robot.start = {-0.5, -0.5, 0.0};
   wc.robot.wheel_radius_m = 0.025;
   wc.robot.wheel_base_m = 0.15;

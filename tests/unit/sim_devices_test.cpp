@@ -21,7 +21,7 @@ using touchline::executive::VirtualClock;
 namespace {
 mocks::SimWorldConfig quiet_world() {
   mocks::SimWorldConfig c;
-  c.field = {4.0, 3.0};
+  c.field = {4.0, 3.0, true, {}};
   c.robot.wheel_radius_m = 0.025;
   c.robot.wheel_base_m = 0.15;
   c.robot.motor_time_constant_s = 0.0;
@@ -157,16 +157,16 @@ TEST(SimRangeSensor, MeasuresTheWallAheadAndReportsNoEchoBeyondRange) {
 TEST(SimBallSensors, SeeTheBallAndQueueTheEdges) {
   VirtualClock clock;
   auto c = quiet_world();
-  c.ball_m = {0.5, 0.0};
+  c.ball.start_m = {0.5, 0.15};  // beside the path: the body (0.1 m) passes it without a touch
   mocks::SimWorld world(c);
   mocks::SimBallSensors balls("ball_sensors", world, clock,
-                              {{"ball_left", 0.1, 0.03, 0.05}, {"ball_right", 0.1, -0.03, 0.05}});
+                              {{"side_front", 0.05, 0.15, 0.05}, {"side", 0.0, 0.15, 0.05}});
   mocks::SimDrive drive("drive", world, clock, geometry());
   bring_up(balls);
   bring_up(drive);
   EXPECT_FALSE(balls.read(0)->active);
   hal::WheelSpeeds s;
-  s.rad_s = {10, 10, 0, 0};  // 0.25 m/s: the detectors reach the ball's 5 cm zone after ~1.4 s
+  s.rad_s = {10, 10, 0, 0};  // 0.25 m/s: the front detector reaches the ball's 5 cm zone at 1.6 s
   ASSERT_TRUE(drive.set_wheel_speeds(s).ok());
   std::array<hal::DigitalEdge, 8> edges{};
   std::size_t total = 0;
@@ -180,8 +180,9 @@ TEST(SimBallSensors, SeeTheBallAndQueueTheEdges) {
   }
   // Each detector goes active and then inactive once: four edges.
   EXPECT_EQ(total, 4u);
-  // Detector at x + 0.1, |y| = 0.03: in range when |0.5 - x - 0.1| <= sqrt(0.05^2 - 0.03^2) = 0.04.
-  EXPECT_NEAR(first_edge.seconds(), (0.4 - 0.04) / 0.25, 0.011);
+  // The front detector at x + 0.05, level with the ball: in range when 0.5 - x - 0.05 <= 0.05.
+  EXPECT_NEAR(first_edge.seconds(), 0.4 / 0.25, 0.011);
+  EXPECT_EQ(world.current().ball_m, (std::array<double, 2>{0.5, 0.15}));  // never touched
   EXPECT_EQ(balls.read(5).error().code(), hal::ErrorCode::invalid_argument);
 }
 
@@ -201,7 +202,8 @@ TEST(SimDigitalOutput, RecordsChangesAndTurnsOffOnStop) {
 
 TEST(SimPanTilt, SlewsAtTheCommandedSpeed) {
   VirtualClock clock;
-  mocks::SimPanTilt head("pan_tilt", clock, {-1.5, 1.5, -0.5, 0.5, 2.0});
+  mocks::SimWorld world(quiet_world());
+  mocks::SimPanTilt head("pan_tilt", world, clock, {-1.5, 1.5, -0.5, 0.5, 2.0}, 0.0);
   bring_up(head);
   ASSERT_TRUE(head.command({1.0, 0.0, 0.5}).ok());
   clock.sleep_until(hal::Timestamp::from_seconds(1.0));
@@ -217,4 +219,20 @@ TEST(SimPanTilt, SlewsAtTheCommandedSpeed) {
   auto bad = head.command({2.0, 0.0, 0.0});
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.error().code(), hal::ErrorCode::invalid_argument);
+  EXPECT_DOUBLE_EQ(world.current().head_pan_rad, 1.0);  // the world's head is the truth
+}
+
+TEST(SimPanTilt, ReadingsAreQuantisedLikeAnAx12) {
+  VirtualClock clock;
+  mocks::SimWorld world(quiet_world());
+  const double step = 300.0 / 1024.0 * std::numbers::pi / 180.0;
+  mocks::SimPanTilt head("pan_tilt", world, clock, {-1.5, 1.5, -0.5, 0.5, 2.0}, step);
+  bring_up(head);
+  ASSERT_TRUE(head.command({0.1234, -0.05, 0.0}).ok());
+  clock.sleep_until(hal::Timestamp::from_seconds(1.0));
+  const auto s = head.read_state(1ms);
+  EXPECT_NEAR(s->pan_rad, std::round(0.1234 / step) * step, 1e-12);
+  EXPECT_NE(s->pan_rad, 0.1234);
+  EXPECT_LE(std::abs(s->pan_rad - 0.1234), step / 2);
+  EXPECT_EQ(s->commanded_pan_rad, 0.1234);
 }

@@ -14,7 +14,7 @@ using namespace std::chrono_literals;
 namespace {
 mocks::SimWorldConfig ideal() {
   mocks::SimWorldConfig c;
-  c.field = {4.0, 3.0};
+  c.field = {4.0, 3.0, true, {}};
   c.robot.wheel_radius_m = 0.025;
   c.robot.wheel_base_m = 0.15;
   c.robot.motor_time_constant_s = 0.0;  // wheels reach their speed at once
@@ -116,6 +116,111 @@ TEST(SimWorld, AReadAtAPastTimeGetsThatTimesState) {
   w.advance_to(at(10.0));
   (void)w.state_at(at(1.0));  // older than the history
   EXPECT_EQ(w.history_misses(), 1u);
+}
+
+TEST(SimWorld, TheRobotPushesTheBallAndItRollsOnAndStops) {
+  auto c = ideal();
+  c.robot.body_radius_m = 0.1;
+  c.ball.start_m = {0.5, 0.0};
+  c.ball.radius_m = 0.02;
+  c.ball.rolling_decel_m_s2 = 0.5;
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(w.time(), 20.0, 20.0);  // 0.5 m/s at the ball
+  w.advance_to(at(1.0));                         // contact at 0.76 s
+  w.command_wheel_speeds(w.time(), 0.0, 0.0);
+  w.advance_to(at(1.05));
+  const auto pushed = w.current();
+  EXPECT_GT(pushed.ball_velocity_m_s[0], 0.5);   // faster than the robot: it bounced off
+  w.advance_to(at(6.0));
+  const auto rest = w.current();
+  EXPECT_EQ(rest.ball_velocity_m_s[0], 0.0);
+  EXPECT_GT(rest.ball_m[0], 0.9);
+  EXPECT_NEAR(rest.ball_m[1], 0.0, 1e-9);
+}
+
+TEST(SimWorld, TheBallBouncesOffAWall) {
+  auto c = ideal();  // walls at x = +-2
+  c.robot.body_radius_m = 0.1;
+  c.ball.start_m = {1.5, 0.0};
+  c.ball.radius_m = 0.02;
+  c.ball.rolling_decel_m_s2 = 0.0;
+  c.ball.restitution = 0.5;
+  c.robot.start = {1.3, 0.0, 0.0};
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);  // 1 m/s: hits the ball at once
+  w.advance_to(at(0.1));
+  w.command_wheel_speeds(w.time(), -40.0, -40.0);  // back off
+  w.advance_to(at(1.0));
+  const auto s = w.current();
+  EXPECT_LT(s.ball_velocity_m_s[0], 0.0);  // came back from the wall
+  EXPECT_LE(s.ball_m[0], 2.0 - 0.02);
+}
+
+TEST(SimWorld, TheRollerHoldsTheBall) {
+  auto c = ideal();
+  c.robot.body_radius_m = 0.1;
+  c.ball.start_m = {0.3, 0.0};
+  c.ball.radius_m = 0.02;
+  mocks::SimWorld w(c);
+  w.command_roller(w.time(), true);
+  w.command_wheel_speeds(w.time(), 8.0, 8.0);  // 0.2 m/s forward
+  w.advance_to(at(1.5));
+  ASSERT_TRUE(w.current().ball_held);
+  w.command_wheel_speeds(w.time(), -8.0, 8.0);  // turn on the spot: the ball goes round with it
+  w.advance_to(at(2.5));
+  const auto s = w.current();
+  EXPECT_TRUE(s.ball_held);
+  EXPECT_NEAR(std::hypot(s.ball_m[0] - s.pose.x_m, s.ball_m[1] - s.pose.y_m), 0.12, 1e-9);
+  const double bearing = std::atan2(s.ball_m[1] - s.pose.y_m, s.ball_m[0] - s.pose.x_m);
+  EXPECT_NEAR(touchline::hal::wrap_angle(bearing - s.pose.theta_rad), 0.0, 1e-9);
+  w.command_roller(w.time(), false);
+  EXPECT_FALSE(w.current().ball_held);
+}
+
+TEST(SimWorld, AKidnapTeleportsTheRobot) {
+  auto c = ideal();
+  c.kidnap.at_s = 1.0;
+  c.kidnap.to = {1.0, -1.0, 1.5};
+  mocks::SimWorld w(c);
+  w.advance_to(at(0.999));
+  EXPECT_EQ(w.robot_pose(), (hal::Pose2{0.0, 0.0, 0.0}));
+  w.advance_to(at(1.0));
+  EXPECT_EQ(w.robot_pose(), (hal::Pose2{1.0, -1.0, 1.5}));
+  EXPECT_EQ(w.kidnaps(), 1u);
+}
+
+TEST(SimWorld, InnerWallsStopTheRobotAndAreSeenAlongARay) {
+  auto c = ideal();
+  c.robot.body_radius_m = 0.1;
+  c.field.walls.push_back({{1.0, -1.0}, {1.0, 1.0}});
+  mocks::SimWorld w(c);
+  EXPECT_NEAR(w.distance_to_wall(0.0, 0.0, 0.0), 1.0, 1e-12);
+  EXPECT_NEAR(w.distance_to_wall(0.0, 0.0, std::numbers::pi), 2.0, 1e-12);
+  w.command_wheel_speeds(w.time(), 20.0, 20.0);
+  w.advance_to(at(4.0));
+  EXPECT_NEAR(w.robot_pose().x_m, 0.9, 0.001);
+  EXPECT_EQ(w.wall_contacts(), 1u);
+}
+
+TEST(SimWorld, AnOpenFieldHasNoWallsToSee) {
+  auto c = ideal();
+  c.field.walled = false;
+  mocks::SimWorld w(c);
+  EXPECT_TRUE(std::isinf(w.distance_to_wall(0.0, 0.0, 0.3)));
+}
+
+TEST(SimWorld, TheHeadSlewsAtItsSpeed) {
+  auto c = ideal();
+  c.head.max_speed_rad_s = 2.0;
+  mocks::SimWorld w(c);
+  w.command_head(w.time(), 1.0, -0.2, 0.0);
+  w.advance_to(at(0.25));
+  EXPECT_NEAR(w.current().head_pan_rad, 0.5, 1e-9);
+  EXPECT_DOUBLE_EQ(w.current().head_tilt_rad, -0.2);
+  EXPECT_TRUE(w.current().head_moving);
+  w.advance_to(at(0.6));
+  EXPECT_DOUBLE_EQ(w.current().head_pan_rad, 1.0);
+  EXPECT_FALSE(w.current().head_moving);
 }
 
 TEST(SimWorld, DeviceSeedsDifferByNameAndBySeed) {

@@ -1,10 +1,12 @@
 #pragma once
 // Simulated IR ball detectors: each channel is a point on the robot (in the robot's
-// frame) that sees the ball when the ball's centre is within its detection range.
+// frame) that sees the ball when the ball's centre is within its detection range (a
+// threshold on the reflected signal, with Gaussian noise on the distance it implies).
 // Edges are found when the device is read, stamped with the time of that read, and
 // queued in a fixed ring (no allocation after construction).
 
 #include <array>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -25,7 +27,8 @@ class SimBallSensors final : public hal::DigitalInputs {
  public:
   static constexpr std::size_t kEdgeCapacity = 64;
 
-  SimBallSensors(std::string name, SimWorld& world, const hal::Clock& clock, std::vector<SimBallSensorChannel> channels);
+  SimBallSensors(std::string name, SimWorld& world, const hal::Clock& clock, std::vector<SimBallSensorChannel> channels,
+                 double noise_std_m = 0.0);
 
   std::size_t channel_count() const override { return channels_.size(); }
   std::string_view channel_name(std::size_t channel) const override { return channels_.at(channel).name; }
@@ -48,6 +51,9 @@ class SimBallSensors final : public hal::DigitalInputs {
   std::size_t edge_head_ = 0;
   std::size_t edge_count_ = 0;
   std::uint64_t edges_dropped_ = 0;
+  double noise_std_m_ = 0.0;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_{0.0, 1.0};
 };
 
 }  // namespace touchline::mocks

@@ -2,6 +2,8 @@
 // A simulated output line (roller, kicker, LED): remembers its level and when it
 // changed, for tests and the run summary.
 
+#include <functional>
+
 #include "touchline/hal/clock.hpp"
 #include "touchline/hal/digital_io.hpp"
 
@@ -9,7 +11,10 @@ namespace touchline::mocks {
 
 class SimDigitalOutput final : public hal::DigitalOutput {
  public:
-  SimDigitalOutput(std::string name, const hal::Clock& clock) : DigitalOutput(std::move(name)), clock_(clock) {}
+  // `on_change` (optional) tells the simulated world, e.g. the roller grips the ball.
+  SimDigitalOutput(std::string name, const hal::Clock& clock,
+                   std::function<void(hal::Timestamp, bool)> on_change = {})
+      : DigitalOutput(std::move(name)), clock_(clock), on_change_(std::move(on_change)) {}
 
   hal::Result<void> write(bool active) override;
   bool commanded() const override { return level_; }
@@ -21,7 +26,10 @@ class SimDigitalOutput final : public hal::DigitalOutput {
   hal::Result<void> on_start() override { return hal::ok(); }
   hal::Result<void> on_stop() override;
 
+  void set(bool level);
+
   const hal::Clock& clock_;
+  std::function<void(hal::Timestamp, bool)> on_change_;
   bool level_ = false;
   std::uint64_t changes_ = 0;
   hal::Timestamp last_change_;

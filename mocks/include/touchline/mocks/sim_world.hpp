@@ -31,9 +31,33 @@
 
 namespace touchline::mocks {
 
+struct SimWall {
+  std::array<double, 2> from{};
+  std::array<double, 2> to{};
+};
+
 struct SimFieldBounds {
-  double length_m = 0.0;  // along x, walls at +-length/2
-  double width_m = 0.0;   // along y, walls at +-width/2
+  double length_m = 0.0;  // the area along x, edges at +-length/2
+  double width_m = 0.0;   // along y, edges at +-width/2
+  bool walled = true;     // walls at the edges: sonar sees them, the ball bounces off them
+  std::vector<SimWall> walls;  // inner walls (rooms): robots stop at them, sonar sees them
+};
+
+struct SimBallConfig {
+  std::array<double, 2> start_m{0.0, 0.0};
+  double radius_m = 0.021;            // a golf ball, as the small leagues use
+  double rolling_decel_m_s2 = 0.3;    // rolling friction on carpet
+  double restitution = 0.6;           // of the speed, at a wall or the robot
+};
+
+struct SimHeadConfig {
+  double max_speed_rad_s = 5.0;  // the servos' speed limit
+};
+
+// The robot is carried away and put down elsewhere (a referee's pick-up, a collision).
+struct SimKidnap {
+  double at_s = -1.0;  // seconds after the start; negative: never
+  hal::Pose2 to;
 };
 
 struct SimRobotConfig {
@@ -49,7 +73,9 @@ struct SimRobotConfig {
 struct SimWorldConfig {
   SimFieldBounds field;
   SimRobotConfig robot;
-  std::array<double, 2> ball_m{0.0, 0.0};
+  SimBallConfig ball;
+  SimHeadConfig head;
+  SimKidnap kidnap;
   std::uint64_t seed = 1;
   hal::Duration step = std::chrono::milliseconds(1);
   hal::Timestamp start;
@@ -61,6 +87,14 @@ struct SimWorldState {
   hal::Pose2 pose;
   std::array<double, 2> wheel_angle_rad{};  // total rotation since the start (ideal encoder)
   std::array<double, 2> wheel_speed_rad_s{};
+  double speed_m_s = 0.0;      // the body's ground speed along its heading
+  double turn_rad_s = 0.0;
+  std::array<double, 2> ball_m{};
+  std::array<double, 2> ball_velocity_m_s{};
+  bool ball_held = false;      // by the roller
+  double head_pan_rad = 0.0;   // the pan/tilt head's true angles
+  double head_tilt_rad = 0.0;
+  bool head_moving = false;
 };
 
 class SimWorld {
@@ -84,13 +118,18 @@ class SimWorld {
   SimWorldState state_at(hal::Timestamp t);
   // New wheel speed goals from time `t` on (the world is first stepped to `t`).
   void command_wheel_speeds(hal::Timestamp t, double left_rad_s, double right_rad_s);
+  // New head goals from `t` on, reached at `speed_rad_s` (0: the head's maximum).
+  void command_head(hal::Timestamp t, double pan_rad, double tilt_rad, double speed_rad_s);
+  // The roller on or off from `t` on; while on, a ball that touches the robot's front is held.
+  void command_roller(hal::Timestamp t, bool on);
 
   SimWorldState current() const;
   hal::Pose2 robot_pose() const { return current().pose; }
-  std::array<double, 2> ball_m() const { return config_.ball_m; }
+  std::array<double, 2> ball_m() const { return current().ball_m; }
   // Times the robot touched a wall.
   std::uint64_t wall_contacts() const;
   std::uint64_t history_misses() const;
+  std::uint64_t kidnaps() const;
 
   // Distance from `origin` along `bearing_rad` (field frame) to the field's walls.
   double distance_to_wall(double x_m, double y_m, double bearing_rad) const;
@@ -103,6 +142,10 @@ class SimWorld {
  private:
   void advance_locked(hal::Timestamp t);
   void step_once(double dt);
+  void step_robot(double dt);
+  void step_ball(double dt);
+  void step_head(double dt);
+  bool blocked_by_wall(double x, double y) const;
   static constexpr double kSlipCorrelation_s = 0.1;
 
   SimWorldConfig config_;
@@ -115,6 +158,10 @@ class SimWorld {
   std::array<double, 2> radius_error_{};
   std::uint64_t wall_contacts_ = 0;
   std::uint64_t history_misses_ = 0;
+  std::uint64_t kidnaps_ = 0;
+  bool roller_on_ = false;
+  std::array<double, 2> head_goal_{};
+  double head_speed_ = 0.0;
   bool touching_wall_ = false;
   std::mt19937_64 rng_;
   std::normal_distribution<double> unit_normal_{0.0, 1.0};
