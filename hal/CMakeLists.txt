@@ -3,4 +3,5 @@ touchline_library(hal SOURCES
   src/error.cpp
   src/health.cpp
   src/device.cpp
-  src/names.cpp)
+  src/names.cpp
+  src/camera_model.cpp)

@@ -7,4 +7,6 @@ touchline_library(mocks SOURCES
   src/sim_ball_sensors.cpp
   src/sim_digital_output.cpp
   src/sim_pan_tilt.cpp
-  DEPENDS touchline::hal)
+  src/scene_renderer.cpp
+  src/sim_camera.cpp
+  DEPENDS touchline::hal touchline::field)

@@ -16,7 +16,8 @@ endfunction()
 touchline_test(hal_test SOURCES unit/hal_test.cpp DEPENDS touchline::hal)
 touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
 touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchline::localization)
-touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp
+touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp unit/scene_renderer_test.cpp
+               unit/sim_camera_test.cpp
                DEPENDS touchline::mocks touchline::executive)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
@@ -30,3 +31,5 @@ find_package(benchmark REQUIRED)
 touchline_executable(executive_bench SOURCES benchmarks/executive_bench.cpp
   DEPENDS touchline::executive benchmark::benchmark)
 touchline_executable(bench-compare SOURCES benchmarks/bench_compare.cpp DEPENDS nlohmann_json::nlohmann_json)
+touchline_executable(render_bench SOURCES benchmarks/render_bench.cpp
+  DEPENDS touchline::mocks touchline::executive benchmark::benchmark)

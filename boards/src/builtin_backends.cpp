@@ -8,6 +8,7 @@
 #include "touchline/boards/registry.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/sim_ball_sensors.hpp"
+#include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_compass.hpp"
 #include "touchline/mocks/sim_digital_output.hpp"
 #include "touchline/mocks/sim_drive.hpp"
@@ -189,10 +190,76 @@ void add_sim_backends(Registry& r) {
                  "a head that slews at its speed limit", {}});
 }
 
+hal::PixelFormat pixel_format(const std::string& name) {
+  if (name == "mjpeg") return hal::PixelFormat::mjpeg;
+  if (name == "grey") return hal::PixelFormat::grey;
+  if (name == "rgb24") return hal::PixelFormat::rgb24;
+  return hal::PixelFormat::yuyv;
+}
+
+void add_sim_camera(Registry& r) {
+  r.add_backend({DeviceKind::camera, "sim",
+                 {optional_number("hfov_deg", 60.0, 5.0, 170.0, "horizontal field of view, when fx is not given"),
+                  optional_number("fx", 0.0, 0.0, 1e5, "focal length in pixels (0: from hfov_deg)"),
+                  optional_number("fy", 0.0, 0.0, 1e5, "focal length in pixels, vertical (0: fx)"),
+                  optional_number("cx", -1.0, -1.0, 1e5, "principal point, pixels (-1: the image centre)"),
+                  optional_number("cy", -1.0, -1.0, 1e5, "principal point, pixels (-1: the image centre)"),
+                  optional_number("k1", 0.0, -2.0, 2.0, "radial distortion (OpenCV's k1)"),
+                  optional_number("k2", 0.0, -2.0, 2.0, "radial distortion (OpenCV's k2)"),
+                  optional_number("mount_height_m", 0.3, 0.01, 5.0, "height of the camera above the floor"),
+                  optional_number("mount_forward_m", 0.0, -2.0, 2.0, "how far ahead of the robot's centre"),
+                  ParamSpec{"on_head", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0, {},
+                            "on the pan/tilt head (false: fixed to the body)"},
+                  optional_number("tilt_deg", 0.0, -90.0, 90.0, "the fixed tilt of a camera not on the head"),
+                  optional_number("noise", 2.0, 0.0, 50.0, "sensor noise, standard deviation in 8-bit levels"),
+                  ParamSpec{"motion_blur", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0,
+                            {}, "blur while the head pans during the exposure"},
+                  optional_number("exposure_s", 0.02, 0.0001, 1.0, "exposure time, for the blur"),
+                  optional_number("exposure_drift", 0.0, 0.0, 0.9, "auto-exposure drift amplitude (0.2: +-20 %)"),
+                  optional_integer("buffers", 4, 1, 32, "frame buffers in the ring")},
+                 true,
+                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                   const auto& role = spec.role_params;
+                   const auto& p = spec.backend_params;
+                   mocks::SimCameraConfig c;
+                   c.format = {static_cast<std::uint32_t>(role.integer("width")),
+                               static_cast<std::uint32_t>(role.integer("height")),
+                               pixel_format(role.string("pixel_format")), role.number("fps")};
+                   const int w = static_cast<int>(role.integer("width"));
+                   const int h = static_cast<int>(role.integer("height"));
+                   c.intrinsics = hal::CameraIntrinsics::from_fov(w, h, hal::deg_to_rad(p.number("hfov_deg")));
+                   if (p.number("fx") > 0.0) {
+                     c.intrinsics.fx = p.number("fx");
+                     c.intrinsics.fy = p.number("fy") > 0.0 ? p.number("fy") : p.number("fx");
+                   }
+                   if (p.number("cx") >= 0.0) c.intrinsics.cx = p.number("cx");
+                   if (p.number("cy") >= 0.0) c.intrinsics.cy = p.number("cy");
+                   c.intrinsics.k1 = p.number("k1");
+                   c.intrinsics.k2 = p.number("k2");
+                   c.mount = {p.number("mount_forward_m"), p.number("mount_height_m")};
+                   c.on_head = p.boolean("on_head");
+                   c.fixed_tilt_rad = hal::deg_to_rad(p.number("tilt_deg"));
+                   c.noise_std = p.number("noise");
+                   c.motion_blur = p.boolean("motion_blur");
+                   c.exposure_s = p.number("exposure_s");
+                   c.exposure_drift = p.number("exposure_drift");
+                   c.buffers = static_cast<std::size_t>(p.integer("buffers"));
+                   return std::make_unique<mocks::SimCamera>(spec.role, world_of(ctx, spec), ctx.clock, *ctx.field, c);
+                 },
+                 "renders the field from the camera's pose (pinhole, k1/k2), with noise, blur and exposure drift",
+                 [](const DeviceSpec& spec, const ProblemReport& report) {
+                   if (spec.role == "omni_camera") {
+                     report("backend", "is not available for the omnidirectional camera yet: the sim backend renders "
+                                       "a perspective camera; the mirror models come later");
+                   }
+                 }});
+}
+
 Registry make_builtin() {
   Registry r;
   add_roles(r);
   add_sim_backends(r);
+  add_sim_camera(r);
   return r;
 }
 

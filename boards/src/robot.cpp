@@ -16,6 +16,7 @@
 #include "touchline/executive/executive.hpp"
 #include "touchline/executive/logical_clock.hpp"
 #include "touchline/executive/virtual_clock.hpp"
+#include "touchline/hal/camera.hpp"
 #include "touchline/hal/compass.hpp"
 #include "touchline/hal/digital_io.hpp"
 #include "touchline/hal/hash_append.hpp"
@@ -36,6 +37,9 @@ const std::vector<TaskInfo>& task_catalog() {
       {"compass", {"compass"}, {}, false, true, "reads the compass"},
       {"sensors", {}, {"ball_sensors", "sonar"}, false, false, "reads ball sensors (driving the roller) and sonar"},
       {"head", {"pan_tilt"}, {}, false, false, "sweeps the pan/tilt head across its pan range"},
+      {"camera", {"head_camera"}, {}, false, true,
+       "captures head-camera frames and publishes their sequence, capture time and mean brightness (the vision "
+       "pipeline comes with issue #8)"},
   };
   return catalog;
 }
@@ -50,6 +54,18 @@ template <class T>
 T* as(std::map<std::string, std::unique_ptr<hal::Device>>& devices, const std::string& role) {
   auto it = devices.find(role);
   return it == devices.end() ? nullptr : dynamic_cast<T*>(it->second.get());
+}
+
+// What the camera task publishes of each frame until the vision pipeline does more.
+struct FrameInfo {
+  std::uint64_t sequence = 0;
+  std::uint64_t dropped = 0;
+  double mean_luma = 0.0;
+};
+template <class H> void hash_append(H& h, const FrameInfo& f) {
+  hash_append(h, f.sequence);
+  hash_append(h, f.dropped);
+  hash_append(h, f.mean_luma);
 }
 
 struct Truth {
@@ -151,7 +167,7 @@ class Robot::Impl {
   }
 
   void build_devices() {
-    BuildContext ctx{*device_clock_, world_.get()};
+    BuildContext ctx{*device_clock_, world_.get(), &board_.field.model};
     for (const auto& [role, spec] : board_.devices) {
       const Registry& registry = board_.registry ? *board_.registry : Registry::builtin();
       const BackendSpec* backend = registry.backend(spec.kind, spec.backend);
@@ -250,6 +266,8 @@ class Robot::Impl {
         add_sensors_task(cfg);
       } else if (spec.name == "head") {
         add_head_task(cfg);
+      } else if (spec.name == "camera") {
+        add_camera_task(cfg);
       }
     }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
@@ -300,6 +318,27 @@ class Robot::Impl {
     });
     if (balls) ball_writer_ = exec_->writes(id, *ball_channel_);
     if (sonar) range_writer_ = exec_->writes(id, *range_channel);
+  }
+
+  void add_camera_task(const executive::TaskConfig& cfg) {
+    auto* camera = as<hal::Camera>(devices_, "head_camera");
+    auto& info = exec_->channel<FrameInfo>("frame_info");
+    const auto id = exec_->add_task(cfg, [this, camera](const TickContext&) {
+      auto frame = camera->acquire(std::chrono::milliseconds(5));
+      if (!frame) return;  // no new frame yet, or a fault: the camera's health has it
+      // Mean brightness: the luma bytes (every other byte of YUYV, every byte of GREY).
+      std::uint64_t sum = 0;
+      std::uint64_t n = 0;
+      const std::size_t step = frame->pixel_format == hal::PixelFormat::yuyv ? 2 : frame->pixel_format == hal::PixelFormat::rgb24 ? 3 : 1;
+      for (std::uint32_t y = 0; y < frame->height; ++y) {
+        const auto row = frame->row(y);
+        for (std::size_t i = 0; i < row.size(); i += step, ++n) sum += std::to_integer<std::uint64_t>(row[i]);
+      }
+      const FrameInfo fi{frame->sequence, camera->dropped_frames(), n ? static_cast<double>(sum) / static_cast<double>(n) : 0.0};
+      frame_writer_.write(fi, frame->capture_time);
+      camera->release(*frame);
+    });
+    frame_writer_ = exec_->writes(id, info);
   }
 
   void add_head_task(const executive::TaskConfig& cfg) {
@@ -447,6 +486,7 @@ class Robot::Impl {
   executive::Writer<hal::DigitalSample> ball_writer_;
   executive::Writer<hal::RangeSample> range_writer_;
   executive::Writer<hal::PanTiltState> head_writer_;
+  executive::Writer<FrameInfo> frame_writer_;
   executive::Channel<PoseEstimate>* estimate_channel_ = nullptr;
   executive::Channel<hal::DigitalSample>* ball_channel_ = nullptr;
 

@@ -25,7 +25,8 @@ namespace touchline::boards {
 // What a factory may use to build its device.
 struct BuildContext {
   const hal::Clock& clock;
-  mocks::SimWorld* world = nullptr;  // set when the board simulates any device
+  mocks::SimWorld* world = nullptr;    // set when the board simulates any device
+  const field::Field* field = nullptr;  // the board's field
 };
 
 using DeviceFactory = std::function<std::unique_ptr<hal::Device>(const DeviceSpec&, BuildContext&)>;

@@ -101,7 +101,7 @@ struct Field {
   double length_m = 0.0;   // between the outer lines (or the walls)
   double width_m = 0.0;
   double border_m = 0.0;   // carpet beyond the lines, up to the area's edge
-  Rgb carpet{0, 130, 40};
+  Rgb carpet{30, 140, 50};  // the named colour "green"
   std::vector<LineSegment> lines;
   std::vector<CircleLine> circles;
   std::vector<Goal> goals;

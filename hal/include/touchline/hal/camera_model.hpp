@@ -1,0 +1,45 @@
+#pragma once
+// The pinhole camera with radial distortion, in OpenCV's convention, so a calibration
+// from OpenCV (camera matrix and k1, k2) carries over unchanged. Camera frame: x right,
+// y down, z forward (along the optical axis), metres.
+//
+//   x' = X / Z,  y' = Y / Z,  r^2 = x'^2 + y'^2
+//   u = fx x' (1 + k1 r^2 + k2 r^4) + cx
+//   v = fy y' (1 + k1 r^2 + k2 r^4) + cy
+//
+// (the Ball Blaster report's model, section 4.2: K with f, the principal point and two
+// radial terms; the AVBSLS robot's 320 x 240 camera is the same model without k).
+
+#include <array>
+#include <optional>
+
+namespace touchline::hal {
+
+struct CameraIntrinsics {
+  int width = 0;
+  int height = 0;
+  double fx = 0.0;  // focal length in pixels
+  double fy = 0.0;
+  double cx = 0.0;  // principal point, pixels (the centre of pixel (0, 0) is at 0, 0)
+  double cy = 0.0;
+  double k1 = 0.0;  // radial distortion
+  double k2 = 0.0;
+
+  // A distortion-free camera of the given horizontal field of view, principal point at
+  // the image centre, square pixels.
+  static CameraIntrinsics from_fov(int width, int height, double horizontal_fov_rad);
+};
+
+using Vec3 = std::array<double, 3>;
+using Pixel = std::array<double, 2>;  // u (column), v (row)
+
+// The pixel where a point in the camera frame appears; nullopt behind the camera. The pixel
+// may lie outside the image.
+std::optional<Pixel> project(const CameraIntrinsics& k, const Vec3& point_camera);
+
+// The undistorted normalised coordinates (x', y') of a pixel: the ray (x', y', 1) through
+// it. Inverts the distortion by fixed-point iteration (converges for the modest k1, k2 of
+// real lenses; 20 iterations reach well below a hundredth of a pixel).
+std::array<double, 2> unproject(const CameraIntrinsics& k, const Pixel& pixel);
+
+}  // namespace touchline::hal

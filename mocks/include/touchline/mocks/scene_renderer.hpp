@@ -1,0 +1,94 @@
+#pragma once
+// Renders what a camera sees of the field: a ray per pixel, cast from the camera's pose
+// through the lens model (pinhole with k1, k2, inverted once per pixel at construction),
+// against the carpet and its painted lines, walls, goals, landmark poles, beacons and the
+// ball; the nearest hit gives the pixel's colour. Flat colours, as a colour-segmenting
+// vision pipeline expects them; the camera device adds noise, blur and exposure.
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "touchline/field/field.hpp"
+#include "touchline/hal/camera_model.hpp"
+#include "touchline/hal/geometry.hpp"
+
+namespace touchline::mocks {
+
+// Where the camera sits on the robot: at the head's pivot, `forward_m` ahead of the
+// robot's centre and `height_m` above the floor.
+struct CameraMount {
+  double forward_m = 0.0;
+  double height_m = 0.3;
+};
+
+// The camera's pose in the field frame: its optical centre and its axes.
+struct CameraPose {
+  hal::Vec3 position{};
+  hal::Vec3 forward{};  // the optical axis (camera z)
+  hal::Vec3 left{};     // camera -x
+  hal::Vec3 up{};       // camera -y
+};
+
+// The pose of a camera on a pan/tilt head (pan left positive, tilt up positive) on a robot.
+CameraPose camera_pose(const hal::Pose2& robot, const CameraMount& mount, double pan_rad, double tilt_rad);
+
+// A point of the field frame in the camera frame (x right, y down, z forward).
+hal::Vec3 to_camera_frame(const CameraPose& pose, const hal::Vec3& point);
+
+struct SceneBall {
+  std::array<double, 2> position_m{};
+  double radius_m = 0.021;
+  field::Rgb color{250, 120, 20};
+  bool visible = true;
+};
+
+class SceneRenderer {
+ public:
+  SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsics);
+
+  const hal::CameraIntrinsics& intrinsics() const { return intrinsics_; }
+  // Fills `rgb` (width * height * 3 bytes, row-major) with the view from `pose`.
+  void render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const;
+  // The colour of one pixel (for tests; the same code as render()).
+  field::Rgb pixel(const CameraPose& pose, const SceneBall& ball, int u, int v) const;
+
+  static constexpr field::Rgb kSky{175, 180, 190};
+  static constexpr field::Rgb kFloorBeyond{90, 90, 90};
+
+ private:
+  // What one pixel's ray may hit besides the floor: found per frame from each object's
+  // bounding box projected into the image, so each ray tests only the few objects whose
+  // box covers its pixel.
+  struct Candidate {
+    unsigned char kind = 0;  // 0 panel, 1 pole, 2 ball, 3 beacon
+    std::uint16_t index = 0;
+    int u0 = 0, u1 = -1, v0 = 0, v1 = -1;
+  };
+  static constexpr std::size_t kMaxCandidates = 256;
+  struct Frame {
+    std::array<Candidate, kMaxCandidates> candidates{};
+    std::size_t count = 0;
+  };
+
+  void find_candidates(const CameraPose& pose, const SceneBall& ball, Frame& frame) const;
+  field::Rgb trace(const hal::Vec3& origin, const hal::Vec3& dir, const SceneBall& ball, const Frame& frame, int u,
+                   int v) const;
+  field::Rgb ground_color(double x, double y) const;
+
+  struct Panel {  // a vertical or horizontal rectangle: corner + two edge vectors
+    hal::Vec3 corner{};
+    hal::Vec3 edge_a{};
+    hal::Vec3 edge_b{};
+    hal::Vec3 normal{};
+    field::Rgb color;
+  };
+
+  field::Field field_;
+  hal::CameraIntrinsics intrinsics_;
+  std::vector<std::array<float, 2>> rays_;  // undistorted (x', y') per pixel
+  std::vector<Panel> panels_;               // walls and goals
+};
+
+}  // namespace touchline::mocks

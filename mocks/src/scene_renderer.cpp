@@ -1,0 +1,280 @@
+#include "touchline/mocks/scene_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace touchline::mocks {
+
+namespace {
+using hal::Vec3;
+
+Vec3 operator+(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3 operator-(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 operator*(double s, const Vec3& a) { return {s * a[0], s * a[1], s * a[2]}; }
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+constexpr double kNoHit = std::numeric_limits<double>::infinity();
+
+// Distance from p to the segment a-b, in the plane.
+double segment_distance(double px, double py, const field::Point2& a, const field::Point2& b) {
+  const double dx = b[0] - a[0];
+  const double dy = b[1] - a[1];
+  const double len2 = dx * dx + dy * dy;
+  const double t = len2 > 0 ? std::clamp(((px - a[0]) * dx + (py - a[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+  const double ex = px - (a[0] + t * dx), ey = py - (a[1] + t * dy);
+  return std::sqrt(ex * ex + ey * ey);  // not std::hypot: this runs per pixel
+}
+
+field::Rgb shade(field::Rgb c, double f) {
+  auto s = [f](std::uint8_t x) { return static_cast<std::uint8_t>(std::clamp(x * f, 0.0, 255.0)); };
+  return {s(c.r), s(c.g), s(c.b)};
+}
+}  // namespace
+
+CameraPose camera_pose(const hal::Pose2& robot, const CameraMount& mount, double pan_rad, double tilt_rad) {
+  const double heading = robot.theta_rad + pan_rad;
+  const double ch = std::cos(heading), sh = std::sin(heading);
+  const double ct = std::cos(tilt_rad), st = std::sin(tilt_rad);
+  CameraPose p;
+  p.position = {robot.x_m + mount.forward_m * std::cos(robot.theta_rad),
+                robot.y_m + mount.forward_m * std::sin(robot.theta_rad), mount.height_m};
+  p.forward = {ct * ch, ct * sh, st};
+  p.left = {-sh, ch, 0.0};
+  p.up = {-st * ch, -st * sh, ct};
+  return p;
+}
+
+hal::Vec3 to_camera_frame(const CameraPose& pose, const hal::Vec3& point) {
+  const Vec3 v = point - pose.position;
+  return {-dot(v, pose.left), -dot(v, pose.up), dot(v, pose.forward)};
+}
+
+SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsics)
+    : field_(std::move(field)), intrinsics_(intrinsics) {
+  rays_.resize(static_cast<std::size_t>(intrinsics_.width) * static_cast<std::size_t>(intrinsics_.height));
+  for (int v = 0; v < intrinsics_.height; ++v) {
+    for (int u = 0; u < intrinsics_.width; ++u) {
+      const auto r = hal::unproject(intrinsics_, {static_cast<double>(u), static_cast<double>(v)});
+      rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(intrinsics_.width) + static_cast<std::size_t>(u)] = {
+          static_cast<float>(r[0]), static_cast<float>(r[1])};
+    }
+  }
+  auto wall_panel = [this](const field::Point2& a, const field::Point2& b, double height, field::Rgb color) {
+    const Vec3 edge_a{b[0] - a[0], b[1] - a[1], 0.0};
+    const Vec3 edge_b{0.0, 0.0, height};
+    Vec3 n = cross(edge_a, edge_b);
+    const double len = std::sqrt(dot(n, n));
+    if (len > 0) n = (1.0 / len) * n;
+    panels_.push_back({{a[0], a[1], 0.0}, edge_a, edge_b, n, color});
+  };
+  if (field_.walled && field_.wall_height_m > 0.0) {
+    const double hx = field_.area_length_m() / 2.0;
+    const double hy = field_.area_width_m() / 2.0;
+    const field::Rgb white{225, 225, 225};
+    wall_panel({-hx, -hy}, {hx, -hy}, field_.wall_height_m, white);
+    wall_panel({hx, -hy}, {hx, hy}, field_.wall_height_m, white);
+    wall_panel({hx, hy}, {-hx, hy}, field_.wall_height_m, white);
+    wall_panel({-hx, hy}, {-hx, -hy}, field_.wall_height_m, white);
+  }
+  for (const auto& w : field_.walls) wall_panel(w.from, w.to, w.height_m, w.color);
+  // A goal: back, two sides and a roof, in its colour; open toward the field.
+  for (const auto& g : field_.goals) {
+    const double fx = std::cos(g.facing_rad), fy = std::sin(g.facing_rad);  // into the field
+    const double lx = -fy, ly = fx;                                           // along the goal line
+    const double hw = g.width_m / 2.0;
+    const field::Point2 front_a{g.center[0] - lx * hw, g.center[1] - ly * hw};
+    const field::Point2 front_b{g.center[0] + lx * hw, g.center[1] + ly * hw};
+    const field::Point2 back_a{front_a[0] - fx * g.depth_m, front_a[1] - fy * g.depth_m};
+    const field::Point2 back_b{front_b[0] - fx * g.depth_m, front_b[1] - fy * g.depth_m};
+    wall_panel(back_a, back_b, g.height_m, g.color);
+    wall_panel(front_a, back_a, g.height_m, shade(g.color, 0.85));
+    wall_panel(front_b, back_b, g.height_m, shade(g.color, 0.85));
+    const Vec3 roof_corner{back_a[0], back_a[1], g.height_m};
+    const Vec3 ea{back_b[0] - back_a[0], back_b[1] - back_a[1], 0.0};
+    const Vec3 eb{front_a[0] - back_a[0], front_a[1] - back_a[1], 0.0};
+    panels_.push_back({roof_corner, ea, eb, {0.0, 0.0, 1.0}, shade(g.color, 0.7)});
+  }
+}
+
+field::Rgb SceneRenderer::ground_color(double x, double y) const {
+  if (std::abs(x) > field_.area_length_m() / 2.0 || std::abs(y) > field_.area_width_m() / 2.0) return kFloorBeyond;
+  const field::Rgb white{235, 235, 235};
+  for (const auto& l : field_.lines) {
+    if (segment_distance(x, y, l.from, l.to) <= l.width_m / 2.0) return white;
+  }
+  for (const auto& c : field_.circles) {
+    const double ex = x - c.center[0], ey = y - c.center[1];
+    if (std::abs(std::sqrt(ex * ex + ey * ey) - c.radius_m) <= c.width_m / 2.0) return white;
+  }
+  return field_.carpet;
+}
+
+void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& ball, Frame& frame) const {
+  frame.count = 0;
+  const int w = intrinsics_.width;
+  const int h = intrinsics_.height;
+  // Straight edges bow under lens distortion: pad each box in proportion to it.
+  const int pad = 2 + static_cast<int>(std::ceil((std::abs(intrinsics_.k1) + std::abs(intrinsics_.k2)) * 0.5 * w));
+  auto add = [&](unsigned char kind, std::size_t index, const Vec3* corners, std::size_t n) {
+    if (frame.count == kMaxCandidates) return;
+    double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
+    bool whole = false;
+    bool any_ahead = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 c = to_camera_frame(pose, corners[i]);
+      if (c[2] <= 1e-3) {  // a corner behind the camera: the box cannot be projected
+        whole = true;
+        continue;
+      }
+      any_ahead = true;
+      const auto p = hal::project(intrinsics_, c);
+      u0 = std::min(u0, (*p)[0]);
+      u1 = std::max(u1, (*p)[0]);
+      v0 = std::min(v0, (*p)[1]);
+      v1 = std::max(v1, (*p)[1]);
+    }
+    if (!any_ahead) return;  // wholly behind the camera
+    Candidate c{kind, static_cast<std::uint16_t>(index), 0, w - 1, 0, h - 1};
+    if (!whole) {
+      c.u0 = std::max(0, static_cast<int>(std::floor(u0)) - pad);
+      c.u1 = std::min(w - 1, static_cast<int>(std::ceil(u1)) + pad);
+      c.v0 = std::max(0, static_cast<int>(std::floor(v0)) - pad);
+      c.v1 = std::min(h - 1, static_cast<int>(std::ceil(v1)) + pad);
+      if (c.u0 > c.u1 || c.v0 > c.v1) return;  // off the image
+    }
+    frame.candidates[frame.count++] = c;
+  };
+  auto box = [&](unsigned char kind, std::size_t index, double x0, double x1, double y0, double y1, double z0, double z1) {
+    const Vec3 corners[8] = {{x0, y0, z0}, {x1, y0, z0}, {x0, y1, z0}, {x1, y1, z0},
+                             {x0, y0, z1}, {x1, y0, z1}, {x0, y1, z1}, {x1, y1, z1}};
+    add(kind, index, corners, 8);
+  };
+  for (std::size_t i = 0; i < panels_.size(); ++i) {
+    const auto& p = panels_[i];
+    const Vec3 corners[4] = {p.corner, p.corner + p.edge_a, p.corner + p.edge_b, p.corner + p.edge_a + p.edge_b};
+    add(0, i, corners, 4);
+  }
+  for (std::size_t i = 0; i < field_.poles.size(); ++i) {
+    const auto& pole = field_.poles[i];
+    const double r = pole.radius_m;
+    box(1, i, pole.position[0] - r, pole.position[0] + r, pole.position[1] - r, pole.position[1] + r, 0.0, pole.height_m());
+  }
+  if (ball.visible) {
+    const double r = ball.radius_m;
+    box(2, 0, ball.position_m[0] - r, ball.position_m[0] + r, ball.position_m[1] - r, ball.position_m[1] + r, 0.0, 2 * r);
+  }
+  for (std::size_t i = 0; i < field_.beacons.size(); ++i) {
+    const auto& b = field_.beacons[i];
+    const double r = b.radius_m;
+    box(3, i, b.position[0] - r, b.position[0] + r, b.position[1] - r, b.position[1] + r, b.position[2] - r,
+        b.position[2] + r);
+  }
+}
+
+field::Rgb SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& ball, const Frame& frame, int u,
+                                int v) const {
+  double best = kNoHit;
+  field::Rgb color = kSky;
+  // The floor, z = 0.
+  if (d[2] < -1e-12) {
+    best = -o[2] / d[2];
+    const Vec3 p = o + best * d;
+    color = ground_color(p[0], p[1]);
+  }
+  auto sphere = [&](const Vec3& c, double r, field::Rgb col) {
+    const Vec3 oc = o - c;
+    const double qa = dot(d, d);
+    const double qb = 2.0 * dot(oc, d);
+    const double qc = dot(oc, oc) - r * r;
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc < 0.0) return;
+    const double t = (-qb - std::sqrt(disc)) / (2.0 * qa);
+    if (!(t > 1e-6 && t < best)) return;
+    best = t;
+    const Vec3 n = (1.0 / r) * ((o + t * d) - c);
+    color = shade(col, 0.7 + 0.3 * std::max(0.0, n[2]));
+  };
+  for (std::size_t ci = 0; ci < frame.count; ++ci) {
+    const Candidate& cand = frame.candidates[ci];
+    if (u < cand.u0 || u > cand.u1 || v < cand.v0 || v > cand.v1) continue;
+    switch (cand.kind) {
+      case 0: {  // a panel (wall, goal): ray-plane, then inside the rectangle
+        const auto& panel = panels_[cand.index];
+        const double denom = dot(panel.normal, d);
+        if (std::abs(denom) < 1e-12) break;
+        const double t = dot(panel.normal, panel.corner - o) / denom;
+        if (!(t > 1e-6 && t < best)) break;
+        const Vec3 rel = (o + t * d) - panel.corner;
+        const double a = dot(rel, panel.edge_a) / dot(panel.edge_a, panel.edge_a);
+        const double b = dot(rel, panel.edge_b) / dot(panel.edge_b, panel.edge_b);
+        if (a < 0.0 || a > 1.0 || b < 0.0 || b > 1.0) break;
+        best = t;
+        color = panel.color;
+        break;
+      }
+      case 1: {  // a pole: a vertical cylinder of stacked segments
+        const auto& pole = field_.poles[cand.index];
+        const double ox = o[0] - pole.position[0], oy = o[1] - pole.position[1];
+        const double qa = d[0] * d[0] + d[1] * d[1];
+        if (qa < 1e-18) break;
+        const double qb = 2.0 * (ox * d[0] + oy * d[1]);
+        const double qc = ox * ox + oy * oy - pole.radius_m * pole.radius_m;
+        const double disc = qb * qb - 4.0 * qa * qc;
+        if (disc < 0.0) break;
+        const double t = (-qb - std::sqrt(disc)) / (2.0 * qa);
+        if (!(t > 1e-6 && t < best)) break;
+        const double z = o[2] + t * d[2];
+        if (z < 0.0 || z >= pole.height_m()) break;
+        best = t;
+        const auto segment = static_cast<std::size_t>(z / pole.segment_height_m);
+        // Light from the camera's side: the part facing the camera brightest.
+        const double nx = (ox + t * d[0]) / pole.radius_m, ny = (oy + t * d[1]) / pole.radius_m;
+        const double facing = -(nx * d[0] + ny * d[1]) / std::sqrt(qa);
+        color = shade(pole.segments[std::min(segment, pole.segments.size() - 1)], 0.75 + 0.25 * facing);
+        break;
+      }
+      case 2:
+        sphere({ball.position_m[0], ball.position_m[1], ball.radius_m}, ball.radius_m, ball.color);
+        break;
+      default: {
+        const auto& b = field_.beacons[cand.index];
+        sphere(b.position, b.radius_m, b.color);
+        break;
+      }
+    }
+  }
+  return color;
+}
+
+field::Rgb SceneRenderer::pixel(const CameraPose& pose, const SceneBall& ball, int u, int v) const {
+  Frame frame;
+  find_candidates(pose, ball, frame);
+  const auto& r = rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(intrinsics_.width) + static_cast<std::size_t>(u)];
+  const Vec3 d = pose.forward + (-static_cast<double>(r[0])) * pose.left + (-static_cast<double>(r[1])) * pose.up;
+  return trace(pose.position, d, ball, frame, u, v);
+}
+
+void SceneRenderer::render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const {
+  Frame frame;  // on the stack: no allocation per frame
+  find_candidates(pose, ball, frame);
+  const int w = intrinsics_.width;
+  const int h = intrinsics_.height;
+  if (rgb.size() < static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3) return;
+  std::size_t i = 0;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u, ++i) {
+      const auto& r = rays_[i];
+      const Vec3 d = pose.forward + (-static_cast<double>(r[0])) * pose.left + (-static_cast<double>(r[1])) * pose.up;
+      const field::Rgb c = trace(pose.position, d, ball, frame, u, v);
+      rgb[3 * i] = c.r;
+      rgb[3 * i + 1] = c.g;
+      rgb[3 * i + 2] = c.b;
+    }
+  }
+}
+
+}  // namespace touchline::mocks

@@ -1,0 +1,159 @@
+// The geometry of the rendered camera: a landmark appears where the camera model says,
+// with the size the pinhole model gives, at 0.5, 1, 2 and 4 m (the AVBSLS distances).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "touchline/hal/camera_model.hpp"
+#include "touchline/hal/geometry.hpp"
+#include "touchline/mocks/scene_renderer.hpp"
+
+namespace hal = touchline::hal;
+namespace mocks = touchline::mocks;
+namespace field = touchline::field;
+
+namespace {
+
+constexpr int kW = 320;
+constexpr int kH = 240;
+constexpr double kCameraHeight = 0.3;
+
+// An open field with one yellow-blue-yellow pole (20 cm across, three 20 cm segments) at
+// `distance` straight ahead of a camera at the origin.
+field::Field one_pole(double distance) {
+  field::Field f;
+  f.length_m = 20.0;
+  f.width_m = 20.0;
+  f.walled = false;
+  field::Pole p;
+  p.id = "pole";
+  p.position = {distance, 0.0};
+  p.radius_m = 0.1;
+  p.segment_height_m = 0.2;
+  p.segments = {*field::named_color("yellow"), *field::named_color("blue"), *field::named_color("yellow")};
+  f.poles.push_back(p);
+  return f;
+}
+
+bool is_blue(const std::uint8_t* px) { return px[2] > 100 && px[0] < 60; }
+bool is_yellow(const std::uint8_t* px) { return px[0] > 150 && px[1] > 120 && px[2] < 60; }
+
+struct Extent {
+  int first = -1, last = -1;
+  int count() const { return first < 0 ? 0 : last - first + 1; }
+  double middle() const { return (first + last) / 2.0; }
+};
+
+Extent row_extent(const std::vector<std::uint8_t>& rgb, int v, bool (*pred)(const std::uint8_t*)) {
+  Extent e;
+  for (int u = 0; u < kW; ++u) {
+    if (pred(&rgb[(static_cast<std::size_t>(v) * kW + u) * 3])) {
+      if (e.first < 0) e.first = u;
+      e.last = u;
+    }
+  }
+  return e;
+}
+
+Extent column_extent(const std::vector<std::uint8_t>& rgb, int u, bool (*pred)(const std::uint8_t*)) {
+  Extent e;
+  for (int v = 0; v < kH; ++v) {
+    if (pred(&rgb[(static_cast<std::size_t>(v) * kW + u) * 3])) {
+      if (e.first < 0) e.first = v;
+      e.last = v;
+    }
+  }
+  return e;
+}
+
+std::vector<std::uint8_t> render(const field::Field& f, const hal::CameraIntrinsics& k, const hal::Pose2& robot,
+                                 double pan = 0.0) {
+  mocks::SceneRenderer r(f, k);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(kW) * kH * 3);
+  mocks::SceneBall no_ball;
+  no_ball.visible = false;
+  r.render(mocks::camera_pose(robot, {0.0, kCameraHeight}, pan, 0.0), no_ball, rgb);
+  return rgb;
+}
+
+}  // namespace
+
+class PoleAtDistance : public ::testing::TestWithParam<double> {};
+
+TEST_P(PoleAtDistance, HasThePinholeModelsWidthAndHeight) {
+  const double d = GetParam();
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, hal::deg_to_rad(60.0));
+  const auto rgb = render(one_pole(d), k, {0.0, 0.0, 0.0});
+  // The middle (blue) segment spans z 0.2..0.4, level with the camera: row cy crosses it.
+  const int mid_row = static_cast<int>(std::lround(k.cy));
+  const Extent across = row_extent(rgb, mid_row, is_blue);
+  // A cylinder's silhouette: tangent rays at asin(r / d) either side of its axis.
+  const double expected_width = 2.0 * k.fx * std::tan(std::asin(0.1 / d));
+  EXPECT_NEAR(across.count(), expected_width, 1.5) << "at " << d << " m";
+  EXPECT_NEAR(across.middle(), k.cx, 1.0);
+  // Height of the blue segment in the middle column: from z 0.4 to 0.2 on the pole's
+  // front, at d - r.
+  const Extent down = column_extent(rgb, static_cast<int>(std::lround(k.cx)), is_blue);
+  const double expected_height = k.fy * 0.2 / (d - 0.1);
+  if (expected_height < kH - 2) {
+    EXPECT_NEAR(down.count(), expected_height, 1.5) << "at " << d << " m";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AvbslsDistances, PoleAtDistance, ::testing::Values(0.5, 1.0, 2.0, 4.0));
+
+TEST(SceneRenderer, ALandmarkAppearsAtThePixelTheModelPredicts) {
+  // A distorted lens, the pole off to one side, the head panned: the pole's top segment's
+  // middle must be where project() puts the point on its axis, within a pixel.
+  auto k = hal::CameraIntrinsics::from_fov(kW, kH, hal::deg_to_rad(70.0));
+  k.k1 = -0.12;
+  k.k2 = 0.02;
+  const hal::Pose2 robot{0.3, -0.2, 0.4};
+  const double pan = -0.25;
+  const field::Field f = [] {
+    auto g = one_pole(2.0);
+    g.poles[0].position = {2.0, 0.4};
+    return g;
+  }();
+  const auto rgb = render(f, k, robot, pan);
+  const auto pose = mocks::camera_pose(robot, {0.0, kCameraHeight}, pan, 0.0);
+  // The middle of the blue segment (z = 0.3) on the axis, nudged to the pole's front.
+  const auto axis = hal::project(k, mocks::to_camera_frame(pose, {2.0, 0.4, 0.3}));
+  ASSERT_TRUE(axis.has_value());
+  const int v = static_cast<int>(std::lround((*axis)[1]));
+  const Extent across = row_extent(rgb, v, is_blue);
+  ASSERT_GT(across.count(), 0);
+  EXPECT_NEAR(across.middle(), (*axis)[0], 1.0);
+  // And the top of the upper (yellow) segment, at z = 0.6 on the front of the pole.
+  const int u = static_cast<int>(std::lround((*axis)[0]));
+  const Extent up = column_extent(rgb, u, is_yellow);
+  const double dx = f.poles[0].position[0] - pose.position[0];
+  const double dy = f.poles[0].position[1] - pose.position[1];
+  const double toward = std::atan2(dy, dx);
+  const hal::Vec3 front_top{f.poles[0].position[0] - 0.1 * std::cos(toward), f.poles[0].position[1] - 0.1 * std::sin(toward), 0.6};
+  const auto top = hal::project(k, mocks::to_camera_frame(pose, front_top));
+  EXPECT_NEAR(up.first, (*top)[1], 1.0);
+}
+
+TEST(SceneRenderer, TheFloorAndLinesAreWhereTheGroundPlaneIs) {
+  // A white line across the field 1 m ahead: on a level camera at 0.3 m it is the rows
+  // around v = cy + fy * 0.3 / 1.0.
+  field::Field f;
+  f.length_m = 10.0;
+  f.width_m = 10.0;
+  f.lines.push_back({{1.0, -3.0}, {1.0, 3.0}, 0.05});
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, hal::deg_to_rad(60.0));
+  const auto rgb = render(f, k, {0.0, 0.0, 0.0});
+  const int u = static_cast<int>(std::lround(k.cx));
+  const Extent white = column_extent(rgb, u, [](const std::uint8_t* p) { return p[0] > 200 && p[1] > 200 && p[2] > 200; });
+  const double near_edge = k.cy + k.fy * 0.3 / 0.975;
+  const double far_edge = k.cy + k.fy * 0.3 / 1.025;
+  EXPECT_NEAR(white.first, far_edge, 1.0);
+  EXPECT_NEAR(white.last, near_edge, 1.0);
+  // The carpet below and above it, the sky above the horizon.
+  const auto at = [&](int v) { return &rgb[(static_cast<std::size_t>(v) * kW + u) * 3]; };
+  EXPECT_EQ(at(kH - 1)[1], f.carpet.g);
+  EXPECT_EQ(at(0)[0], mocks::SceneRenderer::kSky.r);
+}
