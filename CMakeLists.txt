@@ -24,6 +24,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 #   apps -> boards -> executive, localization, control, drivers, mocks -> hal
 add_subdirectory(hal)
 add_subdirectory(field)
+add_subdirectory(image)
 add_subdirectory(executive)
 add_subdirectory(localization)
 add_subdirectory(control)

@@ -1,3 +1,3 @@
 # apps: the touchline command.
 touchline_executable(touchline SOURCES touchline.cpp
-  DEPENDS touchline::boards CLI11::CLI11)
+  DEPENDS touchline::boards touchline::image CLI11::CLI11)

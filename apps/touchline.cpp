@@ -15,6 +15,7 @@
 #include "touchline/boards/robot.hpp"
 #include "touchline/drivers/monotonic_clock.hpp"
 #include "touchline/executive/executive.hpp"
+#include "touchline/image/png.hpp"
 #include "touchline/version.hpp"
 
 namespace {
@@ -132,6 +133,28 @@ int check_field_command(const std::string& file) {
   return kExitOk;
 }
 
+int render_command(const std::string& board_file, const std::string& at, double pan_deg, double tilt_deg,
+                   const std::string& camera, const std::string& out) {
+  double x = 0, y = 0, theta = 0;
+  char tail = 0;
+  if (std::sscanf(at.c_str(), "%lf,%lf,%lf%c", &x, &y, &theta, &tail) != 3) {
+    std::cerr << "touchline: --at must be x,y,theta_deg (metres and degrees), found '" << at << "'\n";
+    return kExitUsage;
+  }
+  const auto board = touchline::boards::load_board(board_file, {{camera}});
+  touchline::boards::Robot robot(board, {});
+  std::vector<std::uint8_t> rgb;
+  const auto size = robot.render_view(camera, {x, y, touchline::hal::deg_to_rad(theta)},
+                                      touchline::hal::deg_to_rad(pan_deg), touchline::hal::deg_to_rad(tilt_deg), rgb);
+  if (const auto err = touchline::image::write_png_rgb(out, rgb, size[0], size[1]); !err.empty()) {
+    std::cerr << "touchline: " << err << '\n';
+    return kExitRunFailure;
+  }
+  std::cout << "wrote " << out << ": " << size[0] << " x " << size[1] << ", what " << camera << " sees from (" << x
+            << ", " << y << ") facing " << theta << " deg, head at pan " << pan_deg << ", tilt " << tilt_deg << " deg\n";
+  return kExitOk;
+}
+
 int backends_command() {
   const auto& registry = touchline::boards::Registry::builtin();
   auto print_params = [](const std::vector<touchline::boards::ParamSpec>& params) {
@@ -210,6 +233,16 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
 
+  std::string render_board, render_at, render_camera = "head_camera", render_out = "frame.png";
+  double render_pan = 0.0, render_tilt = 0.0;
+  auto* render = app.add_subcommand("render", "Write a PNG of what a board's simulated camera sees from a pose");
+  render->add_option("--board", render_board, "Board file (TOML)")->required()->check(CLI::ExistingFile);
+  render->add_option("--at", render_at, "The robot's pose: x,y,theta_deg (metres, degrees), e.g. -0.5,0,30")->required();
+  render->add_option("--pan", render_pan, "Head pan, degrees (left positive)")->capture_default_str();
+  render->add_option("--tilt", render_tilt, "Head tilt, degrees (up positive)")->capture_default_str();
+  render->add_option("--camera", render_camera, "The camera's role")->capture_default_str();
+  render->add_option("--out", render_out, "The PNG file to write")->capture_default_str();
+
   auto* backends = app.add_subcommand("backends", "List the device roles a board may name, their backends and parameters");
 
   try {
@@ -227,6 +260,7 @@ int main(int argc, char** argv) {
     if (*latency) return latency_command(latency_rate, latency_seconds, latency_rt, latency_json);
     if (*check) return check_board_command(check_file, check_sim);
     if (*check_field) return check_field_command(field_file);
+    if (*render) return render_command(render_board, render_at, render_pan, render_tilt, render_camera, render_out);
     if (*backends) return backends_command();
   } catch (const BoardError& e) {
     print_board_error(e);

@@ -24,6 +24,7 @@
 #include "touchline/hal/range_sensor.hpp"
 #include "touchline/hal/wheel_drive.hpp"
 #include "touchline/localization/differential_odometry.hpp"
+#include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_world.hpp"
 #include "touchline/version.hpp"
 
@@ -125,6 +126,19 @@ class Robot::Impl {
     exec_->shutdown();
     stop_devices();
     return summarize(wall_s);
+  }
+
+  std::array<std::uint32_t, 2> render_view(const std::string& role, const hal::Pose2& robot, double pan, double tilt,
+                                           std::vector<std::uint8_t>& rgb) const {
+    auto it = devices_.find(role);
+    const auto* camera = it == devices_.end() ? nullptr : dynamic_cast<const mocks::SimCamera*>(it->second.get());
+    if (camera == nullptr) {
+      throw RunError("the board has no simulated camera '" + role + "' (give --sim " + role +
+                     " for a board whose camera is real)");
+    }
+    camera->render_clean(robot, pan, tilt, rgb);
+    const auto& k = camera->renderer().intrinsics();
+    return {static_cast<std::uint32_t>(k.width), static_cast<std::uint32_t>(k.height)};
   }
 
   std::uint64_t ticks_for(double duration_s) const {
@@ -542,6 +556,10 @@ void Robot::start() {
 bool Robot::run_ticks(std::uint64_t n) { return impl_->run_ticks(n); }
 RunSummary Robot::finish(double wall_time_s) { return impl_->finish(wall_time_s); }
 std::uint64_t Robot::ticks_for(double duration_s) const { return impl_->ticks_for(duration_s); }
+std::array<std::uint32_t, 2> Robot::render_view(const std::string& role, const hal::Pose2& robot, double pan_rad,
+                                                double tilt_rad, std::vector<std::uint8_t>& rgb) const {
+  return impl_->render_view(role, robot, pan_rad, tilt_rad, rgb);
+}
 
 RunSummary run_robot(const Board& board, const RunOptions& options) {
   if (!(options.duration_s > 0.0)) throw RunError("the duration must be positive");

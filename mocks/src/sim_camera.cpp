@@ -121,7 +121,8 @@ void SimCamera::produce(std::int64_t index, std::size_t buffer) {
   // Blur: how far the view panned during the exposure, in pixels.
   double blur_px = 0.0;
   if (config_.motion_blur && config_.on_head) {
-    const auto before = world_.state_at(capture - hal::from_seconds(config_.exposure_s));
+    // The exposure's start, but not before the world's (the first frame's exposure).
+    const auto before = world_.state_at(std::max(capture - hal::from_seconds(config_.exposure_s), world_.config().start));
     const double turned = (state.head_pan_rad + state.pose.theta_rad) - (before.head_pan_rad + before.pose.theta_rad);
     blur_px = std::abs(hal::wrap_angle(turned)) * config_.intrinsics.fx;
   }

@@ -149,6 +149,31 @@ TEST(Cli, RunReportsTheExecutiveStatistics) {
   }
 }
 
+TEST(Cli, RenderWritesAPngOfTheCamerasView) {
+  TempBoardDir dir;
+  const auto out = dir.path() / "view.png";
+  auto r = touchline_cli("render --board boards/sim.toml --at -0.6,-0.35,20 --tilt -15 --out '" + out.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("320 x 240"));
+  std::ifstream in(out, std::ios::binary);
+  const std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(png.size(), 33u);
+  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_EQ(png.substr(12, 4), "IHDR");
+  EXPECT_EQ(static_cast<unsigned char>(png[18]) * 256 + static_cast<unsigned char>(png[19]), 320);  // width
+  EXPECT_EQ(static_cast<unsigned char>(png[22]) * 256 + static_cast<unsigned char>(png[23]), 240);  // height
+  EXPECT_EQ(touchline_cli("render --board boards/sim.toml --at 1,2").status, 2);
+  r = touchline_cli("render --board boards/sim.toml --at 0,0,0 --camera front_camera --out '" + out.string() + "'");
+  EXPECT_EQ(r.status, 2);  // the board has no front camera
+}
+
+TEST(Cli, EverySampleBoardRuns) {
+  for (const char* board : {"sim", "sim-avbsls", "sim-ersow", "sim-sauro", "sim-sanbot"}) {
+    const auto r = touchline_cli(std::string("run --quiet --duration 2 --board boards/") + board + ".toml");
+    EXPECT_EQ(r.status, 0) << board << ": " << r.err;
+  }
+}
+
 TEST(Cli, BackendsListsRolesAndParameters) {
   const auto r = touchline_cli("backends");
   EXPECT_EQ(r.status, 0);

@@ -3,6 +3,7 @@
 // tasks of its schedule on the executive, in virtual or real time. run_robot() plays one
 // match and returns what happened, measured against the simulated world's truth.
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -12,6 +13,7 @@
 
 #include "touchline/boards/board.hpp"
 #include "touchline/executive/realtime.hpp"
+#include "touchline/hal/geometry.hpp"
 
 namespace touchline::boards {
 
@@ -145,6 +147,12 @@ class Robot {
   // Stops the devices and the threads, and scores the run.
   RunSummary finish(double wall_time_s);
   std::uint64_t ticks_for(double duration_s) const;
+
+  // What the simulated camera `role` sees with the robot at `robot` and the head at
+  // (pan, tilt), without noise: RGB rows into `rgb`; returns (width, height). Throws
+  // RunError when the role is not a simulated camera of the board.
+  std::array<std::uint32_t, 2> render_view(const std::string& role, const hal::Pose2& robot, double pan_rad,
+                                           double tilt_rad, std::vector<std::uint8_t>& rgb) const;
 
  private:
   class Impl;
