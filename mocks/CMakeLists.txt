@@ -9,4 +9,5 @@ touchline_library(mocks SOURCES
   src/sim_pan_tilt.cpp
   src/scene_renderer.cpp
   src/sim_camera.cpp
+  src/percept_oracle.cpp
   DEPENDS touchline::hal touchline::field)

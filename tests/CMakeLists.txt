@@ -18,7 +18,7 @@ touchline_test(image_test SOURCES unit/png_test.cpp DEPENDS touchline::image)
 touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
 touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchline::localization)
 touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp unit/scene_renderer_test.cpp
-               unit/sim_camera_test.cpp
+               unit/sim_camera_test.cpp unit/sim_faults_test.cpp unit/percept_oracle_test.cpp
                DEPENDS touchline::mocks touchline::executive)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)

@@ -20,6 +20,20 @@ namespace {
 
 using hal::DeviceKind;
 
+// The two keys of a fault window: fault_NAME_at_s and fault_NAME_for_s.
+void add_fault_keys(std::vector<ParamSpec>& keys, const std::string& name, const std::string& what) {
+  keys.push_back(optional_number("fault_" + name + "_at_s", -1.0, -1.0, 1e6, what + " from this time (negative: never)"));
+  keys.push_back(optional_number("fault_" + name + "_for_s", 1.0, 0.0, 1e6, "... for this long"));
+}
+mocks::FaultWindow fault_window(const ParamSet& p, const std::string& name) {
+  return {p.number("fault_" + name + "_at_s"), p.number("fault_" + name + "_for_s")};
+}
+std::vector<ParamSpec> with_faults(std::vector<ParamSpec> keys,
+                                   std::initializer_list<std::pair<const char*, const char*>> faults) {
+  for (const auto& [name, what] : faults) add_fault_keys(keys, name, what);
+  return keys;
+}
+
 mocks::SimWorld& world_of(BuildContext& ctx, const DeviceSpec& spec) {
   if (ctx.world == nullptr) throw std::logic_error("device '" + spec.role + "' is simulated but no world was built");
   return *ctx.world;
@@ -81,7 +95,8 @@ void add_roles(Registry& r) {
 }
 
 void add_sim_backends(Registry& r) {
-  r.add_backend({DeviceKind::wheel_drive, "sim", {}, true,
+  r.add_backend({DeviceKind::wheel_drive, "sim",
+                 {optional_number("encoder_miss_rate", 0.0, 0.0, 1.0, "share of encoder counts lost")}, true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& p = spec.role_params;
                    hal::WheelGeometry g;
@@ -90,7 +105,8 @@ void add_sim_backends(Registry& r) {
                    g.wheel_base_m = p.number("wheel_base_m");
                    g.counts_per_revolution = p.number("counts_per_rev");
                    g.max_wheel_speed_rad_s = p.number("max_wheel_speed_rad_s");
-                   return std::make_unique<mocks::SimDrive>(spec.role, world_of(ctx, spec), ctx.clock, g);
+                   return std::make_unique<mocks::SimDrive>(spec.role, world_of(ctx, spec), ctx.clock, g,
+                                                            spec.backend_params.number("encoder_miss_rate"));
                  },
                  "the simulated world's wheels (slip, motor lag, quantised encoders)",
                  [](const DeviceSpec& spec, const ProblemReport& report) {
@@ -101,9 +117,13 @@ void add_sim_backends(Registry& r) {
                  }});
 
   r.add_backend({DeviceKind::compass, "sim",
-                 {optional_number("bias_deg", 0.0, -180.0, 180.0, "constant heading error"),
-                  optional_number("noise_deg", 1.0, 0.0, 90.0, "standard deviation of the heading noise"),
-                  optional_number("rate_hz", 20.0, 0.1, 1000.0, "samples per second")},
+                 with_faults({optional_number("bias_deg", 0.0, -180.0, 180.0, "constant heading error"),
+                              optional_number("noise_deg", 1.0, 0.0, 90.0, "standard deviation of the heading noise"),
+                              optional_number("rate_hz", 20.0, 0.1, 1000.0, "samples per second"),
+                              optional_number("drift_deg_per_min", 0.0, -60.0, 60.0, "slow drift of the bias"),
+                              optional_number("motor_disturbance_deg", 0.0, -90.0, 90.0,
+                                              "heading error from the motors' field at full wheel speed")},
+                             {{"freeze", "the sensor repeats its last sample"}}),
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& p = spec.backend_params;
@@ -115,6 +135,12 @@ void add_sim_backends(Registry& r) {
                    c.bias_rad = hal::deg_to_rad(p.number("bias_deg"));
                    c.noise_std_rad = hal::deg_to_rad(p.number("noise_deg"));
                    c.rate_hz = p.number("rate_hz");
+                   c.drift_rad_per_s = hal::deg_to_rad(p.number("drift_deg_per_min")) / 60.0;
+                   c.motor_disturbance_rad = hal::deg_to_rad(p.number("motor_disturbance_deg"));
+                   if (const auto* drive = ctx.board ? ctx.board->device("drive") : nullptr) {
+                     c.max_wheel_speed_rad_s = drive->role_params.number("max_wheel_speed_rad_s");
+                   }
+                   c.freeze = fault_window(p, "freeze");
                    return std::make_unique<mocks::SimCompass>(spec.role, world_of(ctx, spec), ctx.clock, c);
                  },
                  "true heading with bias and noise", {}});
@@ -136,7 +162,10 @@ void add_sim_backends(Registry& r) {
                  {ParamSpec{"positions", ParamType::point_list, false, std::nullopt, -1.0, 1.0, 0, {},
                             "each channel's [x, y] on the robot, metres, robot frame (default: 0.1 m ahead)"},
                   optional_number("range_m", 0.06, 0.0, 1.0, "distance from a detector at which it sees the ball"),
-                  optional_number("noise_m", 0.003, 0.0, 0.5, "noise on the distance the signal implies")},
+                  optional_number("noise_m", 0.003, 0.0, 0.5, "noise on the distance the signal implies"),
+                  optional_number("fault_bounce_at_s", -1.0, -1.0, 1e6, "the first line bounces from this time (negative: never)"),
+                  optional_number("fault_bounce_for_s", 1.0, 0.0, 1e6, "... for this long"),
+                  optional_number("fault_bounce_period_ms", 2.0, 0.1, 1000.0, "... toggling every this many ms")},
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& names = spec.role_params.strings("channels");
@@ -150,8 +179,10 @@ void add_sim_backends(Registry& r) {
                      }
                      channels.push_back(ch);
                    }
-                   return std::make_unique<mocks::SimBallSensors>(spec.role, world_of(ctx, spec), ctx.clock,
-                                                                  std::move(channels), p.number("noise_m"));
+                   auto balls = std::make_unique<mocks::SimBallSensors>(spec.role, world_of(ctx, spec), ctx.clock,
+                                                                        std::move(channels), p.number("noise_m"));
+                   balls->set_bounce(fault_window(p, "bounce"), hal::from_seconds(p.number("fault_bounce_period_ms") / 1e3));
+                   return balls;
                  },
                  "detectors that see the simulated ball within range",
                  [](const DeviceSpec& spec, const ProblemReport& report) {
@@ -175,8 +206,9 @@ void add_sim_backends(Registry& r) {
                  "an output that records its level (the roller grips the simulated ball)", {}});
 
   r.add_backend({DeviceKind::pan_tilt, "sim",
-                 {optional_number("resolution_deg", 300.0 / 1024.0, 0.0, 10.0,
-                                  "reading resolution (an AX-12: 300 degrees over 1024 steps)")},
+                 with_faults({optional_number("resolution_deg", 300.0 / 1024.0, 0.0, 10.0,
+                                              "reading resolution (an AX-12: 300 degrees over 1024 steps)")},
+                             {{"silent", "the servos stop answering"}, {"overload", "the servos report overload"}}),
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& p = spec.role_params;
@@ -184,8 +216,10 @@ void add_sim_backends(Registry& r) {
                                         hal::deg_to_rad(p.number("tilt_min_deg")),
                                         hal::deg_to_rad(p.number("tilt_max_deg")),
                                         hal::deg_to_rad(p.number("max_speed_deg_s"))};
-                   return std::make_unique<mocks::SimPanTilt>(spec.role, world_of(ctx, spec), ctx.clock, l,
-                                                              hal::deg_to_rad(spec.backend_params.number("resolution_deg")));
+                   auto head = std::make_unique<mocks::SimPanTilt>(
+                       spec.role, world_of(ctx, spec), ctx.clock, l, hal::deg_to_rad(spec.backend_params.number("resolution_deg")));
+                   head->set_faults(fault_window(spec.backend_params, "silent"), fault_window(spec.backend_params, "overload"));
+                   return head;
                  },
                  "a head that slews at its speed limit", {}});
 }
@@ -216,7 +250,12 @@ void add_sim_camera(Registry& r) {
                             {}, "blur while the head pans during the exposure"},
                   optional_number("exposure_s", 0.02, 0.0001, 1.0, "exposure time, for the blur"),
                   optional_number("exposure_drift", 0.0, 0.0, 0.9, "auto-exposure drift amplitude (0.2: +-20 %)"),
-                  optional_integer("buffers", 4, 1, 32, "frame buffers in the ring")},
+                  optional_integer("buffers", 4, 1, 32, "frame buffers in the ring"),
+                  optional_number("fault_drop_rate", 0.0, 0.0, 1.0, "share of frames lost"),
+                  optional_number("fault_stall_at_s", -1.0, -1.0, 1e6, "no frames from this time (negative: never)"),
+                  optional_number("fault_stall_for_s", 1.0, 0.0, 1e6, "... for this long"),
+                  optional_number("fault_disconnect_at_s", -1.0, -1.0, 1e6, "the camera is gone from this time"),
+                  optional_number("fault_disconnect_for_s", 1.0, 0.0, 1e6, "... for this long")},
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& role = spec.role_params;
@@ -244,6 +283,9 @@ void add_sim_camera(Registry& r) {
                    c.exposure_s = p.number("exposure_s");
                    c.exposure_drift = p.number("exposure_drift");
                    c.buffers = static_cast<std::size_t>(p.integer("buffers"));
+                   c.drop_rate = p.number("fault_drop_rate");
+                   c.stall = fault_window(p, "stall");
+                   c.disconnect = fault_window(p, "disconnect");
                    return std::make_unique<mocks::SimCamera>(spec.role, world_of(ctx, spec), ctx.clock, *ctx.field, c);
                  },
                  "renders the field from the camera's pose (pinhole, k1/k2), with noise, blur and exposure drift",

@@ -181,7 +181,7 @@ class Robot::Impl {
   }
 
   void build_devices() {
-    BuildContext ctx{*device_clock_, world_.get(), &board_.field.model};
+    BuildContext ctx{*device_clock_, world_.get(), &board_.field.model, &board_};
     for (const auto& [role, spec] : board_.devices) {
       const Registry& registry = board_.registry ? *board_.registry : Registry::builtin();
       const BackendSpec* backend = registry.backend(spec.kind, spec.backend);

@@ -41,7 +41,10 @@ void SimBallSensors::sample_all() {
     // The detector's signal falls with distance; it reads "ball" below its threshold
     // distance, blurred by noise, so a ball at the edge of its reach flickers.
     const double seen = std::hypot(ball[0] - sx, ball[1] - sy) + noise_std_m_ * noise_(rng_);
-    const bool active = seen <= ch.range_m;
+    bool active = seen <= ch.range_m;
+    if (i == 0 && bounce_.active(now, world_.config().start)) {
+      active = ((now - world_.config().start) / bounce_period_) % 2 == 0;
+    }
     if (active != levels_[i].active) {
       if (edge_count_ == kEdgeCapacity) {
         ++edges_dropped_;

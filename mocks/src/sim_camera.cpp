@@ -74,7 +74,16 @@ hal::Result<hal::FrameView> SimCamera::acquire(hal::Duration /*timeout*/) {
   const hal::Timestamp now = clock_.now();
   const auto period = hal::from_seconds(1.0 / config_.format.frames_per_second);
   const hal::Timestamp start = world_.config().start;
-  const std::int64_t index = (now - start) / period;
+  if (config_.disconnect.active(now, start)) {
+    return track(hal::Result<hal::FrameView>(error(hal::ErrorCode::disconnected, "the camera is gone (ENODEV)")));
+  }
+  if (config_.stall.active(now, start)) {
+    return track(hal::Result<hal::FrameView>(error(hal::ErrorCode::timeout, "no frame: the camera stalls")));
+  }
+  std::int64_t index = (now - start) / period;
+  // Lost frames never arrive: offer the newest one that was not lost (looking back a few).
+  for (int back = 0; back < 8 && index > last_index_ && lost(index); ++back) --index;
+  if (lost(index)) index = last_index_;
   // The caller's clock decides: in virtual time nothing can wait, so no new frame since
   // the last one is a timeout at once (the real camera would wait up to `timeout`).
   if (index <= last_index_) {
@@ -104,6 +113,12 @@ hal::Result<hal::FrameView> SimCamera::acquire(hal::Duration /*timeout*/) {
   v.capture_time = start + period * index;
   v.buffer_index = static_cast<std::uint32_t>(buffer);
   return track(hal::Result<hal::FrameView>(v));
+}
+
+bool SimCamera::lost(std::int64_t index) const {
+  if (config_.drop_rate <= 0.0 || index < 0) return false;
+  const auto u = static_cast<double>(Stream{noise_seed_ + static_cast<std::uint64_t>(index)}.next() >> 11) * 0x1.0p-53;
+  return u < config_.drop_rate;
 }
 
 void SimCamera::release(const hal::FrameView& frame) {

@@ -1,5 +1,8 @@
 #include "touchline/mocks/sim_compass.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace touchline::mocks {
 
 SimCompass::SimCompass(std::string name, SimWorld& world, const hal::Clock& clock, SimCompassConfig config)
@@ -18,8 +21,16 @@ hal::Result<hal::CompassSample> SimCompass::read() {
   // between samples a read returns the newest one again, with its own (older) stamp.
   const auto start = world_.config().start;
   const hal::Timestamp newest = start + period * ((now - start) / period);
+  if (have_sample_ && config_.freeze.active(now, start)) {
+    return track(hal::Result<hal::CompassSample>(last_));  // frozen: the same sample, its old stamp
+  }
   if (!have_sample_ || newest > last_.stamp) {
-    last_.heading_rad = hal::wrap_angle(world_.state_at(newest).pose.theta_rad + config_.bias_rad +
+    const auto state = world_.state_at(newest);
+    const double current = std::max(std::abs(state.wheel_speed_rad_s[0]), std::abs(state.wheel_speed_rad_s[1])) /
+                           config_.max_wheel_speed_rad_s;
+    const double drift = config_.drift_rad_per_s * hal::to_seconds(newest - start);
+    last_.heading_rad = hal::wrap_angle(state.pose.theta_rad + config_.bias_rad + drift +
+                                        config_.motor_disturbance_rad * std::min(current, 1.0) +
                                         config_.noise_std_rad * noise_(rng_));
     last_.variance_rad2 = config_.noise_std_rad * config_.noise_std_rad;
     last_.stamp = newest;

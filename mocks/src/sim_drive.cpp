@@ -5,8 +5,10 @@
 
 namespace touchline::mocks {
 
-SimDrive::SimDrive(std::string name, SimWorld& world, const hal::Clock& clock, hal::WheelGeometry geometry)
-    : WheelDrive(std::move(name)), world_(world), clock_(clock), geometry_(geometry) {}
+SimDrive::SimDrive(std::string name, SimWorld& world, const hal::Clock& clock, hal::WheelGeometry geometry,
+                   double miss_rate)
+    : WheelDrive(std::move(name)), world_(world), clock_(clock), geometry_(geometry), miss_rate_(miss_rate),
+      rng_(world.device_seed(this->name())) {}
 
 hal::Result<hal::ConfigureReport> SimDrive::on_configure() {
   if (geometry_.wheel_count != 2) {
@@ -21,6 +23,8 @@ hal::Result<hal::ConfigureReport> SimDrive::on_configure() {
 hal::Result<void> SimDrive::on_start() {
   // Counts start at zero at start(), as a real driver's do.
   zero_angle_ = world_.state_at(clock_.now()).wheel_angle_rad;
+  last_true_ = {};
+  reported_ = {};
   return hal::ok();
 }
 
@@ -49,7 +53,16 @@ hal::Result<hal::EncoderSample> SimDrive::read_encoders() {
   hal::EncoderSample sample;
   const double counts_per_rad = geometry_.counts_per_revolution / (2.0 * std::numbers::pi);
   for (std::size_t i = 0; i < 2; ++i) {
-    sample.counts[i] = static_cast<std::int64_t>(std::floor((state.wheel_angle_rad[i] - zero_angle_[i]) * counts_per_rad));
+    const auto truth = static_cast<std::int64_t>(std::floor((state.wheel_angle_rad[i] - zero_angle_[i]) * counts_per_rad));
+    std::int64_t change = truth - last_true_[i];
+    last_true_[i] = truth;
+    if (miss_rate_ > 0.0 && change != 0) {  // each count of the change is lost with miss_rate
+      std::binomial_distribution<std::int64_t> missed(std::abs(change), miss_rate_);
+      const std::int64_t lost = missed(rng_);
+      change += change > 0 ? -lost : lost;
+    }
+    reported_[i] += change;
+    sample.counts[i] = reported_[i];
   }
   sample.stamp = now;
   return track(hal::Result<hal::EncoderSample>(sample));

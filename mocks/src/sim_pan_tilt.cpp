@@ -32,8 +32,20 @@ double SimPanTilt::quantise(double rad) const {
   return resolution_rad_ > 0.0 ? std::round(rad / resolution_rad_) * resolution_rad_ : rad;
 }
 
+hal::Result<void> SimPanTilt::fault(hal::Timestamp now) {
+  const auto start = world_.config().start;
+  if (silent_.active(now, start)) return error(hal::ErrorCode::timeout, "no status packet from the servos");
+  if (overload_.active(now, start)) {
+    const auto w = world_.state_at(now);
+    world_.command_head(now, w.head_pan_rad, w.head_tilt_rad, 0.0);  // torque off: it stays
+    return error(hal::ErrorCode::device_fault, "servo reports overload");
+  }
+  return hal::ok();
+}
+
 hal::Result<void> SimPanTilt::command(const hal::PanTiltCommand& goal) {
   if (auto active = require_active(); !active) return active;
+  if (auto f = fault(clock_.now()); !f) return track(f);
   if (!(goal.pan_rad >= limits_.pan_min_rad && goal.pan_rad <= limits_.pan_max_rad &&
         goal.tilt_rad >= limits_.tilt_min_rad && goal.tilt_rad <= limits_.tilt_max_rad && goal.speed_rad_s >= 0.0)) {
     return track(hal::Result<void>(hal::Error::format(hal::ErrorCode::invalid_argument, name(),
@@ -50,6 +62,7 @@ hal::Result<void> SimPanTilt::command(const hal::PanTiltCommand& goal) {
 hal::Result<hal::PanTiltState> SimPanTilt::read_state(hal::Duration /*timeout: a simulated head answers at once*/) {
   if (auto active = require_active(); !active) return active.error();
   const hal::Timestamp now = clock_.now();
+  if (auto f = fault(now); !f) return track(hal::Result<hal::PanTiltState>(f.error()));
   const auto w = world_.state_at(now);
   hal::PanTiltState s = last_;
   s.pan_rad = quantise(w.head_pan_rad);

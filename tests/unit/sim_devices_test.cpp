@@ -105,7 +105,7 @@ TEST(SimCompass, SamplesAtItsRateWithBias) {
   auto c = quiet_world();
   c.robot.start.theta_rad = 0.5;
   mocks::SimWorld world(c);
-  mocks::SimCompass compass("compass", world, clock, {0.1, 0.0, 10.0});
+  mocks::SimCompass compass("compass", world, clock, {.bias_rad = 0.1, .noise_std_rad = 0.0, .rate_hz = 10.0});
   bring_up(compass);
   auto a = compass.read();
   ASSERT_TRUE(a.ok());
@@ -121,7 +121,7 @@ TEST(SimCompass, SamplesAtItsRateWithBias) {
 TEST(SimCompass, NoiseHasTheConfiguredSpread) {
   VirtualClock clock;
   mocks::SimWorld world(quiet_world());
-  mocks::SimCompass compass("compass", world, clock, {0.0, 0.02, 100.0});
+  mocks::SimCompass compass("compass", world, clock, {.bias_rad = 0.0, .noise_std_rad = 0.02, .rate_hz = 100.0});
   bring_up(compass);
   double sum = 0, sum_sq = 0;
   const int n = 4000;

@@ -27,6 +27,7 @@ struct BuildContext {
   const hal::Clock& clock;
   mocks::SimWorld* world = nullptr;    // set when the board simulates any device
   const field::Field* field = nullptr;  // the board's field
+  const Board* board = nullptr;         // the whole board, for cross-device facts
 };
 
 using DeviceFactory = std::function<std::unique_ptr<hal::Device>(const DeviceSpec&, BuildContext&)>;

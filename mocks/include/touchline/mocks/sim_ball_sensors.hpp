@@ -12,6 +12,7 @@
 
 #include "touchline/hal/clock.hpp"
 #include "touchline/hal/digital_io.hpp"
+#include "touchline/mocks/fault_window.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
 namespace touchline::mocks {
@@ -29,6 +30,12 @@ class SimBallSensors final : public hal::DigitalInputs {
 
   SimBallSensors(std::string name, SimWorld& world, const hal::Clock& clock, std::vector<SimBallSensorChannel> channels,
                  double noise_std_m = 0.0);
+  // A bouncing line (a loose contact): while `window` is active, channel 0 toggles every
+  // `period` whatever it sees.
+  void set_bounce(FaultWindow window, hal::Duration period) {
+    bounce_ = window;
+    bounce_period_ = period;
+  }
 
   std::size_t channel_count() const override { return channels_.size(); }
   std::string_view channel_name(std::size_t channel) const override { return channels_.at(channel).name; }
@@ -52,6 +59,8 @@ class SimBallSensors final : public hal::DigitalInputs {
   std::size_t edge_count_ = 0;
   std::uint64_t edges_dropped_ = 0;
   double noise_std_m_ = 0.0;
+  FaultWindow bounce_;
+  hal::Duration bounce_period_{std::chrono::milliseconds(2)};
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};
 };

@@ -13,6 +13,7 @@
 #include "touchline/hal/camera.hpp"
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/hal/clock.hpp"
+#include "touchline/mocks/fault_window.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
@@ -30,6 +31,10 @@ struct SimCameraConfig {
   double exposure_drift = 0.0;      // amplitude of the auto-exposure drift (0.2: +-20 % brightness)
   double drift_period_s = 8.0;
   std::size_t buffers = 4;
+  // Faults, as the real camera shows them through the HAL:
+  double drop_rate = 0.0;     // frames lost on the way (a gap in the sequence numbers)
+  FaultWindow stall{};        // no frames come: acquire() times out
+  FaultWindow disconnect{};   // the device is gone (ENODEV): disconnected errors, then it is back
 };
 
 class SimCamera final : public hal::Camera {
@@ -51,6 +56,7 @@ class SimCamera final : public hal::Camera {
   hal::Result<void> on_start() override;
   hal::Result<void> on_stop() override { return hal::ok(); }
   void produce(std::int64_t index, std::size_t buffer);
+  bool lost(std::int64_t index) const;  // the fault: this frame never arrives
   void effects(std::int64_t index, double blur_px, double gain);
   void encode(std::vector<std::byte>& out) const;
 

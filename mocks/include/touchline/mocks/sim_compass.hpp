@@ -6,6 +6,7 @@
 
 #include "touchline/hal/clock.hpp"
 #include "touchline/hal/compass.hpp"
+#include "touchline/mocks/fault_window.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
 namespace touchline::mocks {
@@ -14,6 +15,12 @@ struct SimCompassConfig {
   double bias_rad = 0.0;
   double noise_std_rad = 0.0;
   double rate_hz = 20.0;
+  double drift_rad_per_s = 0.0;        // slow drift of the bias
+  // Magnetic disturbance from the motors' current (the ERSOW paper's complaint): an error
+  // of this size at full wheel speed, in proportion below it.
+  double motor_disturbance_rad = 0.0;
+  double max_wheel_speed_rad_s = 1.0;  // what "full wheel speed" is
+  FaultWindow freeze{};                // the sensor repeats its last sample (stale stamp)
 };
 
 class SimCompass final : public hal::Compass {

@@ -2,6 +2,8 @@
 // The simulated wheel drive: commands go to the world's motors; encoders count the
 // wheels' true rotation, quantised to whole counts as a real quadrature encoder does.
 
+#include <random>
+
 #include "touchline/hal/clock.hpp"
 #include "touchline/hal/wheel_drive.hpp"
 #include "touchline/mocks/sim_world.hpp"
@@ -10,7 +12,9 @@ namespace touchline::mocks {
 
 class SimDrive final : public hal::WheelDrive {
  public:
-  SimDrive(std::string name, SimWorld& world, const hal::Clock& clock, hal::WheelGeometry geometry);
+  // `miss_rate`: the share of encoder counts lost (a dirty disc, a loose connector).
+  SimDrive(std::string name, SimWorld& world, const hal::Clock& clock, hal::WheelGeometry geometry,
+           double miss_rate = 0.0);
 
   const hal::WheelGeometry& geometry() const override { return geometry_; }
   hal::Result<void> set_wheel_speeds(const hal::WheelSpeeds& speeds) override;
@@ -25,6 +29,10 @@ class SimDrive final : public hal::WheelDrive {
   const hal::Clock& clock_;
   hal::WheelGeometry geometry_;
   std::array<double, 2> zero_angle_{};
+  double miss_rate_ = 0.0;
+  std::array<std::int64_t, 2> last_true_{};
+  std::array<std::int64_t, 2> reported_{};
+  std::mt19937_64 rng_;
 };
 
 }  // namespace touchline::mocks

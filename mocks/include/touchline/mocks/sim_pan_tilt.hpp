@@ -6,6 +6,7 @@
 
 #include "touchline/hal/clock.hpp"
 #include "touchline/hal/pan_tilt.hpp"
+#include "touchline/mocks/fault_window.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
 namespace touchline::mocks {
@@ -16,6 +17,12 @@ class SimPanTilt final : public hal::PanTiltHead {
              double resolution_rad);
 
   hal::PanTiltLimits limits() const override { return limits_; }
+  // A servo that stops answering (timeouts), and one that reports overload (a device fault,
+  // the head stops where it is).
+  void set_faults(FaultWindow silent, FaultWindow overload) {
+    silent_ = silent;
+    overload_ = overload;
+  }
   hal::Result<void> command(const hal::PanTiltCommand& goal) override;
   hal::Result<hal::PanTiltState> read_state(hal::Duration timeout) override;
 
@@ -31,6 +38,9 @@ class SimPanTilt final : public hal::PanTiltHead {
   double resolution_rad_;
   hal::PanTiltState last_;
   double commanded_speed_ = 0.0;
+  FaultWindow silent_;
+  FaultWindow overload_;
+  hal::Result<void> fault(hal::Timestamp now);
 };
 
 }  // namespace touchline::mocks
