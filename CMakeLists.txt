@@ -19,6 +19,11 @@ find_package(tomlplusplus 3.3 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(QRENCODE REQUIRED IMPORTED_TARGET libqrencode)
+# A QR decoder for the tests that read rendered codes (Debian's OpenCV is built without
+# one: its QRCodeDetector finds codes but cannot decode them).
+pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
 
 # Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
 #   apps -> boards -> executive, localization, control, drivers, mocks -> hal

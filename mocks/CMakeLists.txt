@@ -10,4 +10,5 @@ touchline_library(mocks SOURCES
   src/scene_renderer.cpp
   src/sim_camera.cpp
   src/percept_oracle.cpp
-  DEPENDS touchline::hal touchline::field)
+  DEPENDS touchline::hal touchline::field
+  PRIVATE_DEPENDS PkgConfig::QRENCODE)

@@ -3,14 +3,19 @@ include(GoogleTest)
 
 # touchline_test(NAME SOURCES ... DEPENDS ...): one GoogleTest program; each of its
 # tests is a CTest test of its own.
+# SERIAL: its tests run alone (timing on the real clock).
 function(touchline_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;DEPENDS" ${ARGN})
   touchline_executable(${name} SOURCES ${ARG_SOURCES} DEPENDS ${ARG_DEPENDS} GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${name} PRIVATE
     TOUCHLINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TOUCHLINE_BINARY="$<TARGET_FILE:touchline>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+  set(_serial FALSE)
+  if(ARG_SERIAL)
+    set(_serial TRUE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 RUN_SERIAL ${_serial})
 endfunction()
 
 touchline_test(hal_test SOURCES unit/hal_test.cpp DEPENDS touchline::hal)
@@ -20,10 +25,13 @@ touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchlin
 touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp unit/scene_renderer_test.cpp
                unit/sim_camera_test.cpp unit/sim_faults_test.cpp unit/percept_oracle_test.cpp
                DEPENDS touchline::mocks touchline::executive)
+touchline_test(qr_render_test SOURCES unit/qr_render_test.cpp
+               DEPENDS touchline::mocks PkgConfig::ZBAR)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp DEPENDS touchline::boards)
+touchline_test(realtime_test SERIAL SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
 add_dependencies(cli_test touchline)
 

@@ -1,8 +1,11 @@
 #include "touchline/mocks/scene_renderer.hpp"
 
+#include <qrencode.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace touchline::mocks {
 
@@ -97,6 +100,30 @@ SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsic
     const Vec3 ea{back_b[0] - back_a[0], back_b[1] - back_a[1], 0.0};
     const Vec3 eb{front_a[0] - back_a[0], front_a[1] - back_a[1], 0.0};
     panels_.push_back({roof_corner, ea, eb, {0.0, 0.0, 1.0}, shade(g.color, 0.7)});
+  }
+  // Coded landmarks: the QR code of the payload, `size_m` across its modules, in a white
+  // quiet zone of four modules, on the plane facing `facing_rad`.
+  for (const auto& c : field_.coded_landmarks) {
+    QRcode* q = QRcode_encodeString(c.payload.c_str(), 0, QR_ECLEVEL_M, QR_MODE_8, 1);
+    if (q == nullptr) throw std::invalid_argument("coded landmark '" + c.id + "': its payload cannot be QR-encoded");
+    QrTexture t;
+    t.modules = q->width + 8;
+    t.dark.assign(static_cast<std::size_t>(t.modules) * t.modules, 0);
+    for (int y = 0; y < q->width; ++y) {
+      for (int x = 0; x < q->width; ++x) {
+        t.dark[static_cast<std::size_t>(y + 4) * t.modules + (x + 4)] = q->data[y * q->width + x] & 1;
+      }
+    }
+    const double side = c.size_m * t.modules / q->width;
+    QRcode_free(q);
+    // As a viewer in front of it sees it: right = (-sin, cos), up = z.
+    const Vec3 n{std::cos(c.facing_rad), std::sin(c.facing_rad), 0.0};
+    const Vec3 right{-n[1], n[0], 0.0};
+    const Vec3 corner = Vec3{c.center[0], c.center[1], c.center[2]} + (-side / 2.0) * right + Vec3{0.0, 0.0, -side / 2.0};
+    // A hair in front of its wall, so that the wall does not hide it.
+    const Vec3 lifted = corner + 1e-3 * n;
+    textures_.push_back(std::move(t));
+    panels_.push_back({lifted, side * right, {0.0, 0.0, side}, n, {235, 235, 235}, static_cast<int>(textures_.size() - 1)});
   }
 }
 
@@ -214,6 +241,12 @@ field::Rgb SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& b
         if (a < 0.0 || a > 1.0 || b < 0.0 || b > 1.0) break;
         best = t;
         color = panel.color;
+        if (panel.texture >= 0 && denom < 0.0) {  // the printed side, seen from in front
+          const auto& tex = textures_[static_cast<std::size_t>(panel.texture)];
+          const int col = std::min(tex.modules - 1, static_cast<int>(a * tex.modules));
+          const int row = std::min(tex.modules - 1, static_cast<int>((1.0 - b) * tex.modules));
+          if (tex.dark[static_cast<std::size_t>(row) * tex.modules + col]) color = {25, 25, 25};
+        }
         break;
       }
       case 1: {  // a pole: a vertical cylinder of stacked segments

@@ -2,7 +2,8 @@
 // Renders what a camera sees of the field: a ray per pixel, cast from the camera's pose
 // through the lens model (pinhole with k1, k2, inverted once per pixel at construction),
 // against the carpet and its painted lines, walls, goals, landmark poles, beacons and the
-// ball; the nearest hit gives the pixel's colour. Flat colours, as a colour-segmenting
+// ball, and the coded landmarks, drawn as real QR codes (libqrencode) that a decoder reads;
+// the nearest hit gives the pixel's colour. Flat colours, as a colour-segmenting
 // vision pipeline expects them; the camera device adds noise, blur and exposure.
 
 #include <array>
@@ -83,12 +84,18 @@ class SceneRenderer {
     hal::Vec3 edge_b{};
     hal::Vec3 normal{};
     field::Rgb color;
+    int texture = -1;  // a QR code's modules, seen from the side `normal` points to
+  };
+  struct QrTexture {
+    int modules = 0;                 // across, quiet zone included
+    std::vector<std::uint8_t> dark;  // row-major from the top-left as printed
   };
 
   field::Field field_;
   hal::CameraIntrinsics intrinsics_;
   std::vector<std::array<float, 2>> rays_;  // undistorted (x', y') per pixel
-  std::vector<Panel> panels_;               // walls and goals
+  std::vector<Panel> panels_;               // walls, goals, coded landmarks
+  std::vector<QrTexture> textures_;
 };
 
 }  // namespace touchline::mocks
