@@ -233,7 +233,13 @@ hal::PixelFormat pixel_format(const std::string& name) {
 
 void add_sim_camera(Registry& r) {
   r.add_backend({DeviceKind::camera, "sim",
-                 {optional_number("hfov_deg", 60.0, 5.0, 170.0, "horizontal field of view, when fx is not given"),
+                 {optional_string("model", "pinhole", "the lens: a perspective camera, or a camera in a mirror",
+                                  {"pinhole", "omni"}),
+                  optional_number("xi", 0.9, 0.0, 1.0, "omni: the mirror's xi (unified model; 1 parabolic, below hyperbolic)"),
+                  optional_number("gamma", 0.0, 0.0, 1e5, "omni: generalised focal length, pixels (0: the rim at the horizon)"),
+                  optional_number("inner_radius_px", 40.0, 0.0, 1e5, "omni: radius of the camera's own reflection"),
+                  optional_number("outer_radius_px", 0.0, 0.0, 1e5, "omni: radius of the mirror's rim (0: half the image)"),
+                  optional_number("hfov_deg", 60.0, 5.0, 170.0, "horizontal field of view, when fx is not given"),
                   optional_number("fx", 0.0, 0.0, 1e5, "focal length in pixels (0: from hfov_deg)"),
                   optional_number("fy", 0.0, 0.0, 1e5, "focal length in pixels, vertical (0: fx)"),
                   optional_number("cx", -1.0, -1.0, 1e5, "principal point, pixels (-1: the image centre)"),
@@ -283,6 +289,20 @@ void add_sim_camera(Registry& r) {
                    c.exposure_s = p.number("exposure_s");
                    c.exposure_drift = p.number("exposure_drift");
                    c.buffers = static_cast<std::size_t>(p.integer("buffers"));
+                   if (p.string("model") == "omni") {
+                     hal::OmniIntrinsics o;
+                     o.width = w;
+                     o.height = h;
+                     o.xi = p.number("xi");
+                     o.cx = (w - 1) / 2.0;
+                     o.cy = (h - 1) / 2.0;
+                     o.outer_radius_px = p.number("outer_radius_px") > 0.0 ? p.number("outer_radius_px") : std::min(w, h) / 2.0;
+                     o.inner_radius_px = p.number("inner_radius_px");
+                     // By default the rim shows the horizon: a horizontal ray lands at gamma / xi.
+                     o.gamma = p.number("gamma") > 0.0 ? p.number("gamma") : o.outer_radius_px * o.xi;
+                     c.omni = o;
+                     c.on_head = false;
+                   }
                    c.drop_rate = p.number("fault_drop_rate");
                    c.stall = fault_window(p, "stall");
                    c.disconnect = fault_window(p, "disconnect");
@@ -290,10 +310,9 @@ void add_sim_camera(Registry& r) {
                  },
                  "renders the field from the camera's pose (pinhole, k1/k2), with noise, blur and exposure drift",
                  [](const DeviceSpec& spec, const ProblemReport& report) {
-                   if (spec.role == "omni_camera") {
-                     report("backend", "is not available for the omnidirectional camera yet: the sim backend renders "
-                                       "a perspective camera; the mirror models come later");
-                   }
+                   const bool omni = spec.backend_params.string("model") == "omni";
+                   if (spec.role == "omni_camera" && !omni) report("model", "must be \"omni\" for the omnidirectional camera");
+                   if (spec.role != "omni_camera" && omni) report("model", "\"omni\" is for the omni_camera role");
                  }});
 }
 

@@ -137,8 +137,7 @@ class Robot::Impl {
                      " for a board whose camera is real)");
     }
     camera->render_clean(robot, pan, tilt, rgb);
-    const auto& k = camera->renderer().intrinsics();
-    return {static_cast<std::uint32_t>(k.width), static_cast<std::uint32_t>(k.height)};
+    return {static_cast<std::uint32_t>(camera->renderer().width()), static_cast<std::uint32_t>(camera->renderer().height())};
   }
 
   std::uint64_t ticks_for(double duration_s) const {

@@ -56,16 +56,49 @@ hal::Vec3 to_camera_frame(const CameraPose& pose, const hal::Vec3& point) {
   return {-dot(v, pose.left), -dot(v, pose.up), dot(v, pose.forward)};
 }
 
+CameraPose omni_camera_pose(const hal::Pose2& robot, const CameraMount& mount) {
+  const double c = std::cos(robot.theta_rad), s = std::sin(robot.theta_rad);
+  CameraPose p;
+  p.position = {robot.x_m + mount.forward_m * c, robot.y_m + mount.forward_m * s, mount.height_m};
+  p.forward = {0.0, 0.0, -1.0};
+  p.up = {c, s, 0.0};
+  p.left = {-s, c, 0.0};
+  return p;
+}
+
 SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsics)
-    : field_(std::move(field)), intrinsics_(intrinsics) {
-  rays_.resize(static_cast<std::size_t>(intrinsics_.width) * static_cast<std::size_t>(intrinsics_.height));
-  for (int v = 0; v < intrinsics_.height; ++v) {
-    for (int u = 0; u < intrinsics_.width; ++u) {
+    : field_(std::move(field)), intrinsics_(intrinsics), width_(intrinsics.width), height_(intrinsics.height) {
+  rays_.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
+  for (int v = 0; v < height_; ++v) {
+    for (int u = 0; u < width_; ++u) {
       const auto r = hal::unproject(intrinsics_, {static_cast<double>(u), static_cast<double>(v)});
-      rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(intrinsics_.width) + static_cast<std::size_t>(u)] = {
-          static_cast<float>(r[0]), static_cast<float>(r[1])};
+      rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)] = {
+          static_cast<float>(r[0]), static_cast<float>(r[1]), 1.0f};
     }
   }
+  build_scene();
+}
+
+SceneRenderer::SceneRenderer(field::Field field, hal::OmniIntrinsics intrinsics)
+    : field_(std::move(field)), omni_(true), omni_intrinsics_(intrinsics), width_(intrinsics.width),
+      height_(intrinsics.height) {
+  rays_.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
+  for (int v = 0; v < height_; ++v) {
+    for (int u = 0; u < width_; ++u) {
+      const auto r = hal::unproject(omni_intrinsics_, {static_cast<double>(u), static_cast<double>(v)});
+      rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)] =
+          r ? std::array<float, 3>{static_cast<float>((*r)[0]), static_cast<float>((*r)[1]), static_cast<float>((*r)[2])}
+            : std::array<float, 3>{0.0f, 0.0f, 0.0f};
+    }
+  }
+  build_scene();
+}
+
+std::optional<hal::Pixel> SceneRenderer::to_pixel(const hal::Vec3& c) const {
+  return omni_ ? hal::project(omni_intrinsics_, c) : hal::project(intrinsics_, c);
+}
+
+void SceneRenderer::build_scene() {
   auto wall_panel = [this](const field::Point2& a, const field::Point2& b, double height, field::Rgb color) {
     const Vec3 edge_a{b[0] - a[0], b[1] - a[1], 0.0};
     const Vec3 edge_b{0.0, 0.0, height};
@@ -125,6 +158,10 @@ SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsic
     textures_.push_back(std::move(t));
     panels_.push_back({lifted, side * right, {0.0, 0.0, side}, n, {235, 235, 235}, static_cast<int>(textures_.size() - 1)});
   }
+  for (auto& p : panels_) {
+    p.edge_a_scaled = (1.0 / dot(p.edge_a, p.edge_a)) * p.edge_a;
+    p.edge_b_scaled = (1.0 / dot(p.edge_b, p.edge_b)) * p.edge_b;
+  }
 }
 
 field::Rgb SceneRenderer::ground_color(double x, double y) const {
@@ -142,10 +179,11 @@ field::Rgb SceneRenderer::ground_color(double x, double y) const {
 
 void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& ball, Frame& frame) const {
   frame.count = 0;
-  const int w = intrinsics_.width;
-  const int h = intrinsics_.height;
-  // Straight edges bow under lens distortion: pad each box in proportion to it.
-  const int pad = 2 + static_cast<int>(std::ceil((std::abs(intrinsics_.k1) + std::abs(intrinsics_.k2)) * 0.5 * w));
+  const int w = width_;
+  const int h = height_;
+  // Straight edges bow under lens distortion, and curve in a mirror: pad each box for it.
+  const int pad = omni_ ? 3
+                        : 2 + static_cast<int>(std::ceil((std::abs(intrinsics_.k1) + std::abs(intrinsics_.k2)) * 0.5 * w));
   auto add = [&](unsigned char kind, std::size_t index, const Vec3* corners, std::size_t n) {
     if (frame.count == kMaxCandidates) return;
     double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
@@ -153,12 +191,13 @@ void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& bal
     bool any_ahead = false;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 c = to_camera_frame(pose, corners[i]);
-      if (c[2] <= 1e-3) {  // a corner behind the camera: the box cannot be projected
+      const auto p = to_pixel(c);
+      if (!p) {  // a corner behind the camera, or beyond the mirror: the box cannot be projected
         whole = true;
+        if (omni_) any_ahead = true;  // a mirror sees all around: keep it, uncut
         continue;
       }
       any_ahead = true;
-      const auto p = hal::project(intrinsics_, c);
       u0 = std::min(u0, (*p)[0]);
       u1 = std::max(u1, (*p)[0]);
       v0 = std::min(v0, (*p)[1]);
@@ -173,6 +212,13 @@ void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& bal
       c.v1 = std::min(h - 1, static_cast<int>(std::ceil(v1)) + pad);
       if (c.u0 > c.u1 || c.v0 > c.v1) return;  // off the image
     }
+    if (kind == 0) {
+      const auto& panel = panels_[index];
+      const Vec3 oc = pose.position - panel.corner;
+      c.plane_k = -dot(panel.normal, oc);
+      c.origin_a = dot(oc, panel.edge_a_scaled);
+      c.origin_b = dot(oc, panel.edge_b_scaled);
+    }
     frame.candidates[frame.count++] = c;
   };
   auto box = [&](unsigned char kind, std::size_t index, double x0, double x1, double y0, double y1, double z0, double z1) {
@@ -182,8 +228,23 @@ void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& bal
   };
   for (std::size_t i = 0; i < panels_.size(); ++i) {
     const auto& p = panels_[i];
-    const Vec3 corners[4] = {p.corner, p.corner + p.edge_a, p.corner + p.edge_b, p.corner + p.edge_a + p.edge_b};
-    add(0, i, corners, 4);
+    if (!omni_) {
+      const Vec3 corners[4] = {p.corner, p.corner + p.edge_a, p.corner + p.edge_b, p.corner + p.edge_a + p.edge_b};
+      add(0, i, corners, 4);
+      continue;
+    }
+    // In a mirror straight edges curve: bound the panel by points along its edges.
+    constexpr int kSteps = 8;
+    Vec3 points[4 * kSteps];
+    for (int s = 0; s < kSteps; ++s) {
+      const double f = static_cast<double>(s) / kSteps;
+      points[4 * s] = p.corner + f * p.edge_a;
+      points[4 * s + 1] = p.corner + p.edge_b + f * p.edge_a;
+      points[4 * s + 2] = p.corner + f * p.edge_b;
+      points[4 * s + 3] = p.corner + p.edge_a + f * p.edge_b;
+    }
+    points[0] = p.corner;
+    add(0, i, points, 4 * kSteps);
   }
   for (std::size_t i = 0; i < field_.poles.size(); ++i) {
     const auto& pole = field_.poles[i];
@@ -233,11 +294,10 @@ field::Rgb SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& b
         const auto& panel = panels_[cand.index];
         const double denom = dot(panel.normal, d);
         if (std::abs(denom) < 1e-12) break;
-        const double t = dot(panel.normal, panel.corner - o) / denom;
+        const double t = cand.plane_k / denom;
         if (!(t > 1e-6 && t < best)) break;
-        const Vec3 rel = (o + t * d) - panel.corner;
-        const double a = dot(rel, panel.edge_a) / dot(panel.edge_a, panel.edge_a);
-        const double b = dot(rel, panel.edge_b) / dot(panel.edge_b, panel.edge_b);
+        const double a = cand.origin_a + t * dot(d, panel.edge_a_scaled);
+        const double b = cand.origin_b + t * dot(d, panel.edge_b_scaled);
         if (a < 0.0 || a > 1.0 || b < 0.0 || b > 1.0) break;
         best = t;
         color = panel.color;
@@ -286,22 +346,29 @@ field::Rgb SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& b
 field::Rgb SceneRenderer::pixel(const CameraPose& pose, const SceneBall& ball, int u, int v) const {
   Frame frame;
   find_candidates(pose, ball, frame);
-  const auto& r = rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(intrinsics_.width) + static_cast<std::size_t>(u)];
-  const Vec3 d = pose.forward + (-static_cast<double>(r[0])) * pose.left + (-static_cast<double>(r[1])) * pose.up;
+  const auto& r = rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)];
+  if (r[2] == 0.0f && r[0] == 0.0f && r[1] == 0.0f) return {0, 0, 0};
+  const Vec3 d = static_cast<double>(r[2]) * pose.forward + (-static_cast<double>(r[0])) * pose.left +
+                 (-static_cast<double>(r[1])) * pose.up;
   return trace(pose.position, d, ball, frame, u, v);
 }
 
 void SceneRenderer::render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const {
   Frame frame;  // on the stack: no allocation per frame
   find_candidates(pose, ball, frame);
-  const int w = intrinsics_.width;
-  const int h = intrinsics_.height;
+  const int w = width_;
+  const int h = height_;
   if (rgb.size() < static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3) return;
   std::size_t i = 0;
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u, ++i) {
       const auto& r = rays_[i];
-      const Vec3 d = pose.forward + (-static_cast<double>(r[0])) * pose.left + (-static_cast<double>(r[1])) * pose.up;
+      if (r[2] == 0.0f && r[0] == 0.0f && r[1] == 0.0f) {  // outside the mirror's ring
+        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = 0;
+        continue;
+      }
+      const Vec3 d = static_cast<double>(r[2]) * pose.forward + (-static_cast<double>(r[0])) * pose.left +
+                     (-static_cast<double>(r[1])) * pose.up;
       const field::Rgb c = trace(pose.position, d, ball, frame, u, v);
       rgb[3 * i] = c.r;
       rgb[3 * i + 1] = c.g;

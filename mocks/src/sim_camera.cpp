@@ -26,12 +26,16 @@ std::uint8_t clamp8(double v) { return static_cast<std::uint8_t>(std::clamp(std:
 
 SimCamera::SimCamera(std::string name, SimWorld& world, const hal::Clock& clock, field::Field field,
                      SimCameraConfig config)
-    : Camera(std::move(name)), world_(world), clock_(clock), config_(config),
-      renderer_(std::move(field), config.intrinsics), noise_seed_(world.device_seed(this->name())) {}
+    : Camera(std::move(name)),
+      world_(world),
+      clock_(clock),
+      config_(config),
+      renderer_(config.omni ? SceneRenderer(std::move(field), *config.omni) : SceneRenderer(std::move(field), config.intrinsics)),
+      noise_seed_(world.device_seed(this->name())) {}
 
 hal::Result<hal::ConfigureReport> SimCamera::on_configure() {
   auto& f = config_.format;
-  if (static_cast<int>(f.width) != config_.intrinsics.width || static_cast<int>(f.height) != config_.intrinsics.height) {
+  if (static_cast<int>(f.width) != renderer_.width() || static_cast<int>(f.height) != renderer_.height()) {
     return error(hal::ErrorCode::invalid_argument, "the intrinsics' size differs from the format's");
   }
   if (!(f.frames_per_second > 0.0) || config_.buffers == 0) {
@@ -64,9 +68,9 @@ hal::Result<void> SimCamera::on_start() {
 
 void SimCamera::render_clean(const hal::Pose2& robot, double pan_rad, double tilt_rad,
                              std::vector<std::uint8_t>& rgb) const {
-  rgb.resize(static_cast<std::size_t>(config_.intrinsics.width) * config_.intrinsics.height * 3);
+  rgb.resize(static_cast<std::size_t>(renderer_.width()) * static_cast<std::size_t>(renderer_.height()) * 3);
   const SceneBall ball{world_.current().ball_m, world_.config().ball.radius_m};
-  renderer_.render(camera_pose(robot, config_.mount, pan_rad, tilt_rad), ball, rgb);
+  renderer_.render(pose_of(robot, pan_rad, tilt_rad), ball, rgb);
 }
 
 hal::Result<hal::FrameView> SimCamera::acquire(hal::Duration /*timeout*/) {
@@ -129,13 +133,14 @@ void SimCamera::produce(std::int64_t index, std::size_t buffer) {
   const auto period = hal::from_seconds(1.0 / config_.format.frames_per_second);
   const hal::Timestamp capture = world_.config().start + period * index;
   const auto state = world_.state_at(capture);
-  const double pan = config_.on_head ? state.head_pan_rad : 0.0;
-  const double tilt = config_.on_head ? state.head_tilt_rad : config_.fixed_tilt_rad;
+  const bool on_head = config_.on_head && !config_.omni;
+  const double pan = on_head ? state.head_pan_rad : 0.0;
+  const double tilt = on_head ? state.head_tilt_rad : config_.fixed_tilt_rad;
   const SceneBall ball{state.ball_m, world_.config().ball.radius_m};
-  renderer_.render(camera_pose(state.pose, config_.mount, pan, tilt), ball, rgb_);
+  renderer_.render(pose_of(state.pose, pan, tilt), ball, rgb_);
   // Blur: how far the view panned during the exposure, in pixels.
   double blur_px = 0.0;
-  if (config_.motion_blur && config_.on_head) {
+  if (config_.motion_blur && config_.on_head && !config_.omni) {
     // The exposure's start, but not before the world's (the first frame's exposure).
     const auto before = world_.state_at(std::max(capture - hal::from_seconds(config_.exposure_s), world_.config().start));
     const double turned = (state.head_pan_rad + state.pose.theta_rad) - (before.head_pan_rad + before.pose.theta_rad);
@@ -147,9 +152,13 @@ void SimCamera::produce(std::int64_t index, std::size_t buffer) {
   encode(buffers_[buffer]);
 }
 
+CameraPose SimCamera::pose_of(const hal::Pose2& robot, double pan_rad, double tilt_rad) const {
+  return config_.omni ? omni_camera_pose(robot, config_.mount) : camera_pose(robot, config_.mount, pan_rad, tilt_rad);
+}
+
 void SimCamera::effects(std::int64_t index, double blur_px, double gain) {
-  const int w = config_.intrinsics.width;
-  const int h = config_.intrinsics.height;
+  const int w = renderer_.width();
+  const int h = renderer_.height();
   const int half = static_cast<int>(std::lround(blur_px / 2.0));
   const std::uint8_t* src = rgb_.data();
   if (half > 0) {  // a horizontal box of the panned length, by running sums per row

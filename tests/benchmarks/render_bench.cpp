@@ -3,7 +3,9 @@
 //   Render320x240/baseline    a plain loop writing the same number of RGB bytes
 //   Frame320x240/touchline    a whole SimCamera frame: render, blur, noise, YUYV
 //   Frame320x240/baseline     the same plain loop over the YUYV bytes
-// The goal (issue #4) is a median at most 2 ms for a 320 x 240 frame.
+//   Omni640x640/touchline     an omnidirectional (mirror) render, 640 x 640
+//   Omni640x640/baseline      the plain loop over its RGB bytes
+// The goals (issue #4): medians at most 2 ms for 320 x 240, 8 ms for the 640 x 640 mirror.
 
 #include <benchmark/benchmark.h>
 
@@ -86,11 +88,33 @@ void BM_Frame_touchline(benchmark::State& state) {
 
 void BM_Frame_baseline(benchmark::State& state) { plain_loop(state, 320 * 240 * 2); }
 
+void BM_Omni_touchline(benchmark::State& state) {
+  hal::OmniIntrinsics k;
+  k.width = k.height = 640;
+  k.xi = 0.9;
+  k.cx = k.cy = 319.5;
+  k.outer_radius_px = 320.0;
+  k.inner_radius_px = 40.0;
+  k.gamma = 288.0;
+  mocks::SceneRenderer renderer(ballblaster(), k);
+  std::vector<std::uint8_t> rgb(640 * 640 * 3);
+  const auto pose = mocks::omni_camera_pose(kRobot, {0.0, 0.3});
+  const mocks::SceneBall ball{{0.0, -0.35}, 0.021};
+  for (auto _ : state) {
+    renderer.render(pose, ball, rgb);
+    benchmark::DoNotOptimize(rgb.data());
+  }
+}
+void BM_Omni_baseline(benchmark::State& state) { plain_loop(state, 640 * 640 * 3); }
+
 }  // namespace
 
 BENCHMARK(BM_Render_touchline)->Name("Render320x240/touchline")->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Render_baseline)->Name("Render320x240/baseline")->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Frame_touchline)->Name("Frame320x240/touchline")->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Frame_baseline)->Name("Frame320x240/baseline")->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+BENCHMARK(BM_Omni_touchline)->Name("Omni640x640/touchline")->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Omni_baseline)->Name("Omni640x640/baseline")->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

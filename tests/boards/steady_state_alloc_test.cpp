@@ -52,12 +52,17 @@ TEST(SteadyState, TenThousandTicksAllocateNothing) {
   boards::Robot robot(board, options);
   robot.start();
   ASSERT_TRUE(robot.run_ticks(100));  // past start-up: every task has run
+#ifdef TOUCHLINE_UNDER_SANITIZER
+  constexpr std::uint64_t kTicks = 1'000;  // rendering is slow under a sanitizer
+#else
+  constexpr std::uint64_t kTicks = 10'000;
+#endif
   const std::uint64_t before = allocations.load();
-  ASSERT_TRUE(robot.run_ticks(10'000));
+  ASSERT_TRUE(robot.run_ticks(kTicks));
   const std::uint64_t during = allocations.load() - before;
   EXPECT_EQ(during, 0u);
   const auto summary = robot.finish(0.0);
-  EXPECT_EQ(summary.ticks, 10'100u);
+  EXPECT_EQ(summary.ticks, 100 + kTicks);
 }
 
 TEST(SteadyState, OnTheRealClockWithAThreadedGroupTicksAllocateNothing) {

@@ -157,3 +157,72 @@ TEST(SceneRenderer, TheFloorAndLinesAreWhereTheGroundPlaneIs) {
   EXPECT_EQ(at(kH - 1)[1], f.carpet.g);
   EXPECT_EQ(at(0)[0], mocks::SceneRenderer::kSky.r);
 }
+
+namespace {
+hal::OmniIntrinsics ersow_mirror() {
+  hal::OmniIntrinsics k;
+  k.width = 640;
+  k.height = 640;
+  k.xi = 0.9;
+  k.cx = 319.5;
+  k.cy = 319.5;
+  k.outer_radius_px = 320.0;
+  k.inner_radius_px = 40.0;
+  k.gamma = 320.0 * 0.9;  // the rim at the horizon
+  return k;
+}
+}  // namespace
+
+TEST(OmniCamera, ProjectAndUnprojectAreInverse) {
+  const auto k = ersow_mirror();
+  for (const hal::Vec3 p : {hal::Vec3{1.0, 0.5, 2.0}, hal::Vec3{-3.0, 2.0, 0.4}, hal::Vec3{0.6, -0.3, 1.0}}) {
+    const auto px = hal::project(k, p);
+    ASSERT_TRUE(px.has_value());
+    const auto ray = hal::unproject(k, *px);
+    ASSERT_TRUE(ray.has_value());
+    const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR((*ray)[i], p[i] / n, 1e-9);
+  }
+  // A horizontal ray lands on the rim; one straight down at the centre, inside the camera's
+  // own reflection.
+  EXPECT_NEAR((*hal::project(k, {1.0, 0.0, 1e-12}))[0] - k.cx, 320.0, 1e-6);
+  EXPECT_FALSE(hal::project(k, {0.0, 0.0, 1.0}).has_value());
+  EXPECT_FALSE(hal::unproject(k, {5.0, 5.0}).has_value());  // outside the rim
+}
+
+TEST(OmniCamera, APoleAppearsWhereTheMirrorModelPutsIt) {
+  const auto k = ersow_mirror();
+  field::Field f = one_pole(2.0);
+  f.poles[0].position = {1.5, 1.0};
+  mocks::SceneRenderer r(f, k);
+  std::vector<std::uint8_t> rgb(640 * 640 * 3);
+  mocks::SceneBall no_ball;
+  no_ball.visible = false;
+  const hal::Pose2 robot{0.2, -0.3, 0.3};
+  const auto pose = mocks::omni_camera_pose(robot, {0.0, 0.6});
+  r.render(pose, no_ball, rgb);
+  // The bottom of the blue segment (z = 0.2) on the pole's side facing the robot.
+  const double dx = 1.5 - 0.2, dy = 1.0 + 0.3;
+  const double d = std::sqrt(dx * dx + dy * dy);
+  const hal::Vec3 front{1.5 - 0.1 * dx / d, 1.0 - 0.1 * dy / d, 0.3};
+  const auto px = hal::project(k, mocks::to_camera_frame(pose, front));
+  ASSERT_TRUE(px.has_value());
+  const auto at = [&](int u, int v) { return &rgb[(static_cast<std::size_t>(v) * 640 + u) * 3]; };
+  EXPECT_TRUE(is_blue(at(static_cast<int>(std::lround((*px)[0])), static_cast<int>(std::lround((*px)[1])))));
+}
+
+TEST(OmniCamera, FartherGroundIsFartherOut) {
+  // The ERSOW method turns a landmark's pixel radius into its distance (paper 001, eq. 3):
+  // the radius must grow with distance along the floor.
+  const auto k = ersow_mirror();
+  const auto pose = mocks::omni_camera_pose({0.0, 0.0, 0.0}, {0.0, 0.6});
+  double last = 0.0;
+  for (double dist : {0.5, 1.0, 2.0, 4.0, 8.0}) {
+    const auto px = hal::project(k, mocks::to_camera_frame(pose, {dist, 0.0, 0.0}));
+    ASSERT_TRUE(px.has_value()) << dist;
+    const double radius = std::hypot((*px)[0] - k.cx, (*px)[1] - k.cy);
+    EXPECT_GT(radius, last) << dist;
+    last = radius;
+  }
+  EXPECT_LT(last, k.outer_radius_px);
+}

@@ -42,4 +42,29 @@ std::optional<Pixel> project(const CameraIntrinsics& k, const Vec3& point_camera
 // real lenses; 20 iterations reach well below a hundredth of a pixel).
 std::array<double, 2> unproject(const CameraIntrinsics& k, const Pixel& pixel);
 
+// An omnidirectional (catadioptric) camera: a camera looking up into a mirror with a single
+// effective viewpoint (the ERSOW robot's hyperbolic mirror), in the unified sphere model
+// (Geyer and Daniilidis; Mei and Rives): a point X is put on the unit sphere, then
+//
+//   x = Xs_x / (Xs_z + xi),  y = Xs_y / (Xs_z + xi),  u = gamma x + cx,  v = gamma y + cy
+//
+// xi = 0 is a pinhole, xi = 1 a parabolic mirror, in between a hyperbolic one. Frame: z
+// along the mirror's axis pointing down at the floor (the image centre sees straight down),
+// x to the image's right, y down the image. Only the ring between inner_radius_px (the
+// camera's own reflection) and outer_radius_px (the mirror's rim) shows the world.
+struct OmniIntrinsics {
+  int width = 0;
+  int height = 0;
+  double xi = 0.9;
+  double gamma = 0.0;  // generalised focal length, pixels
+  double cx = 0.0;
+  double cy = 0.0;
+  double inner_radius_px = 0.0;
+  double outer_radius_px = 0.0;
+};
+
+std::optional<Pixel> project(const OmniIntrinsics& k, const Vec3& point_camera);
+// The unit ray through a pixel; nullopt outside the mirror's ring.
+std::optional<Vec3> unproject(const OmniIntrinsics& k, const Pixel& pixel);
+
 }  // namespace touchline::hal

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -35,6 +36,10 @@ struct CameraPose {
 // The pose of a camera on a pan/tilt head (pan left positive, tilt up positive) on a robot.
 CameraPose camera_pose(const hal::Pose2& robot, const CameraMount& mount, double pan_rad, double tilt_rad);
 
+// The pose of an omnidirectional camera looking down through its mirror on a robot: its
+// axis straight down, the image's up toward the robot's heading.
+CameraPose omni_camera_pose(const hal::Pose2& robot, const CameraMount& mount);
+
 // A point of the field frame in the camera frame (x right, y down, z forward).
 hal::Vec3 to_camera_frame(const CameraPose& pose, const hal::Vec3& point);
 
@@ -48,8 +53,12 @@ struct SceneBall {
 class SceneRenderer {
  public:
   SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsics);
+  SceneRenderer(field::Field field, hal::OmniIntrinsics intrinsics);
 
-  const hal::CameraIntrinsics& intrinsics() const { return intrinsics_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  bool omnidirectional() const { return omni_; }
+  const hal::CameraIntrinsics& intrinsics() const { return intrinsics_; }  // of a perspective camera
   // Fills `rgb` (width * height * 3 bytes, row-major) with the view from `pose`.
   void render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const;
   // The colour of one pixel (for tests; the same code as render()).
@@ -66,6 +75,11 @@ class SceneRenderer {
     unsigned char kind = 0;  // 0 panel, 1 pole, 2 ball, 3 beacon
     std::uint16_t index = 0;
     int u0 = 0, u1 = -1, v0 = 0, v1 = -1;
+    // Panels, per frame: the plane's distance term and the camera's coordinates along the
+    // edges, so that a ray costs three dot products.
+    double plane_k = 0.0;  // dot(normal, corner - origin)
+    double origin_a = 0.0;  // dot(origin - corner, edge_a) / |edge_a|^2
+    double origin_b = 0.0;
   };
   static constexpr std::size_t kMaxCandidates = 256;
   struct Frame {
@@ -85,15 +99,27 @@ class SceneRenderer {
     hal::Vec3 normal{};
     field::Rgb color;
     int texture = -1;  // a QR code's modules, seen from the side `normal` points to
+    hal::Vec3 edge_a_scaled{};  // edge / |edge|^2: a point's coordinate along the edge by one dot
+    hal::Vec3 edge_b_scaled{};
   };
   struct QrTexture {
     int modules = 0;                 // across, quiet zone included
     std::vector<std::uint8_t> dark;  // row-major from the top-left as printed
   };
 
+  void build_scene();
+  std::optional<hal::Pixel> to_pixel(const hal::Vec3& camera_point) const;
+
   field::Field field_;
+  bool omni_ = false;
   hal::CameraIntrinsics intrinsics_;
-  std::vector<std::array<float, 2>> rays_;  // undistorted (x', y') per pixel
+  hal::OmniIntrinsics omni_intrinsics_;
+  int width_ = 0;
+  int height_ = 0;
+  // Per pixel, its ray in the camera frame (x right, y down, z forward): (x', y', 1) for a
+  // perspective camera, the lifted unit ray for an omnidirectional one; all zero where the
+  // mirror shows nothing.
+  std::vector<std::array<float, 3>> rays_;
   std::vector<Panel> panels_;               // walls, goals, coded landmarks
   std::vector<QrTexture> textures_;
 };

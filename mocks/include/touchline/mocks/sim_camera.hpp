@@ -8,6 +8,7 @@
 // the caller never asked for is counted as dropped.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "touchline/hal/camera.hpp"
@@ -22,6 +23,9 @@ namespace touchline::mocks {
 struct SimCameraConfig {
   hal::CameraFormat format{320, 240, hal::PixelFormat::yuyv, 15.0};
   hal::CameraIntrinsics intrinsics;  // width and height must match the format
+  // When set, an omnidirectional camera looking down through its mirror (fixed to the body;
+  // `intrinsics` and the head are then unused).
+  std::optional<hal::OmniIntrinsics> omni;
   CameraMount mount;
   bool on_head = true;              // false: fixed to the body, looking ahead at fixed_tilt_rad
   double fixed_tilt_rad = 0.0;
@@ -56,6 +60,7 @@ class SimCamera final : public hal::Camera {
   hal::Result<void> on_start() override;
   hal::Result<void> on_stop() override { return hal::ok(); }
   void produce(std::int64_t index, std::size_t buffer);
+  CameraPose pose_of(const hal::Pose2& robot, double pan_rad, double tilt_rad) const;
   bool lost(std::int64_t index) const;  // the fault: this frame never arrives
   void effects(std::int64_t index, double blur_px, double gain);
   void encode(std::vector<std::byte>& out) const;
