@@ -116,6 +116,21 @@ class Robot::Impl {
     exec_->load();
   }
 
+  // Prints the overruns the tick thread noted (between chunks of ticks, never on it).
+  void drain_overrun_log() {
+    for (std::size_t i = 0; i < overrun_log_count_; ++i) {
+      const auto& n = overrun_log_[i];
+      std::fprintf(stderr, "touchline: overrun: task '%s' missed its deadline at tick %llu (%llu so far)\n", n.task,
+                   static_cast<unsigned long long>(n.tick), static_cast<unsigned long long>(n.count));
+    }
+    if (overrun_log_lost_ > 0) {
+      std::fprintf(stderr, "touchline: overrun: %llu more reports not shown\n",
+                   static_cast<unsigned long long>(overrun_log_lost_));
+    }
+    overrun_log_count_ = 0;
+    overrun_log_lost_ = 0;
+  }
+
   bool run_ticks(std::uint64_t n) {
     const bool going = exec_->run_ticks(n);
     drain_overrun_log();
@@ -515,20 +530,7 @@ class Robot::Impl {
   std::size_t overrun_log_count_ = 0;
   std::uint64_t overrun_log_lost_ = 0;
 
- public:
-  void drain_overrun_log() {
-    for (std::size_t i = 0; i < overrun_log_count_; ++i) {
-      const auto& n = overrun_log_[i];
-      std::fprintf(stderr, "touchline: overrun: task '%s' missed its deadline at tick %llu (%llu so far)\n", n.task,
-                   static_cast<unsigned long long>(n.tick), static_cast<unsigned long long>(n.count));
-    }
-    if (overrun_log_lost_ > 0) {
-      std::fprintf(stderr, "touchline: overrun: %llu more reports not shown\n",
-                   static_cast<unsigned long long>(overrun_log_lost_));
-    }
-    overrun_log_count_ = 0;
-    overrun_log_lost_ = 0;
-  }
+
 };
 
 Robot::Robot(const Board& board, const RunOptions& options) {
