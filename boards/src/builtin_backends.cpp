@@ -154,6 +154,7 @@ void add_sim_backends(Registry& r) {
                    c.limits = {role.number("min_range_m"), role.number("max_range_m"),
                                hal::deg_to_rad(role.number("field_of_view_deg"))};
                    c.noise_std_m = spec.backend_params.number("noise_m");
+                   if (ctx.board != nullptr) c.mount_radius_m = ctx.board->world.number("body_radius_m");
                    return std::make_unique<mocks::SimRangeSensor>(spec.role, world_of(ctx, spec), ctx.clock, c);
                  },
                  "distance to the field's walls along the sensor's axis", {}});

@@ -37,6 +37,22 @@ std::array<double, 2> PerceptOracle::position(field::LandmarkKind kind, std::siz
   return {};
 }
 
+// Does an inner wall cross the line of sight (a landmark on a wall's face is not hidden by
+// the wall it hangs on: the crossing must be strictly between the two ends)?
+bool PerceptOracle::hidden_by_wall(double x0, double y0, double x1, double y1) const {
+  for (const auto& w : field_.walls) {
+    const double dx = x1 - x0, dy = y1 - y0;
+    const double ex = w.to[0] - w.from[0], ey = w.to[1] - w.from[1];
+    const double denom = dx * ey - dy * ex;
+    if (std::abs(denom) < 1e-12) continue;
+    const double fx = w.from[0] - x0, fy = w.from[1] - y0;
+    const double t = (fx * ey - fy * ex) / denom;  // along the sight line
+    const double u = (fx * dy - fy * dx) / denom;  // along the wall
+    if (t > 1e-6 && t < 1.0 - 0.02 && u >= 0.0 && u <= 1.0) return true;
+  }
+  return false;
+}
+
 std::size_t PerceptOracle::observe(hal::Timestamp t, std::span<field::LandmarkObservation> out) {
   const auto state = world_.state_at(t);
   const auto& pose = state.pose;
@@ -49,6 +65,7 @@ std::size_t PerceptOracle::observe(hal::Timestamp t, std::span<field::LandmarkOb
       const double range = std::sqrt(dx * dx + dy * dy);
       const double bearing = hal::wrap_angle(std::atan2(dy, dx) - pose.theta_rad);
       if (range > config_.max_range_m || std::abs(hal::wrap_angle(bearing - look)) > config_.fov_rad / 2.0) continue;
+      if (hidden_by_wall(pose.x_m, pose.y_m, p[0], p[1])) continue;
       if (kind == field::LandmarkKind::coded) {  // only from its printed side
         const double from = std::atan2(-dy, -dx);  // direction from the code to the robot
         if (std::abs(hal::wrap_angle(from - field_.coded_landmarks[i].facing_rad)) > kCodedVisibleRad) continue;

@@ -62,18 +62,36 @@ CameraPose omni_camera_pose(const hal::Pose2& robot, const CameraMount& mount) {
   p.position = {robot.x_m + mount.forward_m * c, robot.y_m + mount.forward_m * s, mount.height_m};
   p.forward = {0.0, 0.0, -1.0};
   p.up = {c, s, 0.0};
-  p.left = {-s, c, 0.0};
+  // Seen in one mirror the world is reversed: the image's right is the robot's left.
+  p.left = {s, -c, 0.0};
   return p;
 }
 
 SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsics)
     : field_(std::move(field)), intrinsics_(intrinsics), width_(intrinsics.width), height_(intrinsics.height) {
+  // The radius (squared, normalised) up to which r (1 + k1 r^2 + k2 r^4) still grows: beyond
+  // it a lens model folds back, and neither projection nor its inverse is meaningful.
+  monotonic_r2_ = 1e12;
+  for (double r = 0.0; r < 4.0; r += 0.001) {
+    const double r2 = r * r;
+    if (1.0 + 3.0 * intrinsics.k1 * r2 + 5.0 * intrinsics.k2 * r2 * r2 <= 0.0) {
+      monotonic_r2_ = r2;
+      break;
+    }
+  }
   rays_.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
   for (int v = 0; v < height_; ++v) {
     for (int u = 0; u < width_; ++u) {
-      const auto r = hal::unproject(intrinsics_, {static_cast<double>(u), static_cast<double>(v)});
-      rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)] = {
-          static_cast<float>(r[0]), static_cast<float>(r[1]), 1.0f};
+      const hal::Pixel px{static_cast<double>(u), static_cast<double>(v)};
+      const auto r = hal::unproject(intrinsics_, px);
+      // Keep the ray only where it reprojects onto its pixel: a lens model the inverse
+      // could not follow shows nothing there (black) rather than a wrong view.
+      const auto back = hal::project(intrinsics_, {r[0], r[1], 1.0});
+      const bool good = back && std::abs((*back)[0] - px[0]) < 0.05 && std::abs((*back)[1] - px[1]) < 0.05 &&
+                        r[0] * r[0] + r[1] * r[1] <= monotonic_r2_;
+      rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)] =
+          good ? std::array<float, 3>{static_cast<float>(r[0]), static_cast<float>(r[1]), 1.0f}
+               : std::array<float, 3>{0.0f, 0.0f, 0.0f};
     }
   }
   build_scene();
@@ -111,10 +129,32 @@ void SceneRenderer::build_scene() {
     const double hx = field_.area_length_m() / 2.0;
     const double hy = field_.area_width_m() / 2.0;
     const field::Rgb white{225, 225, 225};
-    wall_panel({-hx, -hy}, {hx, -hy}, field_.wall_height_m, white);
-    wall_panel({hx, -hy}, {hx, hy}, field_.wall_height_m, white);
-    wall_panel({hx, hy}, {-hx, hy}, field_.wall_height_m, white);
-    wall_panel({-hx, hy}, {-hx, -hy}, field_.wall_height_m, white);
+    // Each edge wall, with a gap where a goal's mouth lies on it.
+    const std::array<std::array<field::Point2, 2>, 4> edges = {
+        {{{{-hx, -hy}, {hx, -hy}}}, {{{hx, -hy}, {hx, hy}}}, {{{hx, hy}, {-hx, hy}}}, {{{-hx, hy}, {-hx, -hy}}}}};
+    for (const auto& e : edges) {
+      const double ex = e[1][0] - e[0][0], ey = e[1][1] - e[0][1];
+      const double len = std::sqrt(ex * ex + ey * ey);
+      std::vector<std::array<double, 2>> gaps;  // along the edge, metres from e[0]
+      for (const auto& g : field_.goals) {
+        const double rx = g.center[0] - e[0][0], ry = g.center[1] - e[0][1];
+        const double along = (rx * ex + ry * ey) / len;
+        const double off = std::abs(rx * ey - ry * ex) / len;
+        if (off < 0.02 && along > 0.0 && along < len) gaps.push_back({along - g.width_m / 2.0, along + g.width_m / 2.0});
+      }
+      std::sort(gaps.begin(), gaps.end());
+      double from = 0.0;
+      auto piece = [&](double a, double b) {
+        if (b - a < 1e-6) return;
+        wall_panel({e[0][0] + ex * a / len, e[0][1] + ey * a / len}, {e[0][0] + ex * b / len, e[0][1] + ey * b / len},
+                   field_.wall_height_m, white);
+      };
+      for (const auto& gap : gaps) {
+        piece(from, std::max(from, gap[0]));
+        from = std::max(from, gap[1]);
+      }
+      piece(from, len);
+    }
   }
   for (const auto& w : field_.walls) wall_panel(w.from, w.to, w.height_m, w.color);
   // A goal: back, two sides and a roof, in its colour; open toward the field.
@@ -191,6 +231,11 @@ void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& bal
     bool any_ahead = false;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 c = to_camera_frame(pose, corners[i]);
+      if (!omni_ && c[2] > 1e-3 && (c[0] * c[0] + c[1] * c[1]) > monotonic_r2_ * c[2] * c[2]) {
+        whole = true;  // past the radius where the lens folds back: its pixel means nothing
+        any_ahead = true;
+        continue;
+      }
       const auto p = to_pixel(c);
       if (!p) {  // a corner behind the camera, or beyond the mirror: the box cannot be projected
         whole = true;

@@ -22,6 +22,7 @@ hal::Result<hal::ConfigureReport> SimBallSensors::on_configure() {
 hal::Result<void> SimBallSensors::on_start() {
   edge_count_ = 0;
   edge_head_ = 0;
+  sampled_ = false;
   sample_all();
   edge_count_ = 0;  // the levels at start are no edges
   return hal::ok();
@@ -29,6 +30,11 @@ hal::Result<void> SimBallSensors::on_start() {
 
 void SimBallSensors::sample_all() {
   const hal::Timestamp now = clock_.now();
+  // One sample per instant, however many calls ask: the noise must not depend on how
+  // often the device is read.
+  if (sampled_ && now == last_sample_) return;
+  sampled_ = true;
+  last_sample_ = now;
   const auto state = world_.state_at(now);
   const auto& pose = state.pose;
   const auto& ball = state.ball_m;

@@ -52,10 +52,12 @@ hal::Result<hal::ConfigureReport> SimCamera::on_configure() {
   buffers_.assign(config_.buffers, std::vector<std::byte>(static_cast<std::size_t>(stride_) * f.height));
   held_.assign(config_.buffers, false);
   // Noise in 1/16 levels, drawn once: a frame then costs a table look-up per byte.
-  std::mt19937_64 rng(noise_seed_);
-  std::normal_distribution<double> normal(0.0, config_.noise_std * 16.0);
-  noise_table_.resize(kNoiseTable);
-  for (auto& n : noise_table_) n = static_cast<std::int16_t>(std::clamp(normal(rng), -32000.0, 32000.0));
+  noise_table_.assign(kNoiseTable, 0);
+  if (config_.noise_std > 0.0) {
+    std::mt19937_64 rng(noise_seed_);
+    std::normal_distribution<double> normal(0.0, config_.noise_std * 16.0);
+    for (auto& n : noise_table_) n = static_cast<std::int16_t>(std::clamp(normal(rng), -32000.0, 32000.0));
+  }
   return report;
 }
 
@@ -78,11 +80,13 @@ hal::Result<hal::FrameView> SimCamera::acquire(hal::Duration /*timeout*/) {
   const hal::Timestamp now = clock_.now();
   const auto period = hal::from_seconds(1.0 / config_.format.frames_per_second);
   const hal::Timestamp start = world_.config().start;
-  if (config_.disconnect.active(now, start)) {
-    return track(hal::Result<hal::FrameView>(error(hal::ErrorCode::disconnected, "the camera is gone (ENODEV)")));
-  }
-  if (config_.stall.active(now, start)) {
-    return track(hal::Result<hal::FrameView>(error(hal::ErrorCode::timeout, "no frame: the camera stalls")));
+  const bool gone = config_.disconnect.active(now, start);
+  if (gone || config_.stall.active(now, start)) {
+    // No frames are made meanwhile: none of them counts as dropped later.
+    last_index_ = std::max(last_index_, (now - start) / period);
+    return track(hal::Result<hal::FrameView>(
+        gone ? error(hal::ErrorCode::disconnected, "the camera is gone (ENODEV)")
+             : error(hal::ErrorCode::timeout, "no frame: the camera stalls")));
   }
   std::int64_t index = (now - start) / period;
   // Lost frames never arrive: offer the newest one that was not lost (looking back a few).
@@ -91,7 +95,9 @@ hal::Result<hal::FrameView> SimCamera::acquire(hal::Duration /*timeout*/) {
   // The caller's clock decides: in virtual time nothing can wait, so no new frame since
   // the last one is a timeout at once (the real camera would wait up to `timeout`).
   if (index <= last_index_) {
-    return track(hal::Result<hal::FrameView>(error(hal::ErrorCode::timeout, "no new frame yet")));
+    // Asked before the next frame: a timeout for the caller, but no fault of the camera's,
+    // so its health is not touched.
+    return error(hal::ErrorCode::timeout, "no new frame yet");
   }
   std::size_t buffer = buffers_.size();
   for (std::size_t i = 0; i < buffers_.size(); ++i) {
@@ -140,10 +146,11 @@ void SimCamera::produce(std::int64_t index, std::size_t buffer) {
   renderer_.render(pose_of(state.pose, pan, tilt), ball, rgb_);
   // Blur: how far the view panned during the exposure, in pixels.
   double blur_px = 0.0;
-  if (config_.motion_blur && config_.on_head && !config_.omni) {
+  if (config_.motion_blur && !config_.omni) {
     // The exposure's start, but not before the world's (the first frame's exposure).
     const auto before = world_.state_at(std::max(capture - hal::from_seconds(config_.exposure_s), world_.config().start));
-    const double turned = (state.head_pan_rad + state.pose.theta_rad) - (before.head_pan_rad + before.pose.theta_rad);
+    const double head_turn = on_head ? state.head_pan_rad - before.head_pan_rad : 0.0;
+    const double turned = head_turn + (state.pose.theta_rad - before.pose.theta_rad);
     blur_px = std::abs(hal::wrap_angle(turned)) * config_.intrinsics.fx;
   }
   const double t = hal::to_seconds(capture - world_.config().start);

@@ -18,11 +18,19 @@ hal::Result<hal::RangeSample> SimRangeSensor::read() {
   if (auto active = require_active(); !active) return active.error();
   const hal::Timestamp now = clock_.now();
   const auto pose = world_.state_at(now).pose;
-  const double truth = world_.distance_to_wall(pose.x_m, pose.y_m, pose.theta_rad + config_.mount_angle_rad);
-  const double measured = std::max(truth + config_.noise_std_m * noise_(rng_), config_.limits.min_m);
+  // From the sensor on the body's rim, the nearest echo across its cone (its axis and the
+  // cone's two edges).
+  const double axis = pose.theta_rad + config_.mount_angle_rad;
+  const double sx = pose.x_m + config_.mount_radius_m * std::cos(axis);
+  const double sy = pose.y_m + config_.mount_radius_m * std::sin(axis);
+  const double half = config_.limits.field_of_view_rad / 2.0;
+  double truth = world_.distance_to_wall(sx, sy, axis);
+  for (double edge : {axis - half, axis + half}) truth = std::min(truth, world_.distance_to_wall(sx, sy, edge));
+  const double measured = truth + config_.noise_std_m * noise_(rng_);
   hal::RangeSample sample;
-  sample.valid = measured <= config_.limits.max_m;
-  sample.distance_m = sample.valid ? measured : config_.limits.max_m;
+  // No echo beyond the range; nothing measurable nearer than the minimum.
+  sample.valid = measured <= config_.limits.max_m && measured >= config_.limits.min_m;
+  sample.distance_m = std::clamp(measured, config_.limits.min_m, config_.limits.max_m);
   sample.stamp = now;
   return track(hal::Result<hal::RangeSample>(sample));
 }

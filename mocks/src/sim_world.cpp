@@ -133,7 +133,7 @@ void SimWorld::step_once(double dt) {
   step_head(dt);
   const auto& k = config_.kidnap;
   // step_index_ counts the steps before this one: this step ends at (step_index_ + 1) dt.
-  if (k.at_s >= 0.0 && step_index_ + 1 == static_cast<std::int64_t>(std::llround(k.at_s / dt))) {
+  if (k.at_s >= 0.0 && step_index_ + 1 == std::max<std::int64_t>(1, std::llround(k.at_s / dt))) {
     state_.pose = k.to;
     state_.ball_held = false;
     ++kidnaps_;

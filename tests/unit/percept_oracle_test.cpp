@@ -117,6 +117,20 @@ TEST(PerceptOracle, FalsePositivesComeAtTheirRateWithinTheView) {
   EXPECT_NEAR(static_cast<double>(made_up) / calls, 0.1, 0.01);
 }
 
+TEST(PerceptOracle, AWallHidesWhatIsBehindIt) {
+  mocks::SimWorld world(world_config());
+  field::Field f = poles();
+  f.walls.push_back({{1.5, -1.0}, {1.5, 1.0}, 2.0, {}});  // between the robot and the pole 2 m ahead
+  mocks::PerceptOracleConfig c;
+  c.fov_rad = 0.2;
+  c.max_range_m = 4.0;
+  c.recognition_rate = 1.0;
+  c.false_positive_rate = 0.0;
+  mocks::PerceptOracle oracle(world, f, c, 5);
+  std::array<field::LandmarkObservation, 4> out{};
+  EXPECT_EQ(oracle.observe(hal::Timestamp::from_seconds(0.1), out), 0u);
+}
+
 TEST(PerceptOracle, ACodedLandmarkIsSeenOnlyFromItsPrintedSide) {
   mocks::SimWorld world(world_config());
   field::Field f;

@@ -137,6 +137,20 @@ TEST(SceneRenderer, ALandmarkAppearsAtThePixelTheModelPredicts) {
   EXPECT_NEAR(up.first, (*top)[1], 1.0);
 }
 
+TEST(SceneRenderer, LeftIsLeftAndPanningLeftMovesTheViewRight) {
+  // Hand-checked directions, not the renderer's own pose code: a pole on the robot's left
+  // (+y) appears left of the image centre; panning the head left brings it toward the centre.
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, hal::deg_to_rad(60.0));
+  field::Field f = one_pole(2.0);
+  f.poles[0].position = {2.0, 0.8};  // 21.8 degrees to the left
+  const int row = static_cast<int>(std::lround(k.cy));
+  const auto straight = row_extent(render(f, k, {0.0, 0.0, 0.0}), row, is_blue);
+  EXPECT_LT(straight.middle(), k.cx - 50.0);
+  EXPECT_NEAR(straight.middle(), k.cx - k.fx * 0.4, 1.5);  // tan = 0.8 / 2
+  const auto panned = row_extent(render(f, k, {0.0, 0.0, 0.0}, std::atan2(0.8, 2.0)), row, is_blue);
+  EXPECT_NEAR(panned.middle(), k.cx, 1.0);
+}
+
 TEST(SceneRenderer, TheFloorAndLinesAreWhereTheGroundPlaneIs) {
   // A white line across the field 1 m ahead: on a level camera at 0.3 m it is the rows
   // around v = cy + fy * 0.3 / 1.0.
@@ -209,6 +223,17 @@ TEST(OmniCamera, APoleAppearsWhereTheMirrorModelPutsIt) {
   ASSERT_TRUE(px.has_value());
   const auto at = [&](int u, int v) { return &rgb[(static_cast<std::size_t>(v) * 640 + u) * 3]; };
   EXPECT_TRUE(is_blue(at(static_cast<int>(std::lround((*px)[0])), static_cast<int>(std::lround((*px)[1])))));
+}
+
+TEST(OmniCamera, TheMirrorReversesTheView) {
+  // Looking down into one mirror, the robot's left lies on the image's right.
+  const auto k = ersow_mirror();
+  const auto pose = mocks::omni_camera_pose({0.0, 0.0, 0.0}, {0.0, 0.6});
+  const auto ahead = hal::project(k, mocks::to_camera_frame(pose, {2.0, 0.0, 0.0}));
+  const auto left = hal::project(k, mocks::to_camera_frame(pose, {0.0, 2.0, 0.0}));
+  EXPECT_LT((*ahead)[1], k.cy);  // ahead is up the image
+  EXPECT_NEAR((*ahead)[0], k.cx, 1e-9);
+  EXPECT_GT((*left)[0], k.cx);   // left is on the right
 }
 
 TEST(OmniCamera, FartherGroundIsFartherOut) {

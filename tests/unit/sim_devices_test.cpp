@@ -141,8 +141,8 @@ TEST(SimCompass, NoiseHasTheConfiguredSpread) {
 TEST(SimRangeSensor, MeasuresTheWallAheadAndReportsNoEchoBeyondRange) {
   VirtualClock clock;
   mocks::SimWorld world(quiet_world());  // walls at x = +-2
-  mocks::SimRangeSensor ahead("sonar", world, clock, {0.0, {0.03, 3.0, 0.5}, 0.0});
-  mocks::SimRangeSensor short_one("sonar2", world, clock, {0.0, {0.03, 1.0, 0.5}, 0.0});
+  mocks::SimRangeSensor ahead("sonar", world, clock, {0.0, 0.0, {0.03, 3.0, 0.05}, 0.0});
+  mocks::SimRangeSensor short_one("sonar2", world, clock, {0.0, 0.0, {0.03, 1.0, 0.05}, 0.0});
   bring_up(ahead);
   bring_up(short_one);
   auto r = ahead.read();

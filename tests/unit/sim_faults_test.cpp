@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "touchline/executive/virtual_clock.hpp"
 #include "touchline/mocks/sim_ball_sensors.hpp"
@@ -206,14 +207,19 @@ TEST(SimFaults, AddingADeviceDoesNotChangeAnothersNoise) {
   auto headings = [](bool with_sonar) {
     VirtualClock clock;
     mocks::SimWorld world(world_config());
+    // The sonar, when there is one, is made and started first and read before the compass.
+    std::unique_ptr<mocks::SimRangeSensor> sonar;
+    if (with_sonar) {
+      sonar = std::make_unique<mocks::SimRangeSensor>("sonar", world, clock,
+                                                      mocks::SimRangeSensorConfig{0.0, 0.0, {0.03, 3.0, 0.5}, 0.02});
+      EXPECT_TRUE(sonar->configure().ok() && sonar->start().ok());
+    }
     mocks::SimCompass compass("compass", world, clock, {.noise_std_rad = 0.05, .rate_hz = 10.0});
-    mocks::SimRangeSensor sonar("sonar", world, clock, {0.0, {0.03, 3.0, 0.5}, 0.02});
     EXPECT_TRUE(compass.configure().ok() && compass.start().ok());
-    EXPECT_TRUE(sonar.configure().ok() && sonar.start().ok());
     std::vector<double> out;
     for (int i = 1; i <= 20; ++i) {
       clock.sleep_until(at(i * 0.1));
-      if (with_sonar) (void)sonar.read();
+      if (sonar) (void)sonar->read();
       out.push_back(compass.read()->heading_rad);
     }
     return out;

@@ -38,8 +38,9 @@ using Pixel = std::array<double, 2>;  // u (column), v (row)
 std::optional<Pixel> project(const CameraIntrinsics& k, const Vec3& point_camera);
 
 // The undistorted normalised coordinates (x', y') of a pixel: the ray (x', y', 1) through
-// it. Inverts the distortion by fixed-point iteration (converges for the modest k1, k2 of
-// real lenses; 20 iterations reach well below a hundredth of a pixel).
+// it. Inverts the distortion by fixed-point iteration, which converges for modest k1, k2
+// (|k1| up to about 0.2 over a 60 degree view); for strong distortion it may not, so a
+// caller that needs certainty reprojects the result (the renderer does).
 std::array<double, 2> unproject(const CameraIntrinsics& k, const Pixel& pixel);
 
 // An omnidirectional (catadioptric) camera: a camera looking up into a mirror with a single

@@ -5,8 +5,9 @@
 // without a vision pipeline.
 //
 // A landmark is seen when it lies within max_range_m and within the camera's horizontal
-// field of view (centred on the robot's heading plus the head's pan, when use_head); a
-// coded landmark only from its printed side (within 75 degrees of its facing). Each one
+// field of view (centred on the robot's heading plus the head's pan, when use_head), and
+// not behind an inner wall; a coded landmark only from its printed side (within 75
+// degrees of its facing). Each one
 // seen is reported with probability recognition_rate, its range with relative Gaussian
 // noise and its bearing with absolute Gaussian noise. With probability false_positive_rate
 // per call, one made-up observation of a random landmark is added.
@@ -42,6 +43,8 @@ class PerceptOracle {
   std::size_t count(field::LandmarkKind kind) const;
 
  private:
+  bool hidden_by_wall(double x0, double y0, double x1, double y1) const;
+
   SimWorld& world_;
   field::Field field_;
   PerceptOracleConfig config_;

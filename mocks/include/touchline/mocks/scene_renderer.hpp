@@ -116,6 +116,7 @@ class SceneRenderer {
   hal::OmniIntrinsics omni_intrinsics_;
   int width_ = 0;
   int height_ = 0;
+  double monotonic_r2_ = 1e12;  // perspective: (x'^2 + y'^2) up to which the lens model grows
   // Per pixel, its ray in the camera frame (x right, y down, z forward): (x', y', 1) for a
   // perspective camera, the lifted unit ray for an omnidirectional one; all zero where the
   // mirror shows nothing.

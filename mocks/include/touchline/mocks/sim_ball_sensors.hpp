@@ -60,6 +60,8 @@ class SimBallSensors final : public hal::DigitalInputs {
   std::uint64_t edges_dropped_ = 0;
   double noise_std_m_ = 0.0;
   FaultWindow bounce_;
+  bool sampled_ = false;
+  hal::Timestamp last_sample_;
   hal::Duration bounce_period_{std::chrono::milliseconds(2)};
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};

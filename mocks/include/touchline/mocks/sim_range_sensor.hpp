@@ -1,6 +1,7 @@
 #pragma once
-// The simulated sonar: distance along the sensor's axis to the field's walls, with
-// Gaussian noise; no echo beyond max range.
+// The simulated sonar: distance from the sensor to the walls, the nearest across its cone
+// (axis and edges), with Gaussian noise; no echo beyond max range, and no valid reading
+// nearer than min range.
 
 #include <random>
 
@@ -12,6 +13,7 @@ namespace touchline::mocks {
 
 struct SimRangeSensorConfig {
   double mount_angle_rad = 0.0;  // the sensor's axis relative to the robot's heading
+  double mount_radius_m = 0.0;   // how far out from the robot's centre it sits
   hal::RangeLimits limits{0.03, 3.0, 0.5};
   double noise_std_m = 0.01;
 };

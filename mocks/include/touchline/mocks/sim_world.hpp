@@ -10,6 +10,9 @@
 // its own thread reads at its release time, which may be behind the world's time), so
 // the world is locked per call and keeps a few seconds of history: a read at a past time
 // gets the state of that time, and so the same answer in real time as in virtual time.
+// Commands apply from the later of their time and the world's: deterministic as long as
+// they come from the tick thread at its release, which the executive ensures (only tasks
+// without actuators run in threads of their own).
 // The lock is a simulation artefact; no real backend shares one with another thread.
 //
 // The robot is a differential drive. Each wheel follows its commanded speed through a
