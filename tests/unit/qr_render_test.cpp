@@ -62,3 +62,38 @@ TEST(QrLandmark, DecodesSeenObliquely) {
 TEST(QrLandmark, TheBackOfTheCodeIsBlank) {
   EXPECT_EQ(decode_view(1.0, 0.0, 0.0), "");  // printed side facing away from the camera
 }
+
+TEST(QrLandmark, IsPrintedTheRightWayRound) {
+  // Decoders read a code at any rotation (and some mirrored), so check the picture itself:
+  // seen head-on, the three finder patterns (dark 3 x 3 core, light ring, dark ring) sit at
+  // the top-left, top-right and bottom-left; the bottom-right corner has none.
+  field::Field f;
+  f.length_m = 10.0;
+  f.width_m = 10.0;
+  const double size = 0.165;
+  f.coded_landmarks.push_back({"L3", kPayload, {1.0, 0.0, 0.3}, std::numbers::pi, size});
+  const auto k = hal::CameraIntrinsics::from_fov(640, 480, hal::deg_to_rad(45.0));
+  mocks::SceneRenderer r(f, k);
+  std::vector<std::uint8_t> rgb(640 * 480 * 3);
+  mocks::SceneBall no_ball;
+  no_ball.visible = false;
+  const auto pose = mocks::camera_pose({0.0, 0.0, 0.0}, {0.0, 0.3}, 0.0, 0.0);
+  r.render(pose, no_ball, rgb);
+  // The code's module grid in the image: its square spans size_m at 1 m (ahead, level).
+  const int modules = 29;  // this payload needs version 3
+  const double module_px = k.fx * size / 1.0 / modules;
+  const double left = k.cx - k.fx * size / 2.0, top = k.cy - k.fy * size / 2.0;
+  auto dark = [&](double mx, double my) {  // the module at (column, row) from the top-left
+    const int u = static_cast<int>(std::lround(left + (mx + 0.5) * module_px));
+    const int v = static_cast<int>(std::lround(top + (my + 0.5) * module_px));
+    return rgb[(static_cast<std::size_t>(v) * 640 + u) * 3] < 100;
+  };
+  auto finder_at = [&](double cx, double cy) {  // centre module of a 7 x 7 finder
+    return dark(cx, cy) && dark(cx - 1, cy) && dark(cx + 1, cy) && !dark(cx - 2, cy) && !dark(cx + 2, cy) &&
+           dark(cx - 3, cy) && dark(cx + 3, cy) && !dark(cx, cy - 2) && !dark(cx, cy + 2);
+  };
+  EXPECT_TRUE(finder_at(3, 3));
+  EXPECT_TRUE(finder_at(modules - 4, 3));
+  EXPECT_TRUE(finder_at(3, modules - 4));
+  EXPECT_FALSE(finder_at(modules - 4, modules - 4));
+}
