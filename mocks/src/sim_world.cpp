@@ -216,14 +216,6 @@ void SimWorld::step_ball(double dt) {
     v = {v[0] * slower / speed, v[1] * slower / speed};
   }
   p = {p[0] + v[0] * dt, p[1] + v[1] * dt};
-  // The area's edges: a bounce off walls, else the ball stops at the carpet's edge.
-  const std::array<double, 2> half = {config_.field.length_m / 2.0 - b.radius_m, config_.field.width_m / 2.0 - b.radius_m};
-  for (std::size_t i = 0; i < 2; ++i) {
-    if (std::abs(p[i]) > half[i]) {
-      p[i] = std::copysign(half[i], p[i]);
-      v[i] = config_.field.walled ? -v[i] * b.restitution : 0.0;
-    }
-  }
   // The robot: the ball is pushed out of the body and takes the body's speed along the
   // line of centres (plus a bounce of what it brought).
   const double dx = p[0] - pose.x_m;
@@ -241,6 +233,28 @@ void SimWorld::step_ball(double dt) {
     }
     // The roller takes a ball that touches the front (within 30 degrees of the heading).
     if (roller_on_ && c * nx + s * ny > std::cos(0.52)) state_.ball_held = true;
+  }
+  // Inner walls: pushed back out of the wall and bounced, the speed into it reversed.
+  for (const auto& w : config_.field.walls) {
+    const double ex = w.to[0] - w.from[0], ey = w.to[1] - w.from[1];
+    const double len2 = ex * ex + ey * ey;
+    const double t = len2 > 0 ? std::clamp(((p[0] - w.from[0]) * ex + (p[1] - w.from[1]) * ey) / len2, 0.0, 1.0) : 0.0;
+    const double qx = p[0] - (w.from[0] + t * ex), qy = p[1] - (w.from[1] + t * ey);
+    const double q = std::hypot(qx, qy);
+    if (q >= b.radius_m || q < 1e-12) continue;
+    const double nx = qx / q, ny = qy / q;  // from the wall to the ball
+    p = {p[0] + nx * (b.radius_m - q), p[1] + ny * (b.radius_m - q)};
+    const double into = v[0] * nx + v[1] * ny;
+    if (into < 0.0) v = {v[0] - (1.0 + b.restitution) * into * nx, v[1] - (1.0 + b.restitution) * into * ny};
+  }
+  // The area's edges last, so nothing pushes the ball through them: a bounce off walls,
+  // else the ball stops at the carpet's edge.
+  const std::array<double, 2> half = {config_.field.length_m / 2.0 - b.radius_m, config_.field.width_m / 2.0 - b.radius_m};
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (std::abs(p[i]) > half[i]) {
+      p[i] = std::copysign(half[i], p[i]);
+      v[i] = config_.field.walled ? -v[i] * b.restitution : 0.0;
+    }
   }
 }
 

@@ -156,6 +156,39 @@ TEST(SimWorld, TheBallBouncesOffAWall) {
   EXPECT_LE(s.ball_m[0], 2.0 - 0.02);
 }
 
+TEST(SimWorld, TheBallBouncesOffAnInnerWallAndStaysInTheArea) {
+  auto c = ideal();  // area edges at x = +-2
+  c.robot.body_radius_m = 0.1;
+  c.ball.start_m = {0.3, 0.0};
+  c.ball.radius_m = 0.02;
+  c.ball.rolling_decel_m_s2 = 0.0;
+  c.ball.restitution = 0.5;
+  c.field.walls.push_back({{1.0, -1.0}, {1.0, 1.0}});
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);  // 1 m/s into the ball
+  w.advance_to(at(0.3));
+  w.command_wheel_speeds(w.time(), -40.0, -40.0);
+  for (int i = 1; i <= 300; ++i) {
+    w.advance_to(at(0.3 + i * 0.01));
+    ASSERT_LE(w.current().ball_m[0], 1.0 - 0.02 + 1e-9) << "through the wall at " << i;
+  }
+  EXPECT_LT(w.current().ball_velocity_m_s[0], 0.0);  // it came back off the wall
+}
+
+TEST(SimWorld, ABallPinnedByTheRobotStaysInsideTheWalls) {
+  auto c = ideal();
+  c.robot.body_radius_m = 0.1;
+  c.robot.start = {1.5, 0.0, 0.0};
+  c.ball.start_m = {1.7, 0.0};
+  c.ball.radius_m = 0.02;
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);  // drive the ball into the wall at x = 2
+  for (int i = 1; i <= 100; ++i) {
+    w.advance_to(at(i * 0.01));
+    ASSERT_LE(w.current().ball_m[0], 2.0 - 0.02 + 1e-9) << i;
+  }
+}
+
 TEST(SimWorld, TheRollerHoldsTheBall) {
   auto c = ideal();
   c.robot.body_radius_m = 0.1;
