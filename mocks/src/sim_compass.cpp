@@ -1,12 +1,14 @@
 #include "touchline/mocks/sim_compass.hpp"
 
+#include "touchline/mocks/counter_noise.hpp"
+
 #include <algorithm>
 #include <cmath>
 
 namespace touchline::mocks {
 
 SimCompass::SimCompass(std::string name, SimWorld& world, const hal::Clock& clock, SimCompassConfig config)
-    : Compass(std::move(name)), world_(world), clock_(clock), config_(config), rng_(world.device_seed(this->name())) {}
+    : Compass(std::move(name)), world_(world), clock_(clock), config_(config), seed_(world.device_seed(this->name())) {}
 
 hal::Result<hal::ConfigureReport> SimCompass::on_configure() {
   if (!(config_.rate_hz > 0.0)) return error(hal::ErrorCode::invalid_argument, "rate_hz must be positive");
@@ -29,9 +31,10 @@ hal::Result<hal::CompassSample> SimCompass::read() {
     const double current = std::max(std::abs(state.wheel_speed_rad_s[0]), std::abs(state.wheel_speed_rad_s[1])) /
                            config_.max_wheel_speed_rad_s;
     const double drift = config_.drift_rad_per_s * hal::to_seconds(newest - start);
+    const auto sample_index = static_cast<std::uint64_t>((newest - start) / period);
     last_.heading_rad = hal::wrap_angle(state.pose.theta_rad + config_.bias_rad + drift +
                                         config_.motor_disturbance_rad * std::min(current, 1.0) +
-                                        config_.noise_std_rad * noise_(rng_));
+                                        config_.noise_std_rad * counter_normal(seed_, sample_index));
     last_.variance_rad2 = config_.noise_std_rad * config_.noise_std_rad;
     last_.stamp = newest;
     have_sample_ = true;

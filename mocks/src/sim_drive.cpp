@@ -1,5 +1,7 @@
 #include "touchline/mocks/sim_drive.hpp"
 
+#include "touchline/mocks/counter_noise.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -8,7 +10,7 @@ namespace touchline::mocks {
 SimDrive::SimDrive(std::string name, SimWorld& world, const hal::Clock& clock, hal::WheelGeometry geometry,
                    double miss_rate)
     : WheelDrive(std::move(name)), world_(world), clock_(clock), geometry_(geometry), miss_rate_(miss_rate),
-      rng_(world.device_seed(this->name())) {}
+      seed_(world.device_seed(this->name())) {}
 
 hal::Result<hal::ConfigureReport> SimDrive::on_configure() {
   if (geometry_.wheel_count != 2) {
@@ -54,13 +56,17 @@ hal::Result<hal::EncoderSample> SimDrive::read_encoders() {
   const double counts_per_rad = geometry_.counts_per_revolution / (2.0 * std::numbers::pi);
   for (std::size_t i = 0; i < 2; ++i) {
     const auto truth = static_cast<std::int64_t>(std::floor((state.wheel_angle_rad[i] - zero_angle_[i]) * counts_per_rad));
-    std::int64_t change = truth - last_true_[i];
-    last_true_[i] = truth;
-    if (miss_rate_ > 0.0 && change != 0) {  // each count of the change is lost with miss_rate
-      std::binomial_distribution<std::int64_t> missed(std::abs(change), miss_rate_);
-      const std::int64_t lost = missed(rng_);
-      change += change > 0 ? -lost : lost;
+    // Each count edge (identified by its position on the wheel's disc) is lost with
+    // miss_rate, decided by its own key: the same edges are lost however often it is read.
+    std::int64_t change = 0;
+    const std::int64_t step = truth > last_true_[i] ? 1 : -1;
+    for (std::int64_t edge = last_true_[i]; edge != truth; edge += step) {
+      const std::int64_t crossed = step > 0 ? edge + 1 : edge;
+      const bool lost = miss_rate_ > 0.0 &&
+                        counter_uniform(seed_ + i, static_cast<std::uint64_t>(crossed) * 2 + (step > 0 ? 0 : 1)) < miss_rate_;
+      if (!lost) change += step;
     }
+    last_true_[i] = truth;
     reported_[i] += change;
     sample.counts[i] = reported_[i];
   }

@@ -203,6 +203,43 @@ TEST(SimFaults, ASilentOrOverloadedHead) {
   EXPECT_DOUBLE_EQ(world.current().head_pan_rad, stopped);  // torque off: it stays
 }
 
+TEST(SimFaults, NoiseDoesNotDependOnHowOftenADeviceIsRead) {
+  // The compass read every sample or every fifth; the encoders every 10 ms or once.
+  auto headings = [](int every) {
+    VirtualClock clock;
+    mocks::SimWorld world(world_config());
+    mocks::SimCompass compass("compass", world, clock, {.noise_std_rad = 0.05, .rate_hz = 10.0});
+    EXPECT_TRUE(compass.configure().ok() && compass.start().ok());
+    std::vector<double> at_multiples_of_five;
+    for (int i = 1; i <= 40; ++i) {
+      clock.sleep_until(at(i * 0.1));
+      if (i % every != 0) continue;
+      const double h = compass.read()->heading_rad;
+      if (i % 5 == 0) at_multiples_of_five.push_back(h);
+    }
+    return at_multiples_of_five;
+  };
+  EXPECT_EQ(headings(1), headings(5));
+  auto counts = [](bool often) {
+    VirtualClock clock;
+    mocks::SimWorld world(world_config());
+    mocks::SimDrive drive("drive", world, clock, {2, 0.025, 0.15, 1000.0, 30.0}, 0.2);
+    EXPECT_TRUE(drive.configure().ok() && drive.start().ok());
+    hal::WheelSpeeds s;
+    s.rad_s = {10.0, -7.0, 0, 0};
+    EXPECT_TRUE(drive.set_wheel_speeds(s).ok());
+    if (often) {
+      for (int i = 1; i < 100; ++i) {
+        clock.sleep_until(at(i * 0.01));
+        (void)drive.read_encoders();
+      }
+    }
+    clock.sleep_until(at(1.0));
+    return drive.read_encoders()->counts;
+  };
+  EXPECT_EQ(counts(true), counts(false));
+}
+
 TEST(SimFaults, AddingADeviceDoesNotChangeAnothersNoise) {
   auto headings = [](bool with_sonar) {
     VirtualClock clock;

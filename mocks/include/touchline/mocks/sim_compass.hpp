@@ -36,8 +36,7 @@ class SimCompass final : public hal::Compass {
   SimWorld& world_;
   const hal::Clock& clock_;
   SimCompassConfig config_;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> noise_{0.0, 1.0};
+  std::uint64_t seed_;  // noise keyed by sample index: independent of how often it is read
   hal::CompassSample last_;
   bool have_sample_ = false;
 };

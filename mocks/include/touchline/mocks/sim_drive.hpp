@@ -32,7 +32,7 @@ class SimDrive final : public hal::WheelDrive {
   double miss_rate_ = 0.0;
   std::array<std::int64_t, 2> last_true_{};
   std::array<std::int64_t, 2> reported_{};
-  std::mt19937_64 rng_;
+  std::uint64_t seed_;  // count losses keyed by the count: independent of the read pattern
 };
 
 }  // namespace touchline::mocks
