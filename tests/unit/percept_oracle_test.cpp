@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "sim_fixtures.hpp"
 #include "touchline/mocks/percept_oracle.hpp"
 
 namespace hal = touchline::hal;
@@ -13,13 +14,7 @@ namespace mocks = touchline::mocks;
 namespace field = touchline::field;
 
 namespace {
-mocks::SimWorldConfig world_config() {
-  mocks::SimWorldConfig c;
-  c.field = {10.0, 10.0, true, {}};
-  c.robot.wheel_radius_m = 0.025;
-  c.robot.wheel_base_m = 0.15;
-  return c;
-}
+mocks::SimWorldConfig world_config() { return touchline::testing::quiet_world(10.0, 10.0); }
 
 // Poles at 2 m straight ahead, at 45 degrees to the left, behind, and far away.
 field::Field poles() {

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "sim_fixtures.hpp"
 #include "touchline/executive/virtual_clock.hpp"
 #include "touchline/mocks/sim_camera.hpp"
 
@@ -16,11 +17,8 @@ using touchline::executive::VirtualClock;
 
 namespace {
 mocks::SimWorldConfig world_config() {
-  mocks::SimWorldConfig c;
-  c.field = {10.0, 10.0, false, {}};
-  c.robot.wheel_radius_m = 0.025;
-  c.robot.wheel_base_m = 0.15;
-  c.ball.start_m = {4.0, 4.0};
+  auto c = touchline::testing::quiet_world(10.0, 10.0, false);
+  c.ball.start_m = {4.0, 4.0};  // out of the way
   return c;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "sim_fixtures.hpp"
 #include "touchline/executive/virtual_clock.hpp"
 #include "touchline/mocks/sim_ball_sensors.hpp"
 #include "touchline/mocks/sim_compass.hpp"
@@ -19,16 +20,7 @@ using namespace std::chrono_literals;
 using touchline::executive::VirtualClock;
 
 namespace {
-mocks::SimWorldConfig quiet_world() {
-  mocks::SimWorldConfig c;
-  c.field = {4.0, 3.0, true, {}};
-  c.robot.wheel_radius_m = 0.025;
-  c.robot.wheel_base_m = 0.15;
-  c.robot.motor_time_constant_s = 0.0;
-  c.robot.slip_std = 0.0;
-  c.robot.radius_error_std = 0.0;
-  return c;
-}
+mocks::SimWorldConfig quiet_world() { return touchline::testing::quiet_world(); }
 
 hal::WheelGeometry geometry() { return {2, 0.025, 0.15, 512.0, 30.0}; }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 
+#include "sim_fixtures.hpp"
 #include "touchline/executive/virtual_clock.hpp"
 #include "touchline/mocks/sim_ball_sensors.hpp"
 #include "touchline/mocks/sim_camera.hpp"
@@ -21,14 +22,8 @@ using touchline::executive::VirtualClock;
 
 namespace {
 mocks::SimWorldConfig world_config() {
-  mocks::SimWorldConfig c;
-  c.field = {10.0, 10.0, true, {}};
-  c.robot.wheel_radius_m = 0.025;
-  c.robot.wheel_base_m = 0.15;
-  c.robot.slip_std = 0.0;
-  c.robot.radius_error_std = 0.0;
-  c.robot.motor_time_constant_s = 0.0;
-  c.ball.start_m = {4.0, 4.0};
+  auto c = touchline::testing::quiet_world(10.0, 10.0);
+  c.ball.start_m = {4.0, 4.0};  // out of the way
   return c;
 }
 hal::Timestamp at(double s) { return hal::Timestamp::from_seconds(s); }

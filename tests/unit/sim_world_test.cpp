@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "sim_fixtures.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
 namespace hal = touchline::hal;
@@ -12,16 +13,7 @@ namespace mocks = touchline::mocks;
 using namespace std::chrono_literals;
 
 namespace {
-mocks::SimWorldConfig ideal() {
-  mocks::SimWorldConfig c;
-  c.field = {4.0, 3.0, true, {}};
-  c.robot.wheel_radius_m = 0.025;
-  c.robot.wheel_base_m = 0.15;
-  c.robot.motor_time_constant_s = 0.0;  // wheels reach their speed at once
-  c.robot.slip_std = 0.0;
-  c.robot.radius_error_std = 0.0;
-  return c;
-}
+mocks::SimWorldConfig ideal() { return touchline::testing::quiet_world(); }
 hal::Timestamp at(double s) { return hal::Timestamp::from_seconds(s); }
 }  // namespace
 
