@@ -33,6 +33,20 @@ void SimBallSensors::sample_all() {
   // One sample per instant, however many calls ask: the noise must not depend on how
   // often the device is read.
   if (sampled_ && now == last_sample_) return;
+  // A bouncing line makes its edges whether or not anyone looks: queue each toggle since
+  // the last sample at its own time, as an interrupt-driven GPIO line would.
+  if (sampled_ && bounce_.enabled() && !channels_.empty()) {
+    const hal::Timestamp start = world_.config().start;
+    const hal::Timestamp from = std::max(last_sample_, start + hal::from_seconds(bounce_.at_s));
+    const hal::Timestamp until = std::min(now, start + hal::from_seconds(bounce_.at_s + bounce_.for_s));
+    for (std::int64_t k = (from - start) / bounce_period_ + 1; start + bounce_period_ * k < until; ++k) {
+      const hal::Timestamp t = start + bounce_period_ * k;
+      if (t <= last_sample_) continue;
+      const bool level = k % 2 == 0;
+      if (level != levels_[0].active) push_edge(0, level, t);
+      levels_[0] = {level, t};
+    }
+  }
   sampled_ = true;
   last_sample_ = now;
   const auto state = world_.state_at(now);
@@ -51,16 +65,18 @@ void SimBallSensors::sample_all() {
     if (i == 0 && bounce_.active(now, world_.config().start)) {
       active = ((now - world_.config().start) / bounce_period_) % 2 == 0;
     }
-    if (active != levels_[i].active) {
-      if (edge_count_ == kEdgeCapacity) {
-        ++edges_dropped_;
-      } else {
-        edges_[(edge_head_ + edge_count_) % kEdgeCapacity] = {static_cast<std::uint32_t>(i), active, now};
-        ++edge_count_;
-      }
-    }
+    if (active != levels_[i].active) push_edge(i, active, now);
     levels_[i] = {active, now};
   }
+}
+
+void SimBallSensors::push_edge(std::size_t channel, bool active, hal::Timestamp t) {
+  if (edge_count_ == kEdgeCapacity) {
+    ++edges_dropped_;  // the queue is full, as a real event buffer can be
+    return;
+  }
+  edges_[(edge_head_ + edge_count_) % kEdgeCapacity] = {static_cast<std::uint32_t>(channel), active, t};
+  ++edge_count_;
 }
 
 hal::Result<hal::DigitalSample> SimBallSensors::read(std::size_t channel) {

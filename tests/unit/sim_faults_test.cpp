@@ -165,12 +165,19 @@ TEST(SimFaults, ABouncingIrLineChatters) {
   bring_up(balls);
   std::array<hal::DigitalEdge, 64> edges{};
   std::size_t left = 0, right = 0;
-  for (int i = 1; i <= 300; ++i) {  // 1 ms polls for 0.3 s... from 0.9 s
-    clock.sleep_until(at(0.9 + i * 0.001));
+  bool on_the_grid = true;
+  for (int i = 1; i <= 30; ++i) {  // polled every 10 ms, slower than the 5 ms bounce
+    clock.sleep_until(at(0.9 + i * 0.01));
     auto n = balls.read_edges(edges);
-    for (std::size_t k = 0; k < *n; ++k) (edges[k].channel == 0 ? left : right)++;
+    for (std::size_t k = 0; k < *n; ++k) {
+      (edges[k].channel == 0 ? left : right)++;
+      if (edges[k].channel == 0 && edges[k].stamp < at(1.1)) on_the_grid &= edges[k].stamp.ns % 5'000'000 == 0;
+    }
   }
-  EXPECT_GE(left, 18u);  // 100 ms of a 5 ms toggle
+  // 100 ms of a 5 ms toggle: about 20 edges, each at its own time, though read half as often.
+  EXPECT_GE(left, 18u);
+  EXPECT_LE(left, 22u);
+  EXPECT_TRUE(on_the_grid);
   EXPECT_EQ(right, 0u);
 }
 

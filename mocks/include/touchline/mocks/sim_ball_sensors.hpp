@@ -31,7 +31,8 @@ class SimBallSensors final : public hal::DigitalInputs {
   SimBallSensors(std::string name, SimWorld& world, const hal::Clock& clock, std::vector<SimBallSensorChannel> channels,
                  double noise_std_m = 0.0);
   // A bouncing line (a loose contact): while `window` is active, channel 0 toggles every
-  // `period` whatever it sees.
+  // `period` whatever it sees, and each toggle is queued as an edge at its own time, read
+  // or not (as the kernel queues a GPIO line's events).
   void set_bounce(FaultWindow window, hal::Duration period) {
     bounce_ = window;
     bounce_period_ = period;
@@ -49,6 +50,7 @@ class SimBallSensors final : public hal::DigitalInputs {
   hal::Result<void> on_start() override;
   hal::Result<void> on_stop() override { return hal::ok(); }
   void sample_all();
+  void push_edge(std::size_t channel, bool active, hal::Timestamp t);
 
   SimWorld& world_;
   const hal::Clock& clock_;
