@@ -4,6 +4,8 @@
 // no slip, no radius error, wheels that reach their speed at once. A test adds what it
 // is about (noise, a ball, walls) to the copy it gets.
 
+#include <gtest/gtest.h>
+
 #include "touchline/mocks/sim_world.hpp"
 
 namespace touchline::testing {
@@ -17,6 +19,13 @@ inline mocks::SimWorldConfig quiet_world(double length_m = 4.0, double width_m =
   c.robot.slip_std = 0.0;
   c.robot.radius_error_std = 0.0;
   return c;
+}
+
+// Configures and starts a device, failing the test if either step fails.
+template <class D>
+void bring_up(D& d) {
+  ASSERT_TRUE(d.configure().ok());
+  ASSERT_TRUE(d.start().ok());
 }
 
 }  // namespace touchline::testing

@@ -16,6 +16,7 @@
 
 namespace hal = touchline::hal;
 namespace mocks = touchline::mocks;
+using touchline::testing::bring_up;
 using namespace std::chrono_literals;
 using touchline::executive::VirtualClock;
 
@@ -24,11 +25,6 @@ mocks::SimWorldConfig quiet_world() { return touchline::testing::quiet_world(); 
 
 hal::WheelGeometry geometry() { return {2, 0.025, 0.15, 512.0, 30.0}; }
 
-template <class D>
-void bring_up(D& d) {
-  ASSERT_TRUE(d.configure().ok());
-  ASSERT_TRUE(d.start().ok());
-}
 }  // namespace
 
 TEST(SimDrive, EncodersCountWholeTicksOfWheelRotation) {

@@ -17,6 +17,7 @@
 
 namespace hal = touchline::hal;
 namespace mocks = touchline::mocks;
+using touchline::testing::bring_up;
 using namespace std::chrono_literals;
 using touchline::executive::VirtualClock;
 
@@ -37,11 +38,6 @@ mocks::SimCameraConfig small_camera() {
   return c;
 }
 
-template <class D>
-void bring_up(D& d) {
-  ASSERT_TRUE(d.configure().ok());
-  ASSERT_TRUE(d.start().ok());
-}
 }  // namespace
 
 TEST(SimFaults, ACameraThatDisappearsFailsThenRecovers) {
