@@ -12,6 +12,7 @@
 
 #include "camera_command.hpp"
 #include "dxl_command.hpp"
+#include "pid_command.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
@@ -255,6 +256,10 @@ int main(int argc, char** argv) {
   touchline::apps::CameraCommands camera_commands;
   touchline::apps::add_camera_commands(app, camera_args, camera_commands);
 
+  touchline::apps::PidArgs pid_args;
+  touchline::apps::PidCommands pid_commands;
+  touchline::apps::add_pid_commands(app, pid_args, pid_commands);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -273,6 +278,7 @@ int main(int argc, char** argv) {
     if (*render) return render_command(render_board, render_at, render_pan, render_tilt, render_camera, render_out);
     if (*backends) return backends_command();
     if (touchline::apps::dxl_command_chosen(dxl_commands)) return touchline::apps::run_dxl_command(dxl_args, dxl_commands);
+    if (touchline::apps::pid_command_chosen(pid_commands)) return touchline::apps::run_pid_command(pid_args, pid_commands);
     if (touchline::apps::camera_command_chosen(camera_commands)) {
       return touchline::apps::run_camera_command(camera_args, camera_commands);
     }

@@ -10,6 +10,8 @@ touchline_library(boards SOURCES
   src/registry.cpp
   src/builtin_backends.cpp
   src/drive_geometry.cpp
+  src/world_config.cpp
+  src/wheel_loop_params.cpp
   src/dynamixel_backends.cpp
   src/v4l2_backends.cpp
   src/nmea_backends.cpp

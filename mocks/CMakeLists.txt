@@ -3,6 +3,7 @@
 touchline_library(mocks SOURCES
   src/sim_world.cpp
   src/sim_drive.cpp
+  src/sim_wheel_io.cpp
   src/sim_compass.cpp
   src/sim_range_sensor.cpp
   src/sim_ball_sensors.cpp
@@ -14,5 +15,5 @@ touchline_library(mocks SOURCES
   src/dxl_bus_emulator.cpp
   src/dxl_emulator_transport.cpp
   src/dxl_pty_emulator.cpp
-  DEPENDS touchline::hal touchline::field touchline::dynamixel
+  DEPENDS touchline::hal touchline::field touchline::dynamixel touchline::control
   PRIVATE_DEPENDS PkgConfig::QRENCODE)

@@ -34,6 +34,8 @@ touchline_test(qr_render_test SOURCES unit/qr_render_test.cpp
                DEPENDS touchline::mocks PkgConfig::ZBAR)
 touchline_test(debounce_test SOURCES unit/debounce_test.cpp DEPENDS touchline::drivers)
 touchline_test(velocity_pid_test SOURCES unit/velocity_pid_test.cpp support/heap_counter.cpp DEPENDS touchline::control)
+touchline_test(wheel_controller_test SOURCES unit/wheel_controller_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)

@@ -11,6 +11,7 @@
 #include "field_loader.hpp"
 #include "toml_schema.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
 
@@ -83,6 +84,9 @@ const std::vector<ParamSpec>& world_keys() {
       optional_number("slip_std", 0.02, 0.0, 1.0, "relative wheel slip, standard deviation"),
       optional_number("radius_error_std", 0.005, 0.0, 0.5, "relative error of each true wheel radius"),
       optional_number("motor_time_constant_s", 0.05, 0.0, 10.0, "wheel speed lag of the motors"),
+      optional_number("motor_free_speed_rad_s", 40.0, 0.1, 1000.0,
+                      "wheel speed at full duty, for a drive whose loops run in software (loop = \"pid\")"),
+      optional_number("motor_deadband", 0.05, 0.0, 0.9, "share of full duty that does not yet turn a wheel"),
       optional_number("body_radius_m", 0.1, 0.01, 2.0, "the robot's radius, for contact with walls"),
   };
   return keys;
@@ -273,6 +277,12 @@ class Loader {
       if (info.required && present.count(info.name) == 0) {
         diags_.error(file_, pos(*tasks), "[executive.tasks] is missing the task '" + info.name + "'", info.help);
       }
+    }
+    if (const auto* drive = board_.device("drive"); drive && runs_wheel_loops(*drive) && present.count("wheels") == 0) {
+      diags_.error(file_, pos(*tasks),
+                   "the drive runs its wheel-speed loops in software (backend '" + drive->backend +
+                       "') but [executive.tasks] has no 'wheels' task to run them",
+                   "add wheels = { divisor = 1 } (the fast rate group)");
     }
   }
 

@@ -14,6 +14,9 @@
 #include "touchline/mocks/sim_compass.hpp"
 #include "touchline/mocks/sim_digital_output.hpp"
 #include "touchline/mocks/sim_drive.hpp"
+#include "touchline/mocks/sim_wheel_io.hpp"
+#include "touchline/control/pid_wheel_drive.hpp"
+#include "wheel_loop_params.hpp"
 #include "touchline/mocks/sim_pan_tilt.hpp"
 #include "touchline/mocks/sim_range_sensor.hpp"
 
@@ -125,14 +128,39 @@ void add_roles(Registry& r) {
 }
 
 void add_sim_backends(Registry& r) {
-  r.add_backend({DeviceKind::wheel_drive, "sim",
-                 {optional_number("encoder_miss_rate", 0.0, 0.0, 1.0, "share of encoder counts lost")}, true,
-                 [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
-                   return std::make_unique<mocks::SimDrive>(spec.role, world_of(ctx, spec), ctx.clock,
-                                                            drive_geometry(spec.role_params),
-                                                            spec.backend_params.number("encoder_miss_rate"));
-                 },
-                 "the simulated world's wheels (slip, motor lag, quantised encoders)", {}});
+  {
+    std::vector<ParamSpec> params = {
+        optional_number("encoder_miss_rate", 0.0, 0.0, 1.0, "share of encoder counts lost (loop = \"world\")"),
+        optional_string("loop", "world", "who closes the wheel-speed loops: the world's motor model follows the "
+                        "speeds at once (world), or a software PID per wheel drives the world's motors by duty (pid)",
+                        {"world", "pid"})};
+    for (auto& p : wheel_loop_params()) params.push_back(std::move(p));
+    r.add_backend({DeviceKind::wheel_drive, "sim", std::move(params), true,
+                   [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
+                     const auto geometry = drive_geometry(spec.role_params);
+                     auto& world = world_of(ctx, spec);
+                     if (spec.backend_params.string("loop") == "world") {
+                       return std::make_unique<mocks::SimDrive>(spec.role, world, ctx.clock, geometry,
+                                                                spec.backend_params.number("encoder_miss_rate"));
+                     }
+                     std::vector<control::PidWheel> wheels;
+                     for (std::size_t i = 0; i < geometry.wheel_count; ++i) {
+                       wheels.push_back({wheel_name(geometry, i), std::make_unique<mocks::SimMotor>(world, ctx.clock, i),
+                                         std::make_unique<mocks::SimWheelEncoder>(world, ctx.clock, i,
+                                                                                  geometry.counts_per_revolution)});
+                     }
+                     return std::make_unique<control::PidWheelDrive>(
+                         spec.role, ctx.clock, geometry, wheel_loop_config(spec.backend_params, geometry),
+                         std::move(wheels));
+                   },
+                   "the simulated world's wheels (slip, motor lag, quantised encoders), their speed loops closed by "
+                   "the world or by a software PID",
+                   [](const DeviceSpec& spec, const ProblemReport& report) {
+                     if (spec.backend_params.string("loop") == "pid" && spec.backend_params.number("encoder_miss_rate") > 0.0) {
+                       report("encoder_miss_rate", "is only simulated with loop = \"world\"");
+                     }
+                   }});
+  }
 
   r.add_backend({DeviceKind::compass, "sim",
                  with_faults({optional_number("bias_deg", 0.0, -180.0, 180.0, "constant heading error"),

@@ -25,4 +25,9 @@ hal::WheelGeometry drive_geometry(const ParamSet& p) {
   return g;
 }
 
+bool runs_wheel_loops(const DeviceSpec& drive) {
+  if (drive.backend == "pid") return true;
+  return drive.backend == "sim" && drive.backend_params.has("loop") && drive.backend_params.string("loop") == "pid";
+}
+
 }  // namespace touchline::boards

@@ -12,6 +12,7 @@
 
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
+#include "touchline/boards/world_config.hpp"
 #include "touchline/control/path_follower.hpp"
 #include "touchline/drivers/monotonic_clock.hpp"
 #include "touchline/executive/executive.hpp"
@@ -41,6 +42,8 @@ const std::vector<TaskInfo>& task_catalog() {
   static const std::vector<TaskInfo> catalog = {
       {"odometry", {"drive"}, {}, true, false, "reads the wheel encoders and integrates the pose"},
       {"motion", {"drive"}, {}, true, false, "follows the [motion] path by pure pursuit on the odometry pose"},
+      {"wheels", {"drive"}, {}, false, false,
+       "runs the drive's wheel-speed loops (a drive with loop = \"pid\" or the pid backend), in the fast rate group"},
       {"localization", {}, {}, true, true, "publishes the pose estimate by the [localization] method"},
       {"compass", {"compass"}, {}, false, true, "reads the compass"},
       {"sensors", {}, {"ball_sensors", "sonar"}, false, false, "reads ball sensors (driving the roller) and sonar"},
@@ -173,40 +176,8 @@ class Robot::Impl {
 
  private:
   void build_world() {
-    const bool any_sim = std::any_of(board_.devices.begin(), board_.devices.end(),
-                                     [](const auto& d) { return d.second.backend == "sim"; });
-    if (!any_sim) return;
-    const auto& w = board_.world;
-    const auto* drive = board_.device("drive");
-    mocks::SimWorldConfig c;
-    const auto& model = board_.field.model;
-    c.field.length_m = board_.field.length_m;
-    c.field.width_m = board_.field.width_m;
-    c.field.walled = model.walled;
-    for (const auto& wall : model.walls) c.field.walls.push_back({wall.from, wall.to});
-    const auto& start = w.numbers("start");
-    c.robot.start = {start[0], start[1], hal::wrap_angle(hal::deg_to_rad(start[2]))};
-    c.robot.wheels = drive_geometry(drive->role_params);
-    c.robot.body_radius_m = w.number("body_radius_m");
-    c.robot.motor_time_constant_s = w.number("motor_time_constant_s");
-    c.robot.slip_k_m = w.number("slip_k_m");
-    c.robot.slip_std = w.number("slip_std");
-    c.robot.radius_error_std = w.number("radius_error_std");
-    c.ball.start_m = {w.numbers("ball")[0], w.numbers("ball")[1]};
-    c.ball.radius_m = w.number("ball_radius_m");
-    c.ball.rolling_decel_m_s2 = w.number("ball_rolling_decel_m_s2");
-    for (const auto& o : w.points("other_robots")) {
-      c.other_robots.push_back({{o[0], o[1]}, w.number("other_robot_radius_m"), w.number("other_robot_height_m")});
-    }
-    c.kidnap.at_s = w.number("kidnap_at_s");
-    const auto& to = w.numbers("kidnap_to");
-    c.kidnap.to = {to[0], to[1], hal::wrap_angle(hal::deg_to_rad(to[2]))};
-    if (const auto* head = board_.device("pan_tilt")) {
-      c.head.max_speed_rad_s = hal::deg_to_rad(head->role_params.number("max_speed_deg_s"));
-    }
-    c.seed = options_.seed;
-    c.start = device_clock_->now();
-    world_ = std::make_unique<mocks::SimWorld>(c);
+    if (!board_simulates_any(board_)) return;
+    world_ = std::make_unique<mocks::SimWorld>(world_config(board_, options_.seed, device_clock_->now()));
   }
 
   void build_devices() {
@@ -270,6 +241,10 @@ class Robot::Impl {
           odom_writer_.write(odometry_->estimate(), sample->stamp);
         });
         odom_writer_ = exec_->writes(id, odom_pose);
+      } else if (spec.name == "wheels") {
+        exec_->add_task(cfg, [drive](const TickContext& ctx) {
+          (void)drive->run_loops(ctx.release);  // a fault stops the wheels and shows in the drive's health
+        });
       } else if (spec.name == "motion") {
         control::PathFollowerConfig pc;
         for (const auto& p : board_.motion.points("path")) pc.waypoints.push_back({p[0], p[1], 0.0});

@@ -15,6 +15,9 @@ SimWorld::SimWorld(const SimWorldConfig& config)
     throw std::invalid_argument("sim world: the field must have a positive length and width");
   }
   if (!(r.slip_k_m >= 0.0)) throw std::invalid_argument("sim world: the slip parameter k must be non-negative");
+  if (!(r.motor_free_speed_rad_s > 0.0) || !(r.motor_deadband >= 0.0 && r.motor_deadband < 1.0)) {
+    throw std::invalid_argument("sim world: the motor's free speed must be positive and its deadband in [0, 1)");
+  }
   if (config.step <= hal::Duration::zero()) throw std::invalid_argument("sim world: the step must be positive");
   if (std::abs(r.start.x_m) > config.field.length_m / 2 || std::abs(r.start.y_m) > config.field.width_m / 2) {
     throw std::invalid_argument("sim world: the robot starts outside the field");
@@ -60,6 +63,15 @@ void SimWorld::command_wheel_speeds(hal::Timestamp t, const hal::WheelSpeeds& sp
   std::lock_guard lock(mutex_);
   advance_locked(t);
   command_ = speeds.rad_s;
+  duty_driven_ = {};
+}
+
+void SimWorld::command_wheel_duty(hal::Timestamp t, std::size_t wheel, double duty) {
+  if (wheel >= kinematics_.wheel_count()) throw std::out_of_range("SimWorld::command_wheel_duty: no such wheel");
+  std::lock_guard lock(mutex_);
+  advance_locked(t);
+  duty_[wheel] = std::clamp(duty, -1.0, 1.0);
+  duty_driven_[wheel] = true;
 }
 
 void SimWorld::command_wheel_speeds(hal::Timestamp t, double left_rad_s, double right_rad_s) {
@@ -168,6 +180,13 @@ bool SimWorld::blocked(double x, double y) const {
   return false;
 }
 
+double SimWorld::goal_speed(std::size_t wheel) const {
+  if (!duty_driven_[wheel]) return command_[wheel];
+  const auto& r = config_.robot;
+  const double beyond = std::max(0.0, std::abs(duty_[wheel]) - r.motor_deadband) / (1.0 - r.motor_deadband);
+  return std::copysign(beyond * r.motor_free_speed_rad_s, duty_[wheel]);
+}
+
 void SimWorld::step_robot(double dt) {
   const auto& r = config_.robot;
   const double alpha = r.motor_time_constant_s > 0.0 ? 1.0 - std::exp(-dt / r.motor_time_constant_s) : 1.0;
@@ -181,7 +200,7 @@ void SimWorld::step_robot(double dt) {
   auto& speed = state_.wheel_speed_rad_s;
   std::array<double, hal::kMaxWheels> travel{};
   for (std::size_t i = 0; i < kinematics_.wheel_count(); ++i) {
-    speed[i] += alpha * (command_[i] - speed[i]);
+    speed[i] += alpha * (goal_speed(i) - speed[i]);
     state_.wheel_angle_rad[i] += speed[i] * dt;
     slip_[i] += -slip_[i] * decay + kick * unit_normal_(rng_);
     const double rim = speed[i] * r.wheels.wheel_radius_m * dt;

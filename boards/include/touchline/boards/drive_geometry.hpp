@@ -2,6 +2,7 @@
 // The wheel geometry a board's [devices.drive] describes, for every backend of the drive
 // and for the odometry and motion tasks that must agree with it.
 
+#include "touchline/boards/board.hpp"
 #include "touchline/boards/schema.hpp"
 #include "touchline/hal/wheel_drive.hpp"
 
@@ -12,5 +13,9 @@ namespace touchline::boards {
 // validated by the role's schema. Omni wheels without wheel_angles_deg are spread evenly,
 // the first straight ahead.
 hal::WheelGeometry drive_geometry(const ParamSet& role_params);
+
+// Whether the drive's wheel-speed loops run in software, so that the board needs a
+// `wheels` task: the `pid` backend, and the `sim` backend with loop = "pid".
+bool runs_wheel_loops(const DeviceSpec& drive);
 
 }  // namespace touchline::boards

@@ -50,6 +50,13 @@ class WheelDrive : public Device {
   // A speed beyond max_wheel_speed_rad_s is ErrorCode::invalid_argument.
   virtual Result<void> set_wheel_speeds(const WheelSpeeds& speeds) = 0;
   virtual Result<EncoderSample> read_encoders() = 0;
+
+  // A backend that closes the wheel-speed loops itself in software (the `pid` backends)
+  // says so, and the robot then calls run_loops() every tick of its `wheels` task, in the
+  // fast rate group. A backend whose wheels follow their speeds on their own (the
+  // simulator's motor model, a motor controller board) keeps the defaults.
+  virtual bool runs_loops() const { return false; }
+  virtual Result<void> run_loops(Timestamp /*now*/) { return Result<void>(); }
 };
 
 }  // namespace touchline::hal

@@ -81,6 +81,11 @@ struct SimRobotConfig {
   hal::WheelGeometry wheels;            // base, wheel count, radius, base or circle radius
   double body_radius_m = 0.1;           // for contact with the walls
   double motor_time_constant_s = 0.05;  // wheel speed lag
+  // A wheel driven by duty (command_wheel_duty) heads for the free speed times the duty
+  // beyond the deadband (static friction holds the wheel below it): a DC motor's steady
+  // speed is close to linear in its voltage once it turns.
+  double motor_free_speed_rad_s = 40.0;
+  double motor_deadband = 0.05;         // share of full duty that does not yet turn the wheel
   double slip_k_m = 0.0005;             // Ball Blaster k: variance of a wheel's travel per metre rolled
   double slip_std = 0.02;               // relative std of each wheel's ground speed (wandering)
   double radius_error_std = 0.005;      // relative std of each wheel's true radius vs the nominal
@@ -138,6 +143,10 @@ class SimWorld {
   void command_wheel_speeds(hal::Timestamp t, const hal::WheelSpeeds& speeds);
   // The same for a differential drive's two wheels.
   void command_wheel_speeds(hal::Timestamp t, double left_rad_s, double right_rad_s);
+  // A motor duty for one wheel from `t` on (-1..1, the PWM a real H-bridge would get):
+  // that wheel follows the motor model instead of a speed goal until the next
+  // command_wheel_speeds().
+  void command_wheel_duty(hal::Timestamp t, std::size_t wheel, double duty);
   // New head goals from `t` on, reached at `speed_rad_s` (0: the head's maximum).
   void command_head(hal::Timestamp t, double pan_rad, double tilt_rad, double speed_rad_s);
   // The roller on or off from `t` on; while on, a ball that touches the robot's front is held.
@@ -164,6 +173,7 @@ class SimWorld {
   void advance_locked(hal::Timestamp t);
   void step_once(double dt);
   void step_robot(double dt);
+  double goal_speed(std::size_t wheel) const;
   void step_ball(double dt);
   void step_head(double dt);
   bool blocked(double x, double y) const;
@@ -176,6 +186,8 @@ class SimWorld {
   std::vector<SimWorldState> history_;  // ring, indexed by step_index_ % kHistory
   hal::WheelKinematics kinematics_;
   std::array<double, hal::kMaxWheels> command_{};
+  std::array<double, hal::kMaxWheels> duty_{};
+  std::array<bool, hal::kMaxWheels> duty_driven_{};
   std::array<double, hal::kMaxWheels> slip_{};
   std::array<double, hal::kMaxWheels> radius_error_{};
   std::uint64_t wall_contacts_ = 0;
