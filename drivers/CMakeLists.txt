@@ -10,5 +10,7 @@ touchline_library(drivers SOURCES
   src/v4l2_camera.cpp
   src/v4l2_inspect.cpp
   src/debounce.cpp
+  src/sysfs_pwm.cpp
+  src/quadrature.cpp
   DEPENDS touchline::hal touchline::dynamixel
   PRIVATE_DEPENDS PkgConfig::TURBOJPEG)

@@ -425,3 +425,20 @@ TEST(Board, AnNmeaCompassValidatesAndSaysWhenItsPortIsMissing) {
   const auto switched = boards::load_board(dir.write("nmea2.toml", text), {{"compass"}, nullptr});
   EXPECT_TRUE(switched.all_simulated());
 }
+
+TEST(Board, ADriveWhoseLoopsRunInSoftwareNeedsTheWheelsTask) {
+  const std::string text = replaced(sim_board_text(), "wheels       = { divisor = 1 }", "");
+  const auto d = single(text);
+  EXPECT_THAT(d.message, HasSubstr("no 'wheels' task"));
+  EXPECT_THAT(d.hint, HasSubstr("wheels = { divisor = 1 }"));
+  // With the world closing the loops the task is not needed.
+  const std::string world = replaced(text, "loop = \"pid\"", "loop = \"world\"");
+  EXPECT_TRUE(diagnose(world).empty());
+}
+
+TEST(Board, TheSoftwareLoopKeysAreValidated) {
+  const auto d = single(replaced(sim_board_text(), "loop = \"pid\"", "loop = \"pdi\""));
+  EXPECT_THAT(d.message, HasSubstr("'loop'"));
+  const auto aw = single(replaced(sim_board_text(), "kp = 0.05", "anti_windup = \"clamp\""));
+  EXPECT_THAT(aw.message, HasSubstr("'anti_windup'"));
+}

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -248,4 +249,54 @@ TEST(Cli, TheWebcamBoardIsValidAndSaysWhenTheCameraIsMissing) {
     EXPECT_EQ(r.status, 1);
     EXPECT_THAT(r.err, HasSubstr("configuring head_camera: open /dev/video0: No such file or directory"));
   }
+}
+
+TEST(Cli, PidStepMeasuresTheSimulatedWheelAndWritesAPlot) {
+  TempBoardDir dir;
+  const auto plot = dir.path() / "step.svg";
+  const auto csv = dir.path() / "step.csv";
+  const auto r = touchline_cli("pid step --board boards/sim.toml --wheel left --speed 0.5 --plot '" + plot.string() +
+                               "' --csv '" + csv.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("wheel left, step to 0.500 m/s (20.000 rad/s), simulated, virtual time, loop at 200 Hz"));
+  EXPECT_THAT(r.out, HasSubstr("rise time (10-90 %)"));
+  EXPECT_THAT(r.out, HasSubstr("(goal < 10 %: met)"));
+  EXPECT_THAT(r.out, HasSubstr("(goal < 2 %: met)"));
+  std::ifstream svg(plot);
+  const std::string text((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(text, HasSubstr("<svg"));
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n') > 10, true);
+  EXPECT_NE(text.find("<polyline"), std::string::npos);
+  // The CSV: a header and one row per loop step (0.1 s before, 1 s after, at 200 Hz).
+  std::ifstream rows(csv);
+  std::string line;
+  std::getline(rows, line);
+  EXPECT_EQ(line, "t_s,target_rad_s,speed_rad_s,duty");
+  int n = 0;
+  double last_speed = 0.0;
+  while (std::getline(rows, line)) {
+    ++n;
+    last_speed = std::stod(line.substr(line.find(',', line.find(',') + 1) + 1));
+  }
+  EXPECT_EQ(n, 20 + 200 + 1);
+  EXPECT_NEAR(last_speed, 20.0, 0.4);
+  // The same seed, the same response.
+  const auto again = touchline_cli("pid step --board boards/sim.toml --wheel left --speed 0.5 --plot '" +
+                                   plot.string() + "'");
+  EXPECT_EQ(again.out.substr(0, again.out.find("plot")), r.out.substr(0, r.out.find("plot")));
+}
+
+TEST(Cli, PidStepRefusesWhatItCannotTune) {
+  auto r = touchline_cli("pid step --board boards/sim.toml --wheel middle");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("no wheel 'middle' on this drive; wheels are: left, right"));
+  r = touchline_cli("pid step --board boards/sim.toml --speed 5");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("beyond the drive's max_wheel_speed_rad_s"));
+  // A drive whose loops the world closes has no PID to tune.
+  TempBoardDir dir;
+  const auto board = dir.write("world.toml", replaced(sim_board_text(), "loop = \"pid\"", "loop = \"world\""));
+  r = touchline_cli("pid step --board '" + board.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("runs no software speed loop"));
 }
