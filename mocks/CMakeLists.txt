@@ -15,5 +15,5 @@ touchline_library(mocks SOURCES
   src/dxl_bus_emulator.cpp
   src/dxl_emulator_transport.cpp
   src/dxl_pty_emulator.cpp
-  DEPENDS touchline::hal touchline::field touchline::dynamixel touchline::control
+  DEPENDS touchline::hal touchline::field touchline::dynamixel
   PRIVATE_DEPENDS PkgConfig::QRENCODE)

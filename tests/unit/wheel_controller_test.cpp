@@ -24,7 +24,7 @@ using touchline::executive::VirtualClock;
 
 namespace {
 
-struct ScriptedMotor final : control::MotorOutput {
+struct ScriptedMotor final : hal::MotorOutput {
   double duty = 0.5;  // not zero, so that a stop shows
   bool opened = false;
   hal::Result<void> open() override {
@@ -39,7 +39,7 @@ struct ScriptedMotor final : control::MotorOutput {
   std::string describe() const override { return "scripted motor"; }
 };
 
-struct ScriptedEncoder final : control::WheelEncoder {
+struct ScriptedEncoder final : hal::WheelEncoder {
   std::int64_t counts = 0;
   bool fail = false;
   bool fail_open = false;
@@ -144,9 +144,9 @@ TEST(PidWheelDrive, AFaultOfOneWheelStopsBothAndNamesTheWheel) {
   auto* right_motor = new ScriptedMotor;
   auto* right_encoder = new ScriptedEncoder;
   std::vector<control::PidWheel> wheels;
-  wheels.push_back({"left", std::unique_ptr<control::MotorOutput>(left_motor), std::make_unique<ScriptedEncoder>()});
-  wheels.push_back({"right", std::unique_ptr<control::MotorOutput>(right_motor),
-                    std::unique_ptr<control::WheelEncoder>(right_encoder)});
+  wheels.push_back({"left", std::unique_ptr<hal::MotorOutput>(left_motor), std::make_unique<ScriptedEncoder>()});
+  wheels.push_back({"right", std::unique_ptr<hal::MotorOutput>(right_motor),
+                    std::unique_ptr<hal::WheelEncoder>(right_encoder)});
   control::WheelControllerConfig wc;
   wc.gains = gains();
   control::PidWheelDrive drive("drive", clock, touchline::testing::small_differential_drive(), wc, std::move(wheels));

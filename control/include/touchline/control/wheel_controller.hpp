@@ -1,8 +1,9 @@
 #pragma once
 // The speed loop of one wheel: an encoder's counts become a measured speed, a VelocityPid
 // turns the set point and that speed into a motor duty, and the duty goes to the motor.
-// The motor and the encoder are interfaces so that the same loop drives a PWM H-bridge
-// with a quadrature encoder on a robot and the simulated world's motor model in tests.
+// The motor and the encoder are HAL interfaces (hal/motor.hpp), so that the same loop
+// drives a PWM H-bridge with a quadrature encoder on a robot and the simulated world's
+// motor model in tests.
 //
 // update() runs in the executive's fast rate group: it allocates nothing and never waits;
 // a motor or encoder fault is returned and leaves the wheel's duty at zero.
@@ -11,32 +12,14 @@
 #include <string>
 
 #include "touchline/control/velocity_pid.hpp"
+#include "touchline/hal/motor.hpp"
 #include "touchline/hal/result.hpp"
 #include "touchline/hal/time.hpp"
 
 namespace touchline::control {
 
-// A motor driven by a signed duty: -1 full reverse, 0 stop, +1 full forward (positive
-// duty turns the wheel in its positive direction; the backend handles wiring polarity).
-class MotorOutput {
- public:
-  virtual ~MotorOutput() = default;
-  virtual hal::Result<void> open() = 0;   // claims the hardware, duty 0
-  virtual void close() = 0;               // duty 0, releases the hardware
-  virtual hal::Result<void> set_duty(double duty) = 0;
-  virtual std::string describe() const = 0;
-};
-
-// An incremental encoder: counts accumulated since open(), positive in the wheel's
-// positive direction, never wrapping.
-class WheelEncoder {
- public:
-  virtual ~WheelEncoder() = default;
-  virtual hal::Result<void> open() = 0;
-  virtual void close() = 0;
-  virtual hal::Result<std::int64_t> count() = 0;
-  virtual std::string describe() const = 0;
-};
+using hal::MotorOutput;
+using hal::WheelEncoder;
 
 struct WheelControllerConfig {
   PidGains gains;

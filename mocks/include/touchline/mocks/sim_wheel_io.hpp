@@ -5,13 +5,13 @@
 
 #include <cstddef>
 
-#include "touchline/control/wheel_controller.hpp"
+#include "touchline/hal/motor.hpp"
 #include "touchline/hal/clock.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
 namespace touchline::mocks {
 
-class SimMotor final : public control::MotorOutput {
+class SimMotor final : public hal::MotorOutput {
  public:
   SimMotor(SimWorld& world, const hal::Clock& clock, std::size_t wheel) : world_(world), clock_(clock), wheel_(wheel) {}
   hal::Result<void> open() override;
@@ -25,7 +25,7 @@ class SimMotor final : public control::MotorOutput {
   std::size_t wheel_;
 };
 
-class SimWheelEncoder final : public control::WheelEncoder {
+class SimWheelEncoder final : public hal::WheelEncoder {
  public:
   SimWheelEncoder(SimWorld& world, const hal::Clock& clock, std::size_t wheel, double counts_per_rev)
       : world_(world), clock_(clock), wheel_(wheel), counts_per_rev_(counts_per_rev) {}
