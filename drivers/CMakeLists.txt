@@ -10,5 +10,8 @@ touchline_library(drivers SOURCES
   src/v4l2_camera.cpp
   src/v4l2_inspect.cpp
   src/debounce.cpp
+  src/gpio.cpp
+  src/gpiod_v1.cpp
+  src/gpio_devices.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::GPIOD)

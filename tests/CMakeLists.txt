@@ -56,6 +56,8 @@ touchline_test(v4l2_camera_test SOURCES drivers/v4l2_camera_test.cpp support/hea
                DEPENDS touchline::drivers PkgConfig::TURBOJPEG)
 # The NMEA 0183 parser, and the compass backend over a pseudo-terminal.
 touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
+# GPIO lines and the ball-sensor device against a fake of the GPIO seam.
+touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
 add_dependencies(cli_test touchline)
 
