@@ -12,5 +12,8 @@ touchline_library(drivers SOURCES
   src/debounce.cpp
   src/sysfs_pwm.cpp
   src/quadrature.cpp
+  src/gpio.cpp
+  src/gpiod_v1.cpp
+  src/gpio_devices.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::GPIOD)

@@ -1,0 +1,154 @@
+#include "touchline/drivers/quadrature_encoder.hpp"
+
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <span>
+
+namespace touchline::drivers {
+
+namespace {
+
+// Per line, more than the kernel's queue of 16, so one read always empties it.
+constexpr std::size_t kBatch = 64;
+// The kernel stamps an edge in its interrupt handler and queues it a little later (from
+// the handler's thread): an edge is decoded only once it is this much older than the
+// moment the reader drained both lines, so that a late-queued edge of one line is never
+// decoded after a later edge of the other. The count lags the wheel by about this much.
+constexpr hal::Duration kGuard = std::chrono::milliseconds(1);
+
+hal::Timestamp monotonic_now() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return hal::Timestamp::from_ns(static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec);
+}
+
+// Edges waiting to be decoded, oldest first, for one line.
+struct Pending {
+  std::array<GpioEvent, 2 * kBatch> events{};
+  std::size_t size = 0;
+  // Appends what fits; the rest is dropped and counted as missed by the caller.
+  std::size_t append(std::span<const GpioEvent> in) {
+    std::size_t n = 0;
+    for (const auto& e : in) {
+      if (size == events.size()) break;
+      events[size++] = e;
+      ++n;
+    }
+    return n;
+  }
+  void drop_front(std::size_t n) {
+    for (std::size_t i = n; i < size; ++i) events[i - n] = events[i];
+    size -= n;
+  }
+};
+
+}  // namespace
+
+QuadratureEncoder::~QuadratureEncoder() { close(); }
+
+std::string QuadratureEncoder::describe() const {
+  return "quadrature encoder (A " + config_.a.chip + " line " + config_.a.line + ", B " + config_.b.chip + " line " +
+         config_.b.line + ")";
+}
+
+hal::Result<void> QuadratureEncoder::open() {
+  close();
+  auto a = GpioInput::open(config_.a);
+  if (!a) return a.error();
+  auto b = GpioInput::open(config_.b);
+  if (!b) return b.error();
+  auto level_a = a->level();
+  if (!level_a) return level_a.error();
+  auto level_b = b->level();
+  if (!level_b) return level_b.error();
+  stop_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (stop_fd_ < 0) return hal::Error::format(hal::ErrorCode::io, "encoder", "eventfd: %s", std::strerror(errno));
+  a_.emplace(std::move(*a));
+  b_.emplace(std::move(*b));
+  decoder_.reset(*level_a, *level_b);
+  count_.store(0);
+  missed_.store(0);
+  edges_.store(0);
+  failure_.store(0);
+  reader_ = std::thread([this] { read_loop(); });
+  return {};
+}
+
+void QuadratureEncoder::close() {
+  if (reader_.joinable()) {
+    const std::uint64_t one = 1;
+    (void)!::write(stop_fd_, &one, sizeof one);
+    reader_.join();
+  }
+  if (stop_fd_ >= 0) {
+    ::close(stop_fd_);
+    stop_fd_ = -1;
+  }
+  a_.reset();
+  b_.reset();
+}
+
+hal::Result<std::int64_t> QuadratureEncoder::count() {
+  if (const int e = failure_.load(std::memory_order_acquire); e != 0) {
+    return hal::Error::format(e == ENODEV ? hal::ErrorCode::disconnected : hal::ErrorCode::io, "encoder",
+                              "%s: reading edges failed: %s", config_.a.line.c_str(), std::strerror(e));
+  }
+  if (!a_) return hal::Error(hal::ErrorCode::invalid_argument, "encoder", "not open");
+  const std::int64_t c = count_.load(std::memory_order_relaxed);
+  return config_.invert ? -c : c;
+}
+
+void QuadratureEncoder::read_loop() {
+  Pending pa, pb;
+  std::array<GpioEvent, kBatch> batch{};
+  std::uint64_t dropped = 0;  // edges that did not fit the pending buffers
+  std::array<pollfd, 3> fds{pollfd{a_->event_fd(), POLLIN, 0}, pollfd{b_->event_fd(), POLLIN, 0},
+                            pollfd{stop_fd_, POLLIN, 0}};
+  while (true) {
+    // With edges waiting for the horizon to pass them, wake up again when it has.
+    const int timeout_ms = pa.size + pb.size > 0 ? static_cast<int>(kGuard.count() / 1'000'000) + 1 : -1;
+    if (::poll(fds.data(), fds.size(), timeout_ms) < 0) {
+      if (errno == EINTR) continue;
+      failure_.store(errno, std::memory_order_release);
+      return;
+    }
+    if (fds[2].revents != 0) return;
+    const hal::Timestamp horizon = monotonic_now() - kGuard;
+    for (auto [line, pending] : {std::pair{&*a_, &pa}, std::pair{&*b_, &pb}}) {
+      while (true) {
+        auto n = line->read_events(batch);
+        if (!n) {
+          failure_.store(n.error().code() == hal::ErrorCode::disconnected ? ENODEV : EIO, std::memory_order_release);
+          return;
+        }
+        dropped += *n - pending->append(std::span(batch.data(), *n));
+        if (*n < batch.size()) break;
+      }
+    }
+    // Merge the two lines' edges up to the horizon, in time order.
+    std::size_t ia = 0, ib = 0;
+    while (true) {
+      const bool has_a = ia < pa.size && pa.events[ia].stamp <= horizon;
+      const bool has_b = ib < pb.size && pb.events[ib].stamp <= horizon;
+      if (!has_a && !has_b) break;
+      if (has_a && (!has_b || pa.events[ia].stamp <= pb.events[ib].stamp)) {
+        decoder_.edge(QuadratureChannel::a, pa.events[ia++].active);
+      } else {
+        decoder_.edge(QuadratureChannel::b, pb.events[ib++].active);
+      }
+    }
+    pa.drop_front(ia);
+    pb.drop_front(ib);
+    edges_.fetch_add(ia + ib, std::memory_order_relaxed);
+    missed_.store(dropped + decoder_.missed(), std::memory_order_relaxed);
+    count_.store(decoder_.count(), std::memory_order_release);
+  }
+}
+
+}  // namespace touchline::drivers
