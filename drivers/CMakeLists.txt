@@ -15,5 +15,7 @@ touchline_library(drivers SOURCES
   src/gpio.cpp
   src/gpiod_v1.cpp
   src/gpio_devices.cpp
+  src/hbridge_motor.cpp
+  src/quadrature_encoder.cpp
   DEPENDS touchline::hal touchline::dynamixel
   PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::GPIOD)

@@ -59,6 +59,7 @@ touchline_test(v4l2_camera_test SOURCES drivers/v4l2_camera_test.cpp support/hea
 # The NMEA 0183 parser, and the compass backend over a pseudo-terminal.
 touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(sysfs_pwm_test SOURCES drivers/sysfs_pwm_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
+touchline_test(hbridge_motor_test SOURCES drivers/hbridge_motor_test.cpp DEPENDS touchline::drivers)
 touchline_test(quadrature_test SOURCES unit/quadrature_test.cpp DEPENDS touchline::drivers)
 # GPIO lines and the ball-sensor device against a fake of the GPIO seam.
 touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)

@@ -8,7 +8,8 @@ hal::Result<void> HBridgeMotor::open() {
   close();
   auto pwm = SysfsPwm::open(config_.pwm);
   if (!pwm) return pwm.error();
-  auto direction = GpioOutput::open(config_.direction, false);
+  auto direction = GpioOutput::open(config_.direction, false,
+                                    config_.gpio ? *config_.gpio : libgpiod_backend());
   if (!direction) return direction.error();
   pwm_.emplace(std::move(*pwm));
   direction_.emplace(std::move(*direction));

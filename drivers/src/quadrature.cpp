@@ -1,5 +1,7 @@
 #include "touchline/drivers/quadrature.hpp"
 
+#include <algorithm>
+
 namespace touchline::drivers {
 
 namespace {
@@ -27,6 +29,34 @@ void QuadratureDecoder::edge(QuadratureChannel channel, bool level) {
   }
   count_ += kStep[state_][next];
   state_ = next;
+}
+
+std::size_t QuadratureMerger::add(QuadratureChannel channel, std::span<const GpioEvent> edges) {
+  Queue& q = channel == QuadratureChannel::a ? a_ : b_;
+  const std::size_t fit = std::min(edges.size(), q.events.size() - q.size);
+  for (std::size_t i = 0; i < fit; ++i) q.events[q.size++] = edges[i];
+  return edges.size() - fit;
+}
+
+std::size_t QuadratureMerger::decode_until(hal::Timestamp horizon, QuadratureDecoder& decoder) {
+  std::size_t ia = 0, ib = 0;
+  while (true) {
+    const bool has_a = ia < a_.size && a_.events[ia].stamp <= horizon;
+    const bool has_b = ib < b_.size && b_.events[ib].stamp <= horizon;
+    if (!has_a && !has_b) break;
+    if (has_a && (!has_b || a_.events[ia].stamp <= b_.events[ib].stamp)) {
+      decoder.edge(QuadratureChannel::a, a_.events[ia++].active);
+    } else {
+      decoder.edge(QuadratureChannel::b, b_.events[ib++].active);
+    }
+  }
+  auto drop = [](Queue& q, std::size_t n) {
+    for (std::size_t i = n; i < q.size; ++i) q.events[i - n] = q.events[i];
+    q.size -= n;
+  };
+  drop(a_, ia);
+  drop(b_, ib);
+  return ia + ib;
 }
 
 }  // namespace touchline::drivers

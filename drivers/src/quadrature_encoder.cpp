@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstring>
 #include <span>
+#include <utility>
 
 namespace touchline::drivers {
 
@@ -28,26 +29,6 @@ hal::Timestamp monotonic_now() {
   return hal::Timestamp::from_ns(static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec);
 }
 
-// Edges waiting to be decoded, oldest first, for one line.
-struct Pending {
-  std::array<GpioEvent, 2 * kBatch> events{};
-  std::size_t size = 0;
-  // Appends what fits; the rest is dropped and counted as missed by the caller.
-  std::size_t append(std::span<const GpioEvent> in) {
-    std::size_t n = 0;
-    for (const auto& e : in) {
-      if (size == events.size()) break;
-      events[size++] = e;
-      ++n;
-    }
-    return n;
-  }
-  void drop_front(std::size_t n) {
-    for (std::size_t i = n; i < size; ++i) events[i - n] = events[i];
-    size -= n;
-  }
-};
-
 }  // namespace
 
 QuadratureEncoder::~QuadratureEncoder() { close(); }
@@ -59,9 +40,10 @@ std::string QuadratureEncoder::describe() const {
 
 hal::Result<void> QuadratureEncoder::open() {
   close();
-  auto a = GpioInput::open(config_.a);
+  GpioBackend& gpio = config_.gpio ? *config_.gpio : libgpiod_backend();
+  auto a = GpioInput::open(config_.a, gpio);
   if (!a) return a.error();
-  auto b = GpioInput::open(config_.b);
+  auto b = GpioInput::open(config_.b, gpio);
   if (!b) return b.error();
   auto level_a = a->level();
   if (!level_a) return level_a.error();
@@ -105,14 +87,14 @@ hal::Result<std::int64_t> QuadratureEncoder::count() {
 }
 
 void QuadratureEncoder::read_loop() {
-  Pending pa, pb;
+  QuadratureMerger merger;
   std::array<GpioEvent, kBatch> batch{};
-  std::uint64_t dropped = 0;  // edges that did not fit the pending buffers
+  std::uint64_t dropped = 0;  // edges that did not fit the merger's queues
   std::array<pollfd, 3> fds{pollfd{a_->event_fd(), POLLIN, 0}, pollfd{b_->event_fd(), POLLIN, 0},
                             pollfd{stop_fd_, POLLIN, 0}};
   while (true) {
     // With edges waiting for the horizon to pass them, wake up again when it has.
-    const int timeout_ms = pa.size + pb.size > 0 ? static_cast<int>(kGuard.count() / 1'000'000) + 1 : -1;
+    const int timeout_ms = merger.waiting() > 0 ? static_cast<int>(kGuard.count() / 1'000'000) + 1 : -1;
     if (::poll(fds.data(), fds.size(), timeout_ms) < 0) {
       if (errno == EINTR) continue;
       failure_.store(errno, std::memory_order_release);
@@ -120,32 +102,18 @@ void QuadratureEncoder::read_loop() {
     }
     if (fds[2].revents != 0) return;
     const hal::Timestamp horizon = monotonic_now() - kGuard;
-    for (auto [line, pending] : {std::pair{&*a_, &pa}, std::pair{&*b_, &pb}}) {
+    for (auto [line, channel] : {std::pair{&*a_, QuadratureChannel::a}, std::pair{&*b_, QuadratureChannel::b}}) {
       while (true) {
         auto n = line->read_events(batch);
         if (!n) {
           failure_.store(n.error().code() == hal::ErrorCode::disconnected ? ENODEV : EIO, std::memory_order_release);
           return;
         }
-        dropped += *n - pending->append(std::span(batch.data(), *n));
+        dropped += merger.add(channel, std::span<const GpioEvent>(batch.data(), *n));
         if (*n < batch.size()) break;
       }
     }
-    // Merge the two lines' edges up to the horizon, in time order.
-    std::size_t ia = 0, ib = 0;
-    while (true) {
-      const bool has_a = ia < pa.size && pa.events[ia].stamp <= horizon;
-      const bool has_b = ib < pb.size && pb.events[ib].stamp <= horizon;
-      if (!has_a && !has_b) break;
-      if (has_a && (!has_b || pa.events[ia].stamp <= pb.events[ib].stamp)) {
-        decoder_.edge(QuadratureChannel::a, pa.events[ia++].active);
-      } else {
-        decoder_.edge(QuadratureChannel::b, pb.events[ib++].active);
-      }
-    }
-    pa.drop_front(ia);
-    pb.drop_front(ib);
-    edges_.fetch_add(ia + ib, std::memory_order_relaxed);
+    edges_.fetch_add(merger.decode_until(horizon, decoder_), std::memory_order_relaxed);
     missed_.store(dropped + decoder_.missed(), std::memory_order_relaxed);
     count_.store(decoder_.count(), std::memory_order_release);
   }

@@ -18,6 +18,7 @@ struct HBridgeConfig {
   SysfsPwmConfig pwm;
   GpioLineSpec direction;  // active: reverse
   bool invert = false;     // the motor is wired the other way round: positive duty reverses
+  GpioBackend* gpio = nullptr;  // nullptr: libgpiod; tests pass a fake
 };
 
 class HBridgeMotor final : public hal::MotorOutput {

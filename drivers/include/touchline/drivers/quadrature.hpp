@@ -11,8 +11,12 @@
 // line look like a step back). A growing missed() means the count rate is past what GPIO
 // edge events carry on this machine (docs/wheel-control.md).
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
+#include <span>
 
+#include "touchline/drivers/gpio.hpp"
 #include "touchline/hal/time.hpp"
 
 namespace touchline::drivers {
@@ -35,6 +39,31 @@ class QuadratureDecoder {
   unsigned state_ = 0;  // (A << 1) | B
   std::int64_t count_ = 0;
   std::uint64_t missed_ = 0;
+};
+
+// Puts the edges of the two lines, each read from its own kernel queue, into one time
+// order for the decoder. An edge stamped before the moment both queues were drained is in
+// its queue by then, whichever line it is on, except for the short time between the
+// kernel's stamp (in its interrupt handler) and its queueing (in the handler's thread):
+// so decode_until() takes the edges stamped up to a horizon a guard before that moment
+// and keeps the later ones for the next call. Fixed capacity, no allocation.
+class QuadratureMerger {
+ public:
+  static constexpr std::size_t kCapacity = 128;  // per line; the kernel queues 16
+
+  // Queues one line's edges, oldest first; returns how many did not fit (lost).
+  std::size_t add(QuadratureChannel channel, std::span<const GpioEvent> edges);
+  // Feeds `decoder` every queued edge stamped at or before `horizon`, oldest first;
+  // returns how many.
+  std::size_t decode_until(hal::Timestamp horizon, QuadratureDecoder& decoder);
+  std::size_t waiting() const { return a_.size + b_.size; }
+
+ private:
+  struct Queue {
+    std::array<GpioEvent, kCapacity> events{};
+    std::size_t size = 0;
+  };
+  Queue a_, b_;
 };
 
 }  // namespace touchline::drivers

@@ -30,6 +30,7 @@ struct QuadratureEncoderConfig {
   GpioLineSpec a;
   GpioLineSpec b;
   bool invert = false;  // counts the other way (the encoder is mounted mirrored)
+  GpioBackend* gpio = nullptr;  // nullptr: libgpiod; tests pass a fake
 };
 
 class QuadratureEncoder final : public hal::WheelEncoder {
