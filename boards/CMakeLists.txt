@@ -15,6 +15,7 @@ touchline_library(boards SOURCES
   src/dynamixel_backends.cpp
   src/v4l2_backends.cpp
   src/nmea_backends.cpp
+  src/pid_backends.cpp
   src/robot.cpp
   src/run_summary.cpp
   DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control

@@ -442,3 +442,30 @@ TEST(Board, TheSoftwareLoopKeysAreValidated) {
   const auto aw = single(replaced(sim_board_text(), "kp = 0.05", "anti_windup = \"clamp\""));
   EXPECT_THAT(aw.message, HasSubstr("'anti_windup'"));
 }
+
+namespace {
+// boards/sim.toml with its drive on the robot's own PWM and GPIO lines.
+std::string pid_drive_board() {
+  return replaced(sim_board_text(), "backend = \"sim\"\nwheel_radius_m = 0.025",
+                  "backend = \"pid\"\n"
+                  "pwm_chip = 0\n"
+                  "pwm_channels = [0, 1]\n"
+                  "direction_chip = \"gpiochip0\"\n"
+                  "direction_lines = [\"GPIO5\", \"GPIO6\"]\n"
+                  "encoder_chip = \"gpiochip0\"\n"
+                  "encoder_a = [\"GPIO17\", \"GPIO22\"]\n"
+                  "encoder_b = [\"GPIO18\", \"GPIO23\"]\n"
+                  "mirrored = [\"right\"]\n"
+                  "wheel_radius_m = 0.025");
+}
+}  // namespace
+
+TEST(Board, ThePidDriveValidatesAndChecksOneLinePerWheel) {
+  // The sim drive's loop key is not a pid key: drop it.
+  const std::string text = replaced(pid_drive_board(), "loop = \"pid\"", "");
+  EXPECT_TRUE(diagnose(text).empty()) << diagnose(text)[0].format();
+  const auto d = single(replaced(text, "encoder_b = [\"GPIO18\", \"GPIO23\"]", "encoder_b = [\"GPIO18\"]"));
+  EXPECT_EQ(d.message, "'encoder_b' in [devices.drive] needs one entry per wheel: 2 wheels, 1 entries");
+  const auto m = single(replaced(text, "mirrored = [\"right\"]", "mirrored = [\"rigth\"]"));
+  EXPECT_THAT(m.message, HasSubstr("names no wheel 'rigth'; the wheels are left, right"));
+}

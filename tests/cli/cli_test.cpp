@@ -300,3 +300,20 @@ TEST(Cli, PidStepRefusesWhatItCannotTune) {
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("runs no software speed loop"));
 }
+
+TEST(Cli, APidDriveWithoutItsHardwareSaysWhichWheelAndChip) {
+  TempBoardDir dir;
+  std::string text = replaced(sim_board_text(), "backend = \"sim\"\nwheel_radius_m = 0.025",
+                              "backend = \"pid\"\npwm_chip = 7\npwm_channels = [0, 1]\n"
+                              "direction_chip = \"gpiochip0\"\ndirection_lines = [\"GPIO5\", \"GPIO6\"]\n"
+                              "encoder_chip = \"gpiochip0\"\nencoder_a = [\"GPIO17\", \"GPIO22\"]\n"
+                              "encoder_b = [\"GPIO18\", \"GPIO23\"]\nwheel_radius_m = 0.025");
+  text = replaced(text, "loop = \"pid\"", "");
+  const auto board = dir.write("pid.toml", text);
+  auto r = touchline_cli("pid step --yes --board '" + board.string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("wheel left: pwmchip7/pwm0: no PWM chip /sys/class/pwm/pwmchip7"));
+  r = touchline_cli("run --duration 1 --board '" + board.string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("drive: wheel left: pwmchip7/pwm0: no PWM chip"));
+}
