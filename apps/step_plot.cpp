@@ -90,10 +90,16 @@ std::string step_plot_svg(const control::StepTrace& trace, const std::string& ti
   line(svg, duty, trace.t_s, trace.duty, "#2ca02c", "");
   svg += "<text x='" + num(kLeft + kPlotWidth / 2) + "' y='560' text-anchor='middle'>seconds from the step</text>\n";
   const auto& m = trace.metrics;
-  svg += "<text x='" + num(kLeft + 10) + "' y='" + num(speed.top + 18) + "'><tspan fill='#d62728'>set point</tspan>  " +
-         "<tspan fill='#1f77b4'>measured</tspan>  rise " + num(m.rise_time_s) + " s, overshoot " +
-         num(100.0 * m.overshoot_fraction) + " %, steady error " + num(100.0 * m.steady_state_error_fraction) +
-         " %</text>\n";
+  char metrics[160];
+  std::snprintf(metrics, sizeof metrics, "rise %.3f s, overshoot %.1f %%, steady error %.2f %%", m.rise_time_s,
+                100.0 * m.overshoot_fraction, 100.0 * m.steady_state_error_fraction);
+  // The legend sits right of the step, halfway up: a step response leaves that empty.
+  const double lx = kLeft + 0.3 * kPlotWidth, ly = speed.top + 0.6 * speed.height;
+  svg += "<rect x='" + num(lx - 8) + "' y='" + num(ly - 16) + "' width='330' height='48' fill='white' stroke='#ccc'/>\n";
+  svg += "<text x='" + num(lx) + "' y='" + num(ly) + "' fill='#d62728'>- - set point</text>\n";
+  svg += "<text x='" + num(lx + 100) + "' y='" + num(ly) + "' fill='#1f77b4'>measured speed</text>\n";
+  svg += "<text x='" + num(lx + 220) + "' y='" + num(ly) + "' fill='#2ca02c'>duty (below)</text>\n";
+  svg += "<text x='" + num(lx) + "' y='" + num(ly + 20) + "'>" + metrics + "</text>\n";
   svg += "</svg>\n";
   return svg;
 }

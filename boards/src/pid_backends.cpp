@@ -66,6 +66,8 @@ void add_pid_backends(Registry& r) {
                       {"as-is", "disable", "pull-up", "pull-down"}),
       ParamSpec{"mirrored", ParamType::string_array, false, ParamValue(std::vector<std::string>{}), std::nullopt,
                 std::nullopt, 0, {}, "wheels whose motor and encoder turn the other way for forward (e.g. [\"right\"])"},
+      optional_integer("encoder_rt_priority", 0, 0, 99,
+                       "SCHED_FIFO priority of the encoders' reader threads (0: normal; see docs/wheel-control.md)"),
       optional_string("consumer", "touchline-drive", "the lines' consumer label (shown by gpioinfo)"),
   };
   for (auto& p : wheel_loop_params()) params.push_back(std::move(p));
@@ -92,6 +94,7 @@ void add_pid_backends(Registry& r) {
            e.a = {p.string("encoder_chip"), p.strings("encoder_a")[i], false, bias, p.string("consumer")};
            e.b = {p.string("encoder_chip"), p.strings("encoder_b")[i], false, bias, p.string("consumer")};
            e.invert = flip;
+           e.rt_priority = static_cast<int>(p.integer("encoder_rt_priority"));
            wheels.push_back({name, std::make_unique<drivers::HBridgeMotor>(m),
                              std::make_unique<drivers::QuadratureEncoder>(e)});
          }

@@ -1,6 +1,8 @@
 #include "touchline/drivers/quadrature_encoder.hpp"
 
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/eventfd.h>
 #include <time.h>
 #include <unistd.h>
@@ -59,6 +61,17 @@ hal::Result<void> QuadratureEncoder::open() {
   edges_.store(0);
   failure_.store(0);
   reader_ = std::thread([this] { read_loop(); });
+  if (config_.rt_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = config_.rt_priority;
+    if (const int e = ::pthread_setschedparam(reader_.native_handle(), SCHED_FIFO, &sp); e != 0) {
+      close();
+      return hal::Error::format(hal::ErrorCode::io, "encoder",
+                                "%s: cannot give the reader thread SCHED_FIFO priority %d: %s (the service needs "
+                                "LimitRTPRIO, or run with CAP_SYS_NICE)",
+                                config_.a.line.c_str(), config_.rt_priority, std::strerror(e));
+    }
+  }
   return {};
 }
 

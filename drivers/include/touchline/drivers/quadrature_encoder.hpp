@@ -31,6 +31,9 @@ struct QuadratureEncoderConfig {
   GpioLineSpec b;
   bool invert = false;  // counts the other way (the encoder is mounted mirrored)
   GpioBackend* gpio = nullptr;  // nullptr: libgpiod; tests pass a fake
+  // SCHED_FIFO priority of the reader thread (0: the normal scheduler). It must wake
+  // within 32 / rate seconds (docs/wheel-control.md); open() fails if it cannot have it.
+  int rt_priority = 0;
 };
 
 class QuadratureEncoder final : public hal::WheelEncoder {
