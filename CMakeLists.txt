@@ -27,6 +27,8 @@ pkg_check_modules(QRENCODE REQUIRED IMPORTED_TARGET libqrencode)
 pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
 # MJPEG frames from V4L2 cameras are decoded with libjpeg-turbo's TurboJPEG API.
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# USB HID compasses through hidapi's hidraw backend (0.13: Debian 12).
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw>=0.13)
 
 # Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
 #   apps -> boards -> executive, localization, control, drivers, mocks -> hal

@@ -10,5 +10,8 @@ touchline_library(drivers SOURCES
   src/v4l2_camera.cpp
   src/v4l2_inspect.cpp
   src/debounce.cpp
+  src/hid_report.cpp
+  src/hid_device.cpp
+  src/hid_compass.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI)

@@ -56,6 +56,9 @@ touchline_test(v4l2_camera_test SOURCES drivers/v4l2_camera_test.cpp support/hea
                DEPENDS touchline::drivers PkgConfig::TURBOJPEG)
 # The NMEA 0183 parser, and the compass backend over a pseudo-terminal.
 touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
+# The HID report layouts and descriptor parser, and the HID compass backend at its seam.
+touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_compass_test.cpp
+               support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
 add_dependencies(cli_test touchline)
 

@@ -22,6 +22,7 @@ namespace touchline::boards {
 void add_dynamixel_backends(Registry& r);  // dynamixel_backends.cpp
 void add_v4l2_backends(Registry& r);       // v4l2_backends.cpp
 void add_nmea_backends(Registry& r);       // nmea_backends.cpp
+void add_hid_backends(Registry& r);        // hid_backends.cpp
 
 namespace {
 
@@ -369,6 +370,7 @@ Registry make_builtin() {
   add_dynamixel_backends(r);
   add_v4l2_backends(r);
   add_nmea_backends(r);
+  add_hid_backends(r);
   return r;
 }
 

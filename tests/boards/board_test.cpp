@@ -119,7 +119,7 @@ TEST(Board, AnUnknownBackendListsTheAvailableOnes) {
   auto d = diagnose(text);
   ASSERT_FALSE(d.empty());
   EXPECT_EQ(d[0].message, "unknown backend 'hidapi' for [devices.compass] (a compass)");
-  EXPECT_EQ(d[0].hint, "available: sim, nmea");
+  EXPECT_EQ(d[0].hint, "available: sim, nmea, hid");
   EXPECT_EQ(d[0].position.line, line_of(text, "\"hidapi\""));
   EXPECT_EQ(d.size(), 1u);  // its other keys are not called unknown
 }
