@@ -31,6 +31,15 @@ touchline_kernel_test(NAME kernel_camera_cli
                       TIMEOUT 180)
 add_dependencies(camera_cli_test touchline)
 
+# The HID compass backend through hidapi against virtual HID devices made with uhid: a
+# touchline-layout compass and a HID sensor compass, headings, malformed reports, the
+# unplug (UHID_DESTROY) and the replug.
+touchline_guest_test(hid_uhid_test SOURCES hid_uhid_test.cpp DEPENDS touchline::drivers)
+touchline_kernel_test(NAME kernel_hid_uhid
+                      TARGETS hid_uhid_test
+                      MODULES uhid hid_generic
+                      TIMEOUT 180)
+
 # `make bench-kernel`: the backend's cost per frame against OpenCV's own V4L2 capture, in
 # the guest. Built only where OpenCV's videoio is installed (scripts/install-deps
 # --bench-kernel); not a ctest test, since its initramfs carries OpenCV's 240 libraries.
