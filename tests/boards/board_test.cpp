@@ -3,6 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+#include <string>
+
 #include "temp_board.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
@@ -424,4 +428,69 @@ TEST(Board, AnNmeaCompassValidatesAndSaysWhenItsPortIsMissing) {
   // --sim compass switches it back, with the [devices.compass.sim] keys.
   const auto switched = boards::load_board(dir.write("nmea2.toml", text), {{"compass"}, nullptr});
   EXPECT_TRUE(switched.all_simulated());
+}
+
+// The commented `hid` alternative of boards/webcam.toml, uncommented in place of the sim
+// compass: it validates, and running it with no such device fails naming the ids.
+TEST(Board, TheHidCompassAlternativeOfTheWebcamBoardValidatesAndNamesItsMissingDevice) {
+  const auto source = touchline::testing::source_dir() / "boards" / "webcam.toml";
+  std::ifstream in(source);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string sim = "backend = \"sim\"\nbias_deg = 2.0\nnoise_deg = 1.5\nrate_hz = 20.0\n";
+  const auto at = text.find("[devices.compass]\n" + sim);
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at + std::string("[devices.compass]\n").size(), sim.size());
+  for (const char* key : {"backend", "device", "layout", "declination_deg", "noise_deg"}) {
+    const auto commented = text.find(std::string("# ") + key + " ", at);
+    ASSERT_NE(commented, std::string::npos) << key;
+    text.erase(commented, 2);
+  }
+  TempBoardDir dir;
+  const auto board = boards::load_board(dir.write("webcam-hid.toml", text));
+  const auto* compass = board.device("compass");
+  ASSERT_NE(compass, nullptr);
+  EXPECT_EQ(compass->backend, "hid");
+  EXPECT_EQ(compass->backend_params.string("device"), "hid:16c0:05df");
+  EXPECT_EQ(compass->backend_params.string("layout"), "touchline");
+  EXPECT_DOUBLE_EQ(compass->backend_params.number("stale_after_s"), 0.5);  // a default
+  // With the camera simulated, the compass is the one real device, and it is not here.
+  const auto run_board = boards::load_board(dir.write("webcam-hid2.toml", text), {{"head_camera"}, nullptr});
+  boards::RunOptions o;
+  o.duration_s = 0.1;
+  try {
+    (void)boards::run_robot(run_board, o);
+    ADD_FAILURE() << "a compass with no device must not run";
+  } catch (const boards::RunError& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("compass: no HID device 16c0:05df; present: "));
+  }
+}
+
+TEST(Board, AHidCompassValidatesAndSaysWhichDeviceIsMissing) {
+  const auto hid = [](const std::string& keys) {
+    return replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                    "[devices.compass]\nbackend = \"hid\"\n" + keys + "[devices.compass.sim]\n");
+  };
+  TempBoardDir dir;
+  const auto board = boards::load_board(dir.write("hid.toml", hid("device = \"hid:16c0:05df:TL-404\"\nlayout = \"hid_sensor\"\n")));
+  EXPECT_EQ(board.device("compass")->backend, "hid");
+  EXPECT_FALSE(board.all_simulated());
+  boards::RunOptions o;
+  o.duration_s = 0.1;
+  try {
+    (void)boards::run_robot(board, o);
+    ADD_FAILURE() << "a compass with no device must not run";
+  } catch (const boards::RunError& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("no HID device 16c0:05df serial TL-404; present: "));
+  }
+  // --sim compass switches it back.
+  EXPECT_TRUE(boards::load_board(dir.write("hid2.toml", hid("device = \"/dev/hidraw9\"\n")), {{"compass"}, nullptr})
+                  .all_simulated());
+  // Bad keys, each named.
+  EXPECT_EQ(single(hid("device = \"16c0:05df\"\n")).message,
+            "'device' in [devices.compass] expected \"hid:VVVV:PPPP\", \"hid:VVVV:PPPP:SERIAL\" or a /dev/hidraw path");
+  EXPECT_THAT(single(hid("device = \"hid:16c0:5df\"\n")).message, HasSubstr("four hex digits each"));
+  EXPECT_THAT(single(hid("device = \"hid:16c0:05df\"\nlayout = \"sensor\"\n")).message, HasSubstr("layout"));
+  EXPECT_THAT(single(hid("device = \"hid:16c0:05df\"\nlayout = \"hid_sensor\"\nhard_iron_x_ut = 3.0\n")).message,
+              HasSubstr("applies to layout \"touchline\" only"));
+  EXPECT_THAT(single(hid("layout = \"touchline\"\n")).message, HasSubstr("missing 'device'"));
 }
