@@ -228,6 +228,24 @@ TEST(Uhid, HidapiEnumeratesWithoutUdevd) {
   }
   EXPECT_TRUE(saw_a);
   EXPECT_TRUE(saw_b);
+  // By path too: the backend takes the node it is given.
+  drivers::MonotonicClock clock;
+  std::string problem;
+  drivers::HidCompassConfig by_path;
+  by_path.device = *drivers::parse_hid_selector(a.hidraw_node(), &problem);
+  drivers::HidCompass compass("compass", drivers::system_hid(), clock, by_path);
+  const auto configured = compass.configure();
+  ASSERT_TRUE(configured.ok()) << configured.error().message();
+  EXPECT_EQ(compass.path(), a.hidraw_node());
+  // And a device that is not there is named, with what is.
+  drivers::HidCompassConfig absent = by_path;
+  absent.device = *drivers::parse_hid_selector("hid:16c0:0001", &problem);
+  drivers::HidCompass missing("compass", drivers::system_hid(), clock, absent);
+  const auto refused = missing.configure();
+  ASSERT_FALSE(refused.ok());
+  EXPECT_THAT(std::string(refused.error().message()), HasSubstr("no HID device 16c0:0001; present: "));
+  EXPECT_THAT(std::string(refused.error().message()), HasSubstr("16c0:05df touchline uhid compass serial TL-UHID-1 (/dev/hidraw"));
+  std::printf("absent: %s\n", std::string(refused.error().message()).c_str());
   // The descriptor the kernel has, as sysfs gives it, is the one uhid was given.
   auto descriptor = drivers::system_hid().report_descriptor(b.hidraw_node());
   ASSERT_TRUE(descriptor.ok()) << descriptor.error().message();
