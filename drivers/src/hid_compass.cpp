@@ -1,6 +1,10 @@
 #include "touchline/drivers/hid_compass.hpp"
 
+#include <cstdio>
+#include <cstring>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "touchline/hal/geometry.hpp"
 
@@ -9,8 +13,28 @@ namespace touchline::drivers {
 namespace {
 double milliseconds(hal::Duration d) { return hal::to_seconds(d) * 1e3; }
 
-// At most this many devices are named in a "not found" message (the Error holds 159 chars).
-constexpr std::size_t kListedDevices = 3;
+// What is there, for a "not found" message, within what an Error holds: each device in
+// full ("046d:c52b Logitech USB Receiver (/dev/hidraw0)") when they fit, else by ids and
+// node only, and past that a count of the rest.
+std::string present_list(const std::vector<HidDeviceInfo>& devices, std::size_t room) {
+  if (devices.empty()) return "none";
+  std::string full;
+  for (const auto& d : devices) full += (full.empty() ? "" : ", ") + describe(d);
+  if (full.size() <= room) return full;
+  std::string compact;
+  for (std::size_t i = 0; i < devices.size(); ++i) {
+    char item[64];
+    std::snprintf(item, sizeof item, "%s%04x:%04x (%s)", i == 0 ? "" : ", ", devices[i].vendor_id,
+                  devices[i].product_id, devices[i].path.c_str());
+    const bool last = i + 1 == devices.size();
+    // Room for this one, and unless it is the last, for " and N more" after it.
+    if (compact.size() + std::strlen(item) + (last ? 0 : 14) > room) {
+      return compact + " and " + std::to_string(devices.size() - i) + " more";
+    }
+    compact += item;
+  }
+  return compact;
+}
 }  // namespace
 
 HidCompass::HidCompass(std::string name, HidSystem& system, const hal::Clock& clock, HidCompassConfig config)
@@ -36,13 +60,10 @@ hal::Result<void> HidCompass::attach() {
     }
   }
   if (found == nullptr) {
-    std::string present;
-    for (std::size_t i = 0; i < devices->size() && i < kListedDevices; ++i) {
-      present += (i == 0 ? "" : ", ") + describe((*devices)[i]);
-    }
-    if (devices->size() > kListedDevices) present += ", ...";
-    if (present.empty()) present = "none";
-    return error(hal::ErrorCode::disconnected, "no HID device " + config_.device.describe() + "; present: " + present);
+    const std::string head = "no HID device " + selector_text_ + "; present: ";
+    const std::size_t used = name().size() + 2 + head.size();  // "compass: " in front
+    const std::size_t room = used < hal::Error::kMessageCapacity ? hal::Error::kMessageCapacity - used : 0;
+    return error(hal::ErrorCode::disconnected, head + present_list(*devices, room));
   }
   const HidDeviceInfo device = *found;
   if (config_.layout == HidCompassLayout::hid_sensor) {

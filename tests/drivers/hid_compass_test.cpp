@@ -178,8 +178,20 @@ TEST(HidCompass, AMissingDeviceIsNamedWithWhatIsPresent) {
   const auto configured = c.configure();
   ASSERT_FALSE(configured.ok());
   EXPECT_EQ(configured.error().code(), ErrorCode::disconnected);
-  const std::string m(configured.error().message());
-  EXPECT_THAT(m, HasSubstr("no HID device 16c0:05df serial NOPE; present: 046d:c52b Logitech USB Receiver (/dev/hidraw0)"));
+  // Four devices in full would not fit in an Error's 159 characters: ids and nodes only.
+  EXPECT_EQ(std::string(configured.error().message()),
+            "compass: no HID device 16c0:05df serial NOPE; present: 046d:c52b (/dev/hidraw0), 16c0:05df (/dev/hidraw1), "
+            "16c0:05df (/dev/hidraw2), 1d6b:0105 (/dev/hidraw3)");
+  ScriptedHid one;
+  one.add({"/dev/hidraw0", 0x046d, 0xc52b, "", "Logitech", "USB Receiver"}, {});
+  drivers::HidCompass alone("compass", one, rig.clock, config("hid:16c0:05df"));
+  EXPECT_EQ(std::string(alone.configure().error().message()),
+            "compass: no HID device 16c0:05df; present: 046d:c52b Logitech USB Receiver (/dev/hidraw0)");
+  ScriptedHid many;
+  for (int i = 0; i < 10; ++i) many.add({"/dev/hidraw" + std::to_string(i), 0x1234, 0x5678, "", "", ""}, {});
+  const std::string crowded(drivers::HidCompass("compass", many, rig.clock, config("hid:16c0:05df")).configure().error().message());
+  EXPECT_THAT(crowded, HasSubstr("1234:5678 (/dev/hidraw0), 1234:5678 (/dev/hidraw1)"));
+  EXPECT_THAT(crowded, ::testing::MatchesRegex(".* and [0-9]+ more"));
   ScriptedHid empty;
   drivers::HidCompass none("compass", empty, rig.clock, config("hid:16c0:05df"));
   EXPECT_THAT(std::string(none.configure().error().message()), HasSubstr("no HID device 16c0:05df; present: none"));

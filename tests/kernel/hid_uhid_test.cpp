@@ -244,7 +244,9 @@ TEST(Uhid, HidapiEnumeratesWithoutUdevd) {
   const auto refused = missing.configure();
   ASSERT_FALSE(refused.ok());
   EXPECT_THAT(std::string(refused.error().message()), HasSubstr("no HID device 16c0:0001; present: "));
-  EXPECT_THAT(std::string(refused.error().message()), HasSubstr("16c0:05df touchline uhid compass serial TL-UHID-1 (/dev/hidraw"));
+  // Both, by ids and node: in full they would not fit in an Error's 159 characters.
+  EXPECT_THAT(std::string(refused.error().message()), HasSubstr("16c0:05df (" + a.hidraw_node() + ")"));
+  EXPECT_THAT(std::string(refused.error().message()), HasSubstr("1d6b:0105 (" + b.hidraw_node() + ")"));
   std::printf("absent: %s\n", std::string(refused.error().message()).c_str());
   // The descriptor the kernel has, as sysfs gives it, is the one uhid was given.
   auto descriptor = drivers::system_hid().report_descriptor(b.hidraw_node());
