@@ -157,7 +157,12 @@ std::string HidSelector::describe() const {
 }
 
 bool HidSelector::matches(const HidDeviceInfo& device) const {
-  if (!path.empty()) return device.path == path;
+  if (!path.empty()) {
+    if (device.path == path) return true;
+    // A symlink to the node (a udev rule's /dev/compass): compare where it leads.
+    char real[PATH_MAX];
+    return realpath(path.c_str(), real) != nullptr && device.path == real;
+  }
   return device.vendor_id == vendor_id && device.product_id == product_id && (serial.empty() || device.serial == serial);
 }
 

@@ -1,5 +1,6 @@
 #include "touchline/drivers/hid_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -230,7 +231,6 @@ std::optional<SensorLayout> parse_sensor_descriptor(std::span<const std::uint8_t
         --collection_depth;
         break;
       case kInput: {
-        if (g.report_size == 0 && g.report_count > 0) return fail(problem, item_at, "input item with report size 0");
         const std::uint64_t bits = static_cast<std::uint64_t>(g.report_size) * g.report_count;
         std::uint32_t& offset = input_bits[g.report_id];
         if (offset + bits > kMaxReportBits) return fail(problem, item_at, "input report longer than 4096 bytes");
@@ -244,8 +244,11 @@ std::optional<SensorLayout> parse_sensor_descriptor(std::span<const std::uint8_t
           }
         }
         if (!constant && variable && in_sensor_collection != 0 && usage_count > 0) {
-          for (std::uint32_t i = 0; i < g.report_count; ++i) {
-            const std::uint32_t u = usages[std::min<std::size_t>(i, usage_count - 1)];
+          // Fields past the last usage repeat it (HID 1.11, 6.2.2.8): the first of them is
+          // the one a heading would be taken from, so the others need no look.
+          const std::uint32_t distinct = std::min<std::uint32_t>(g.report_count, static_cast<std::uint32_t>(usage_count));
+          for (std::uint32_t i = 0; i < distinct; ++i) {
+            const std::uint32_t u = usages[i];
             const int rank = preference(u);
             if (rank == 0 || (found && rank <= preference(layout.heading.usage))) continue;
             if (g.report_size < 2 || g.report_size > 32) return fail(problem, item_at, "heading field not 2..32 bits");

@@ -5,6 +5,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <map>
 #include <memory>
@@ -170,6 +174,22 @@ TEST(HidCompass, FindsItsDeviceByIdsBySerialAndByPath) {
   EXPECT_EQ(rig.start(config("hid:16c0:05df")).path(), "/dev/hidraw1");  // the first of two
   EXPECT_EQ(rig.start(config("hid:16c0:05df:TL-2")).path(), "/dev/hidraw2");
   EXPECT_EQ(rig.start(config("/dev/hidraw2")).path(), "/dev/hidraw2");
+}
+
+TEST(HidCompass, APathMaySymlinkToTheNode) {
+  // A real file stands for the node (the scripted system opens nothing), and a symlink to it.
+  char dir_template[] = "/tmp/hid-compass-test-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir_template), nullptr);
+  const std::string dir(dir_template);
+  const std::string node = dir + "/hidraw5";
+  std::fclose(std::fopen(node.c_str(), "w"));
+  ASSERT_EQ(::symlink(node.c_str(), (dir + "/compass").c_str()), 0);
+  Rig rig;
+  rig.hid.add({node, 0x16c0, 0x05df, "TL-5", "", ""}, touchline::testing::touchline_descriptor());
+  EXPECT_EQ(rig.start(config(dir + "/compass")).path(), node);
+  std::remove((dir + "/compass").c_str());
+  std::remove(node.c_str());
+  ::rmdir(dir.c_str());
 }
 
 TEST(HidCompass, AMissingDeviceIsNamedWithWhatIsPresent) {

@@ -237,6 +237,15 @@ TEST(Uhid, HidapiEnumeratesWithoutUdevd) {
   const auto configured = compass.configure();
   ASSERT_TRUE(configured.ok()) << configured.error().message();
   EXPECT_EQ(compass.path(), a.hidraw_node());
+  // By a symlink to the node, as a udev rule would make (there is no udev here: by hand).
+  ::unlink("/tmp/compass");
+  ASSERT_EQ(::symlink(a.hidraw_node().c_str(), "/tmp/compass"), 0);
+  drivers::HidCompassConfig by_link = by_path;
+  by_link.device = *drivers::parse_hid_selector("/tmp/compass", &problem);
+  drivers::HidCompass linked("compass", drivers::system_hid(), clock, by_link);
+  const auto configured_link = linked.configure();
+  ASSERT_TRUE(configured_link.ok()) << configured_link.error().message();
+  EXPECT_EQ(linked.path(), a.hidraw_node());
   // And a device that is not there is named, with what is.
   drivers::HidCompassConfig absent = by_path;
   absent.device = *drivers::parse_hid_selector("hid:16c0:0001", &problem);
