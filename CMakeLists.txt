@@ -29,6 +29,8 @@ pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 # USB HID compasses through hidapi's hidraw backend (0.13: Debian 12).
 pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw>=0.13)
+# USB discovery and hot-plug (drivers/usb_discovery, usb_hotplug).
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
 # Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
 #   apps -> boards -> executive, localization, control, drivers, mocks -> hal

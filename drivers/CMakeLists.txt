@@ -13,5 +13,7 @@ touchline_library(drivers SOURCES
   src/hid_report.cpp
   src/hid_device.cpp
   src/hid_compass.cpp
+  src/usb_discovery.cpp
+  src/usb_hotplug.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI PkgConfig::LIBUSB)

@@ -20,6 +20,7 @@
 
 #include "line_speed.hpp"
 #include "touchline/drivers/ftdi_latency.hpp"
+#include "touchline/drivers/usb_hotplug.hpp"
 
 namespace touchline::drivers {
 
@@ -126,6 +127,12 @@ hal::Result<std::unique_ptr<SerialPort>> SerialPort::open(const SerialOptions& o
                               options.ftdi_latency_timer_ms);
   }
   std::unique_ptr<SerialPort> port(new SerialPort(options));
+  if (is_usb_name(options.path)) {
+    auto name = parse_usb_name(options.path);
+    if (!name) return name.error();
+    port->usb_monitor_ = options.usb_monitor != nullptr ? options.usb_monitor : &UsbHotplugMonitor::system();
+    port->watch_ = port->usb_monitor_->watch(*name);
+  }
   if (auto opened = port->open_device(); !opened) return opened.error();
   return port;
 }
@@ -137,10 +144,32 @@ hal::Result<void> SerialPort::reopen() {
   return open_device();
 }
 
+hal::Result<void> SerialPort::resolve_usb_name() {
+  // While the monitor has seen no change since the last failed look, and the device is
+  // not there, looking again is pointless: say so without touching libusb or sysfs
+  // (this is what a lost port's reopen in the control loop costs until it is back).
+  const std::uint64_t generation = watch_->generation();
+  if (usb_failed_ && generation == failed_generation_ && !watch_->present()) {
+    return hal::Error(ErrorCode::disconnected, options_.path, "not plugged in; waiting for the hot-plug monitor to see it");
+  }
+  auto nodes = usb_monitor_->resolve(watch_->name(), UsbNodeKind::serial);
+  if (!nodes) {
+    usb_failed_ = true;
+    failed_generation_ = generation;
+    return nodes.error();
+  }
+  usb_failed_ = false;
+  path_ = nodes->front();
+  return hal::ok();
+}
+
 hal::Result<void> SerialPort::open_device() {
   warnings_.clear();
   baud_in_effect_ = 0;
-  const std::string& path = options_.path;
+  if (watch_) {
+    if (auto resolved = resolve_usb_name(); !resolved) return resolved;
+  }
+  const std::string& path = path_;
 
   // Look before opening: opening a character device can have effects of its own (a
   // watchdog starts counting), so only ttys get that far.
@@ -221,7 +250,7 @@ hal::Result<void> SerialPort::open_device() {
 }
 
 hal::Result<void> SerialPort::configure_line() {
-  const std::string& path = options_.path;
+  const std::string& path = path_;
   termios line{};
   if (::tcgetattr(fd_, &line) != 0) return os_error("tcgetattr", errno);
 
@@ -291,7 +320,7 @@ hal::Result<void> SerialPort::configure_line() {
 }
 
 void SerialPort::configure_low_latency() {
-  const std::string& path = options_.path;
+  const std::string& path = path_;
   serial_struct settings{};
   if (::ioctl(fd_, TIOCGSERIAL, &settings) != 0) {
     // ENOTTY: a driver without serial settings (a pty, some USB CDC devices) has no
@@ -330,7 +359,7 @@ bool SerialPort::hung_up() const {
 }
 
 hal::Error SerialPort::hangup_error() const {
-  return hal::Error(ErrorCode::disconnected, options_.path,
+  return hal::Error(ErrorCode::disconnected, path_,
                     "hung up (adapter unplugged, or the other end closed); reopen() when it is back");
 }
 
@@ -338,14 +367,14 @@ hal::Error SerialPort::os_error(const char* operation, int error_number) const {
   // A tty that hangs up (USB adapter unplugged) answers EIO from then on; ENODEV and
   // ENXIO say the device is gone outright.
   if (error_number == ENODEV || error_number == ENXIO || (error_number == EIO && fd_ >= 0 && hung_up())) {
-    return hal::Error::format(ErrorCode::disconnected, options_.path, "device gone (%s: %s); reopen() when it is back",
+    return hal::Error::format(ErrorCode::disconnected, path_, "device gone (%s: %s); reopen() when it is back",
                               operation, describe_errno(error_number));
   }
-  return hal::Error::format(ErrorCode::io, options_.path, "%s: %s", operation, describe_errno(error_number));
+  return hal::Error::format(ErrorCode::io, path_, "%s: %s", operation, describe_errno(error_number));
 }
 
 hal::Result<void> SerialPort::write_all(std::span<const std::uint8_t> bytes) {
-  if (fd_ < 0) return hal::Error(ErrorCode::disconnected, options_.path, "not open (a reopen failed); reopen() it");
+  if (fd_ < 0) return hal::Error(ErrorCode::disconnected, path_, "not open (a reopen failed); reopen() it");
   const hal::Timestamp start = now();
   const hal::Timestamp deadline = start + write_budget(bytes.size(), baud_in_effect_);
   std::size_t written = 0;
@@ -367,18 +396,18 @@ hal::Result<void> SerialPort::write_all(std::span<const std::uint8_t> bytes) {
     }
     if (ready == 0) {
       if (now() < deadline) continue;
-      return hal::Error::format(ErrorCode::timeout, options_.path,
+      return hal::Error::format(ErrorCode::timeout, path_,
                                 "write timed out after %.1f ms with %zu of %zu bytes taken (output not draining)",
                                 milliseconds(now() - start), written, bytes.size());
     }
-    if ((room.revents & POLLNVAL) != 0) return hal::Error(ErrorCode::io, options_.path, "poll: not an open file");
+    if ((room.revents & POLLNVAL) != 0) return hal::Error(ErrorCode::io, path_, "poll: not an open file");
     if ((room.revents & (POLLHUP | POLLERR)) != 0) return hangup_error();
   }
   return hal::ok();
 }
 
 hal::Result<std::size_t> SerialPort::read_some(std::span<std::uint8_t> into, hal::Timestamp deadline) {
-  if (fd_ < 0) return hal::Error(ErrorCode::disconnected, options_.path, "not open (a reopen failed); reopen() it");
+  if (fd_ < 0) return hal::Error(ErrorCode::disconnected, path_, "not open (a reopen failed); reopen() it");
   if (into.empty()) return std::size_t{0};
   const hal::Timestamp start = now();
   for (;;) {
@@ -390,10 +419,10 @@ hal::Result<std::size_t> SerialPort::read_some(std::span<std::uint8_t> into, hal
     }
     if (ready == 0) {
       if (now() < deadline) continue;  // not expected (poll's timeout is rounded up), but cheap to be sure
-      return hal::Error::format(ErrorCode::timeout, options_.path, "read timed out: nothing in %.1f ms",
+      return hal::Error::format(ErrorCode::timeout, path_, "read timed out: nothing in %.1f ms",
                                 milliseconds(now() - start));
     }
-    if ((input.revents & POLLNVAL) != 0) return hal::Error(ErrorCode::io, options_.path, "poll: not an open file");
+    if ((input.revents & POLLNVAL) != 0) return hal::Error(ErrorCode::io, path_, "poll: not an open file");
     if ((input.revents & POLLIN) != 0) {
       const ssize_t n = ::read(fd_, into.data(), into.size());
       if (n > 0) return static_cast<std::size_t>(n);

@@ -1,5 +1,7 @@
 #include "touchline/drivers/v4l2_camera.hpp"
 
+#include "touchline/drivers/usb_hotplug.hpp"
+
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
@@ -149,59 +151,59 @@ hal::Error V4l2Camera::errno_error(const char* what, int err) const {
   return hal::Error::format(code, name(), "%s %s: %s", what, path_.c_str(), strerrordesc_np(err));
 }
 
-// "usb:VVVV:PPPP": the first video4linux capture node whose USB device has that vendor
-// and product; anything else is a path (a /dev/v4l/by-id link resolves like any other).
-hal::Result<std::string> V4l2Camera::resolve_device() const {
+// "usb:VVVV:PPPP[:SERIAL]": the video nodes of that USB device (usb_discovery.hpp), in
+// order; anything else is a path (a /dev/v4l/by-id link resolves like any other).
+hal::Result<std::vector<std::string>> V4l2Camera::resolve_device() const {
   const std::string& d = config_.device;
-  if (d.rfind("usb:", 0) != 0) return d;
-  const std::string wanted = d.substr(4);
-  namespace fs = std::filesystem;
-  std::vector<std::string> nodes;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(fs::path(config_.sysfs_root) / "class/video4linux", ec)) {
-    // The USB device is an ancestor of the node's device: walk up to the idVendor file.
-    fs::path p = fs::canonical(entry.path() / "device", ec);
-    for (int up = 0; up < 4 && !ec && !p.empty(); ++up, p = p.parent_path()) {
-      std::ifstream vendor(p / "idVendor"), product(p / "idProduct");
-      std::string v, pr;
-      if (vendor >> v && product >> pr) {
-        if (v + ":" + pr == wanted) nodes.push_back("/dev/" + entry.path().filename().string());
-        break;
-      }
-    }
-  }
-  std::sort(nodes.begin(), nodes.end());
-  if (nodes.empty()) {
-    return hal::Error::format(hal::ErrorCode::disconnected, name(), "no video device of USB %s is plugged in",
-                              wanted.c_str());
-  }
-  return nodes.front();  // a webcam's first node is its capture node; the second is metadata
+  if (!is_usb_name(d)) return std::vector<std::string>{d};
+  auto usb = parse_usb_name(d);
+  if (!usb) return usb.error();
+  auto& monitor = config_.usb_monitor != nullptr ? *config_.usb_monitor : UsbHotplugMonitor::system();
+  auto nodes = monitor.resolve(*usb, UsbNodeKind::video);
+  if (!nodes) return hal::Error(nodes.error().code(), name(), nodes.error().message());
+  return nodes;
 }
 
 hal::Result<void> V4l2Camera::open_device(std::string& adjustments) {
-  auto resolved = resolve_device();
-  if (!resolved) return resolved.error();
-  path_ = *resolved;
-  fd_ = sys_.open(path_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-  if (fd_ < 0) {
-    const int err = errno;
-    if (err == EACCES) {
-      return hal::Error::format(hal::ErrorCode::io, name(), "open %s: permission denied (is the user in group 'video'?)",
-                                path_.c_str());
+  auto candidates = resolve_device();
+  if (!candidates) return candidates.error();
+  // A webcam has a capture node and a metadata node: take the first that can capture.
+  for (std::size_t i = 0; i < candidates->size(); ++i) {
+    const bool last = i + 1 == candidates->size();
+    path_ = (*candidates)[i];
+    fd_ = sys_.open(path_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+    if (fd_ < 0) {
+      const int err = errno;
+      if (!last) continue;
+      if (err == EACCES) {
+        return hal::Error::format(hal::ErrorCode::io, name(),
+                                  "open %s: permission denied (is the user in group 'video'?)", path_.c_str());
+      }
+      return errno_error("open", err);
     }
-    return errno_error("open", err);
-  }
-  v4l2_capability cap{};
-  if (sys_.ioctl(fd_, VIDIOC_QUERYCAP, &cap) < 0) {
-    const int err = errno;
-    return errno_error(err == ENOTTY ? "not a V4L2 device:" : "VIDIOC_QUERYCAP", err);
-  }
-  card_ = reinterpret_cast<const char*>(cap.card);
-  const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) != 0 ? cap.device_caps : cap.capabilities;
-  if ((caps & V4L2_CAP_VIDEO_CAPTURE) == 0 || (caps & V4L2_CAP_STREAMING) == 0) {
-    return hal::Error::format(hal::ErrorCode::not_supported, name(),
-                              "%s (%s) cannot capture video by streaming (a metadata or output node?)", path_.c_str(),
-                              card_.c_str());
+    v4l2_capability cap{};
+    if (sys_.ioctl(fd_, VIDIOC_QUERYCAP, &cap) < 0) {
+      const int err = errno;
+      if (!last) {
+        (void)sys_.close(fd_);
+        fd_ = -1;
+        continue;
+      }
+      return errno_error(err == ENOTTY ? "not a V4L2 device:" : "VIDIOC_QUERYCAP", err);
+    }
+    card_ = reinterpret_cast<const char*>(cap.card);
+    const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) != 0 ? cap.device_caps : cap.capabilities;
+    if ((caps & V4L2_CAP_VIDEO_CAPTURE) == 0 || (caps & V4L2_CAP_STREAMING) == 0) {
+      if (!last) {
+        (void)sys_.close(fd_);
+        fd_ = -1;
+        continue;
+      }
+      return hal::Error::format(hal::ErrorCode::not_supported, name(),
+                                "%s (%s) cannot capture video by streaming (a metadata or output node?)",
+                                path_.c_str(), card_.c_str());
+    }
+    break;
   }
 
   // Formats: the one asked for if offered, else the first of ours the device has.

@@ -10,8 +10,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include "fake_usb.hpp"
 #include "fake_v4l2.hpp"
 #include "heap_counter.hpp"
+#include "touchline/drivers/usb_hotplug.hpp"
 #include "touchline/drivers/v4l2_camera.hpp"
 
 namespace drivers = touchline::drivers;
@@ -231,37 +233,40 @@ TEST(V4l2Camera, AStampInTheFutureOrNotMonotonicIsTheDequeueTime) {
   EXPECT_EQ(cam.restamped_frames(), 2u);
 }
 
-TEST(V4l2Camera, AUsbVendorAndProductFindTheirCaptureNode) {
-  // A sysfs tree as uvcvideo makes it: the node's device is an interface of the USB
-  // device that holds idVendor and idProduct.
-  namespace fs = std::filesystem;
-  const fs::path root = fs::temp_directory_path() / ("v4l2-sysfs-" + std::to_string(::getpid()));
-  fs::remove_all(root);
-  const fs::path usb = root / "devices/pci0000:00/usb1/1-1";
-  fs::create_directories(usb / "1-1:1.0");
-  std::ofstream(usb / "idVendor") << "046d\n";
-  std::ofstream(usb / "idProduct") << "0825\n";
-  // class/video4linux/videoN/device -> the interface directory.
-  for (const char* node : {"video4", "video3"}) {
-    fs::create_directories(root / "class/video4linux" / node);
-    fs::create_directory_symlink(usb / "1-1:1.0", root / "class/video4linux" / node / "device");
-  }
+TEST(V4l2Camera, AUsbNameFindsItsFirstCaptureNode) {
+  // The webcam at 1-1 has three nodes: video2 does not open here (the fake answers only
+  // for /dev/video3), video3 captures, video4 comes after it.
+  touchline::testing::FakeUsbTree tree;
+  tree.add_device("1-1", "ABCDEF", "Logitech", "C270");
+  for (const char* node : {"video4", "video3", "video2"}) tree.add_node("1-1", 0, std::string("video4linux/") + node);
+  auto backend = std::make_unique<touchline::testing::FakeUsbBackend>();
+  backend->devices = {touchline::testing::listed(0x046d, 0x0825, 1, {1})};
+  auto roots = tree.roots();
+  roots.dev = "/dev";
+  drivers::UsbHotplugMonitor monitor(std::move(backend), roots);
   FakeV4l2 dev;
   dev.path = "/dev/video3";
   auto c = config();
   c.device = "usb:046d:0825";
-  c.sysfs_root = root.string();
+  c.usb_monitor = &monitor;
   drivers::V4l2Camera cam("head_camera", c, dev);
   auto r = cam.configure();
   ASSERT_TRUE(r.ok()) << r.error().message();
-  EXPECT_EQ(cam.device_path(), "/dev/video3");  // the first node: the capture one
+  EXPECT_EQ(cam.device_path(), "/dev/video3");
   auto other = config();
   other.device = "usb:1234:5678";
-  other.sysfs_root = root.string();
+  other.usb_monitor = &monitor;
   drivers::V4l2Camera none("head_camera", other, dev);
   auto missing = none.configure();
   ASSERT_FALSE(missing.ok());
   EXPECT_EQ(missing.error().code(), hal::ErrorCode::disconnected);
-  EXPECT_THAT(std::string(missing.error().message()), HasSubstr("no video device of USB 1234:5678 is plugged in"));
-  fs::remove_all(root);
+  EXPECT_THAT(std::string(missing.error().message()), HasSubstr("usb:1234:5678: no such USB device is plugged in"));
+  auto bad = config();
+  bad.device = "usb:46d:0825";
+  bad.usb_monitor = &monitor;
+  drivers::V4l2Camera malformed("head_camera", bad, dev);
+  auto refused = malformed.configure();
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().code(), hal::ErrorCode::invalid_argument);
+  EXPECT_THAT(std::string(refused.error().message()), HasSubstr("the vendor id '46d' is not 4 hex digits"));
 }

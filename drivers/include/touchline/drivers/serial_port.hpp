@@ -22,13 +22,19 @@
 
 namespace touchline::drivers {
 
+class UsbHotplugMonitor;
+class UsbWatch;
+
 struct SerialOptions {
-  std::string path;                  // "/dev/ttyUSB0", "/dev/serial/by-id/...", a pty
+  // "/dev/ttyUSB0", "/dev/serial/by-id/...", a pty, or "usb:VVVV:PPPP[:SERIAL]": a USB
+  // device by identity, resolved to its tty on every open (usb_discovery.hpp).
+  std::string path;
   std::uint32_t baud = 1'000'000;    // any rate: standard ones by Bxxx, others by termios2
   bool exclusive = true;             // TIOCEXCL + flock: a second opener gets "busy"
   bool low_latency = true;           // ASYNC_LOW_LATENCY via TIOCSSERIAL where the driver has it
   int ftdi_latency_timer_ms = 1;     // written to sysfs latency_timer on an FTDI port; 0 = leave alone
   std::string sysfs_root = "/sys";   // where the latency timer is looked for (tests use a fake tree)
+  UsbHotplugMonitor* usb_monitor = nullptr;  // resolves a usb: path; nullptr: the process's own
 };
 
 class SerialPort final : public hal::ByteTransport {
@@ -60,7 +66,8 @@ class SerialPort final : public hal::ByteTransport {
   // Closes and opens the same path again, with the same options. Allocates (warnings);
   // it is the recovery path, not the steady state.
   hal::Result<void> reopen() override;
-  std::string_view describe() const override { return options_.path; }
+  // The node in use ("/dev/ttyACM0" for a usb: name, once resolved).
+  std::string_view describe() const override { return path_; }
 
   // How long write_all waits for the driver to take `bytes` bytes: their wire time at the
   // line rate plus kWriteMargin (docs/serial.md, "Timeouts").
@@ -68,9 +75,10 @@ class SerialPort final : public hal::ByteTransport {
   static constexpr hal::Duration kWriteMargin = std::chrono::milliseconds{50};
 
  private:
-  explicit SerialPort(SerialOptions options) : options_(std::move(options)) {}
+  explicit SerialPort(SerialOptions options) : options_(std::move(options)), path_(options_.path) {}
 
   hal::Result<void> open_device();
+  hal::Result<void> resolve_usb_name();
   void close_device();
   hal::Result<void> configure_line();
   void configure_low_latency();
@@ -79,6 +87,11 @@ class SerialPort final : public hal::ByteTransport {
   bool hung_up() const;
 
   SerialOptions options_;
+  std::string path_;  // the node: options_.path, or what its usb: name resolved to
+  UsbHotplugMonitor* usb_monitor_ = nullptr;
+  std::shared_ptr<const UsbWatch> watch_;  // for a usb: name
+  bool usb_failed_ = false;                // the last resolve found nothing ...
+  std::uint64_t failed_generation_ = 0;    // ... at this generation of the watch
   MonotonicClock clock_;
   int fd_ = -1;
   bool holds_exclusive_ = false;  // we set TIOCEXCL, so we clear it on close

@@ -31,6 +31,8 @@
 
 namespace touchline::drivers {
 
+class UsbHotplugMonitor;
+
 // A control to set at configure(), by touchline's name of it.
 struct V4l2ControlSetting {
   std::string name;  // "exposure", "gain", "white_balance", "brightness", "auto_exposure", "auto_white_balance"
@@ -43,7 +45,9 @@ struct V4l2CameraConfig {
   std::uint32_t buffers = 4;
   std::vector<V4l2ControlSetting> controls;
   hal::Duration reopen_interval = std::chrono::milliseconds(500);
-  std::string sysfs_root = "/sys";  // where "usb:VVVV:PPPP" looks (tests point it elsewhere)
+  // Resolves a "usb:VVVV:PPPP[:SERIAL]" device (tests give one on a fake tree); nullptr:
+  // the process's own.
+  UsbHotplugMonitor* usb_monitor = nullptr;
 };
 
 // One control the device has, as VIDIOC_QUERYCTRL describes it.
@@ -88,7 +92,7 @@ class V4l2Camera final : public hal::Camera {
   hal::Result<void> on_start() override;
   hal::Result<void> on_stop() override;
 
-  hal::Result<std::string> resolve_device() const;
+  hal::Result<std::vector<std::string>> resolve_device() const;
   hal::Result<void> open_device(std::string& adjustments);
   hal::Result<void> map_buffers();
   void unmap_and_close();
