@@ -1,3 +1,3 @@
 # apps: the touchline command.
-touchline_executable(touchline SOURCES touchline.cpp dxl_command.cpp camera_command.cpp
+touchline_executable(touchline SOURCES touchline.cpp dxl_command.cpp camera_command.cpp devices_command.cpp
   DEPENDS touchline::boards touchline::image CLI11::CLI11)

@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "camera_command.hpp"
+#include "devices_command.hpp"
 #include "dxl_command.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
@@ -255,6 +256,9 @@ int main(int argc, char** argv) {
   touchline::apps::CameraCommands camera_commands;
   touchline::apps::add_camera_commands(app, camera_args, camera_commands);
 
+  touchline::apps::DevicesArgs devices_args;
+  auto* devices = touchline::apps::add_devices_command(app, devices_args);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -273,6 +277,7 @@ int main(int argc, char** argv) {
     if (*render) return render_command(render_board, render_at, render_pan, render_tilt, render_camera, render_out);
     if (*backends) return backends_command();
     if (touchline::apps::dxl_command_chosen(dxl_commands)) return touchline::apps::run_dxl_command(dxl_args, dxl_commands);
+    if (*devices) return touchline::apps::run_devices_command(devices_args);
     if (touchline::apps::camera_command_chosen(camera_commands)) {
       return touchline::apps::run_camera_command(camera_args, camera_commands);
     }

@@ -1,5 +1,5 @@
 // The Dynamixel backends a board may name: the pan/tilt head on two servos. Its line is a
-// serial port (a path) or the bus emulator in this process ("emulator:AX-12A:1,AX-12A:2"),
+// serial port (a path, or a usb: identity resolved on every open) or the bus emulator in this process ("emulator:AX-12A:1,AX-12A:2"),
 // so that a simulated robot exercises the real driver.
 
 #include "touchline/boards/dynamixel_line.hpp"
@@ -103,8 +103,8 @@ void add_dynamixel_backends(Registry& r) {
       {hal::DeviceKind::pan_tilt,
        "dynamixel",
        {ParamSpec{"port", ParamType::string, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
-                  "the servos' line: a serial port (/dev/ttyUSB0, /dev/serial/by-id/...) or "
-                  "\"emulator:AX-12A:1,AX-12A:2\""},
+                  "the servos' line: a serial port (/dev/ttyUSB0, /dev/serial/by-id/...), a USB adapter by "
+                  "identity (usb:0403:6014[:SERIAL]), or \"emulator:AX-12A:1,AX-12A:2\""},
         integer_key("baud", 1'000'000, 9600, 4'500'000, "line rate, bits per second"),
         integer_key("protocol", 1, 1, 2, "Dynamixel protocol: 1 (AX, MX) or 2 (X series, MX 2.0)"),
         ParamSpec{"model", ParamType::string, false, ParamValue(std::string("AX-12A")), std::nullopt, std::nullopt, 0,
@@ -170,6 +170,7 @@ void add_dynamixel_backends(Registry& r) {
          if (p.integer("pan_id") == p.integer("tilt_id")) report("tilt_id", "must differ from pan_id");
          if (p.integer("pan_direction") == 0) report("pan_direction", "must be +1 or -1");
          if (p.integer("tilt_direction") == 0) report("tilt_direction", "must be +1 or -1");
+         check_usb_name(spec, "port", report);
          const auto& port = p.string("port");
          if (is_emulator_port(port)) {
            auto servos = mocks::parse_servo_list(std::string_view(port).substr(kEmulatorPrefix.size()));

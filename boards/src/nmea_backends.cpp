@@ -22,7 +22,7 @@ void add_nmea_backends(Registry& r) {
       {hal::DeviceKind::compass,
        "nmea",
        {ParamSpec{"port", ParamType::string, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
-                  "the compass's serial port (/dev/ttyUSB0, /dev/serial/by-id/...)"},
+                  "the compass's serial port (/dev/ttyUSB0, /dev/serial/by-id/..., or usb:VVVV:PPPP[:SERIAL])"},
         ParamSpec{"baud", ParamType::integer, false, ParamValue(std::int64_t{4800}), 300.0, 4'000'000.0, 0, {},
                   "line rate (NMEA 0183: 4800)"},
         optional_number("declination_deg", 0.0, -180.0, 180.0, "magnetic declination, east positive"),
@@ -58,7 +58,7 @@ void add_nmea_backends(Registry& r) {
              c);
        },
        "an NMEA 0183 compass on a serial line ($--HDM, $--HDT, $--HDG)",
-       {}});
+       [](const DeviceSpec& spec, const ProblemReport& report) { check_usb_name(spec, "port", report); }});
 }
 
 }  // namespace touchline::boards

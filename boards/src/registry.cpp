@@ -2,7 +2,18 @@
 
 #include <stdexcept>
 
+#include "touchline/drivers/usb_discovery.hpp"
+
 namespace touchline::boards {
+
+void check_usb_name(const DeviceSpec& spec, const std::string& key, const ProblemReport& report) {
+  if (!spec.backend_params.has(key)) return;
+  const std::string& value = spec.backend_params.string(key);
+  if (!drivers::is_usb_name(value)) return;
+  if (auto name = drivers::parse_usb_name(value); !name) {
+    report(key, "is not a valid USB name: " + std::string(name.error().message()));
+  }
+}
 
 void Registry::add_role(RoleSpec role) {
   if (this->role(role.role) != nullptr) throw std::logic_error("role '" + role.role + "' registered twice");

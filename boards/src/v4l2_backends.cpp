@@ -41,7 +41,7 @@ void add_v4l2_backends(Registry& r) {
       {hal::DeviceKind::camera,
        "v4l2",
        {ParamSpec{"device", ParamType::string, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
-                  "the camera: /dev/videoN, a /dev/v4l/by-id/... name, or usb:VVVV:PPPP"},
+                  "the camera: /dev/videoN, a /dev/v4l/by-id/... name, or usb:VVVV:PPPP[:SERIAL] (its first capture node)"},
         ParamSpec{"buffers", ParamType::integer, false, ParamValue(std::int64_t{4}), 2.0, 32.0, 0, {},
                   "memory-mapped frame buffers"},
         maybe_boolean("auto_exposure", "automatic exposure on or off (the Ball Blaster report: off)"),
@@ -72,6 +72,7 @@ void add_v4l2_backends(Registry& r) {
        "a V4L2 camera (USB webcams through uvcvideo): mmap streaming, controls by name",
        [](const DeviceSpec& spec, const ProblemReport& report) {
          const auto& p = spec.backend_params;
+         check_usb_name(spec, "device", report);
          if (p.has("exposure") && p.has("auto_exposure") && p.boolean("auto_exposure")) {
            report("exposure", "is ignored while auto_exposure is true (set auto_exposure = false)");
          }

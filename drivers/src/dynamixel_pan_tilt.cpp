@@ -139,6 +139,8 @@ hal::Result<hal::ConfigureReport> DynamixelPanTilt::on_configure() {
     }
   }
   faulted_ = false;
+  line_lost_ = false;
+  reopens_ = 0;
   if (!adjustments.empty()) return hal::ConfigureReport::adjusted(adjustments);
   return hal::ConfigureReport::valid();
 }
@@ -219,10 +221,41 @@ void DynamixelPanTilt::maybe_recover() {
   faulted_ = false;
 }
 
+template <class T>
+hal::Result<T> DynamixelPanTilt::note_loss(hal::Result<T> result) {
+  if (!result.ok() && result.error().code() == hal::ErrorCode::disconnected && !line_lost_) {
+    line_lost_ = true;
+    next_reopen_ = port_->now() + config_.reopen_interval;
+  }
+  return result;
+}
+
+hal::Result<void> DynamixelPanTilt::reconnect() {
+  const hal::Timestamp now = port_->now();
+  if (now < next_reopen_) {
+    return hal::Error::format(hal::ErrorCode::disconnected, name(), "%.*s lost; next reopen in %lld ms",
+                              static_cast<int>(port_->describe().size()), port_->describe().data(),
+                              static_cast<long long>(
+                                  std::chrono::duration_cast<std::chrono::milliseconds>(next_reopen_ - now).count()));
+  }
+  next_reopen_ = now + config_.reopen_interval;
+  if (auto reopened = port_->reopen(); !reopened) {
+    return hal::Error(reopened.error().code(), name(), reopened.error().message());
+  }
+  // The servos may have lost power with the adapter (a U2D2 with its power hub): torque on again.
+  if (auto on = set_torque(true); !on) return on;
+  line_lost_ = false;
+  ++reopens_;
+  return hal::ok();
+}
+
 hal::Result<void> DynamixelPanTilt::command(const hal::PanTiltCommand& goal) {
   if (auto active = require_active(); !active) return active;
+  if (line_lost_) {
+    if (auto back = reconnect(); !back) return track(back);
+  }
   maybe_recover();
-  return track(write_goal(goal));
+  return track(note_loss(write_goal(goal)));
 }
 
 hal::Result<void> DynamixelPanTilt::write_goal(const hal::PanTiltCommand& goal) {
@@ -275,8 +308,11 @@ hal::Result<hal::PanTiltState> DynamixelPanTilt::read_state(hal::Duration timeou
         static_cast<long long>(std::chrono::duration_cast<std::chrono::microseconds>(timeout).count()),
         static_cast<long long>(std::chrono::duration_cast<std::chrono::microseconds>(needed).count()))));
   }
+  if (line_lost_) {
+    if (auto back = reconnect(); !back) return track(hal::Result<hal::PanTiltState>(back.error()));
+  }
   maybe_recover();
-  return track(read_now());
+  return track(note_loss(read_now()));
 }
 
 hal::Result<hal::PanTiltState> DynamixelPanTilt::read_now() {

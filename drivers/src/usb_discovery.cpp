@@ -163,7 +163,7 @@ std::string UsbName::text() const {
 bool is_usb_name(std::string_view name) { return starts_with(name, kPrefix); }
 
 hal::Result<UsbName> parse_usb_name(std::string_view name) {
-  const std::string text(name);
+  const std::string text = "'" + std::string(name) + "'";  // quoted: a name may end in ':'
   if (!is_usb_name(name)) {
     return hal::Error::format(hal::ErrorCode::invalid_argument, text, "not a USB name (%s)", kForm);
   }

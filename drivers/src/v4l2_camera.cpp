@@ -153,13 +153,23 @@ hal::Error V4l2Camera::errno_error(const char* what, int err) const {
 
 // "usb:VVVV:PPPP[:SERIAL]": the video nodes of that USB device (usb_discovery.hpp), in
 // order; anything else is a path (a /dev/v4l/by-id link resolves like any other).
-hal::Result<std::vector<std::string>> V4l2Camera::resolve_device() const {
+hal::Result<std::vector<std::string>> V4l2Camera::resolve_device() {
   const std::string& d = config_.device;
   if (!is_usb_name(d)) return std::vector<std::string>{d};
   auto usb = parse_usb_name(d);
   if (!usb) return usb.error();
   auto& monitor = config_.usb_monitor != nullptr ? *config_.usb_monitor : UsbHotplugMonitor::system();
+  if (!usb_watch_) usb_watch_ = monitor.watch(*usb);
+  // While the hot-plug monitor has seen no change since the last failed look and the
+  // camera is not there, do not look again (the reopen path runs in the control loop).
+  const std::uint64_t generation = usb_watch_->generation();
+  if (usb_failed_ && generation == usb_failed_generation_ && !usb_watch_->present()) {
+    return hal::Error::format(hal::ErrorCode::disconnected, name(), "%s not plugged in; waiting for the hot-plug monitor",
+                              d.c_str());
+  }
   auto nodes = monitor.resolve(*usb, UsbNodeKind::video);
+  usb_failed_ = !nodes.ok();
+  usb_failed_generation_ = generation;
   if (!nodes) return hal::Error(nodes.error().code(), name(), nodes.error().message());
   return nodes;
 }

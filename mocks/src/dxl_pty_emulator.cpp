@@ -101,6 +101,24 @@ hal::Result<std::unique_ptr<PtyEmulator>> PtyEmulator::start(std::unique_ptr<Dxl
   return pty;
 }
 
+hal::Result<std::unique_ptr<PtyEmulator>> PtyEmulator::serve_tty(std::unique_ptr<DxlBusEmulator> bus,
+                                                                 const std::string& tty_path) {
+  if (bus == nullptr) return hal::Error(hal::ErrorCode::invalid_argument, kDevice, "no emulator given");
+  std::unique_ptr<PtyEmulator> tty(new PtyEmulator(std::move(bus)));
+  tty->master_fd_ = ::open(tty_path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (tty->master_fd_ < 0) return os_error(tty_path.c_str(), errno);
+  tty->path_ = tty_path;
+  if (!make_raw(tty->master_fd_)) return os_error("raw mode on the tty", errno);
+  tty->wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (tty->wake_fd_ < 0) return os_error("eventfd", errno);
+  try {
+    tty->thread_ = std::thread([raw = tty.get()] { raw->serve(); });
+  } catch (const std::system_error& e) {
+    return hal::Error::format(hal::ErrorCode::io, kDevice, "cannot start the serving thread: %s", e.what());
+  }
+  return tty;
+}
+
 PtyEmulator::~PtyEmulator() { stop(); }
 
 void PtyEmulator::stop() {
@@ -159,7 +177,8 @@ void PtyEmulator::serve() {
         bus_->receive(std::span<const std::uint8_t>(received.data(), static_cast<std::size_t>(n)),
                       detail::monotonic_now());
     } else if ((fds[0].revents & (POLLHUP | POLLERR)) != 0) {
-      // Cannot happen while our slave descriptor is open; if it does, do not spin on it.
+      // A pty: cannot happen while our slave descriptor is open. A served tty: the other
+      // end is away (a gadget's host unplugged). Either way, do not spin on it.
       detail::sleep_until_monotonic(detail::monotonic_now() + kIdleStep);
     }
   }

@@ -494,3 +494,25 @@ TEST(Board, AHidCompassValidatesAndSaysWhichDeviceIsMissing) {
               HasSubstr("applies to layout \"touchline\" only"));
   EXPECT_THAT(single(hid("layout = \"touchline\"\n")).message, HasSubstr("missing 'device'"));
 }
+
+TEST(Board, AUsbNameIsCheckedWhereverAPortOrDeviceIsNamed) {
+  // The Dynamixel port, the NMEA compass's port and the V4L2 camera's device.
+  const auto dxl = single(with_dynamixel_head("port = \"usb:403:6014\"\n"));
+  EXPECT_EQ(dxl.message,
+            "'port' in [devices.pan_tilt] is not a valid USB name: 'usb:403:6014': the vendor id '403' is not 4 hex digits "
+            "(expected usb:VVVV:PPPP[:SERIAL], e.g. usb:0403:6014)");
+  EXPECT_GT(dxl.position.line, 0) << "the problem points at the line";
+  const std::string nmea = replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                                    "[devices.compass]\nbackend = \"nmea\"\nport = \"usb:0403:6014:\"\n"
+                                    "[devices.compass.sim]\n");
+  EXPECT_THAT(single(nmea).message, HasSubstr("'port' in [devices.compass] is not a valid USB name: 'usb:0403:6014:': "
+                                              "empty serial after the product id"));
+  const std::string camera =
+      sim_board_text() + "\n[devices.front_camera]\nbackend = \"v4l2\"\ndevice = \"usb:046d\"\n";
+  EXPECT_THAT(single(camera).message,
+              HasSubstr("'device' in [devices.front_camera] is not a valid USB name: 'usb:046d': no product id"));
+  // Well-formed names load (nothing is resolved until the robot is built).
+  TempBoardDir dir;
+  const auto board = boards::load_board(dir.write("usb.toml", with_dynamixel_head("port = \"usb:0403:6014:FT1\"\n")));
+  EXPECT_EQ(board.device("pan_tilt")->backend_params.string("port"), "usb:0403:6014:FT1");
+}

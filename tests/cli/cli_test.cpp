@@ -249,3 +249,47 @@ TEST(Cli, TheWebcamBoardIsValidAndSaysWhenTheCameraIsMissing) {
     EXPECT_THAT(r.err, HasSubstr("configuring head_camera: open /dev/video0: No such file or directory"));
   }
 }
+
+namespace {
+// Whether this machine has any USB device (not a root hub): sysfs names them "B-P...".
+bool machine_has_usb_devices() {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/sys/bus/usb/devices", ec)) {
+    const auto name = e.path().filename().string();
+    if (name.find('-') != std::string::npos && name.find(':') == std::string::npos) return true;
+  }
+  return false;
+}
+}  // namespace
+
+TEST(Cli, DevicesListsTheUsbDevicesAndChecksABoardAgainstThem) {
+  auto r = touchline_cli("devices");
+  EXPECT_EQ(r.status, 0) << r.err;
+  if (machine_has_usb_devices()) {
+    EXPECT_THAT(r.out, HasSubstr("connected:"));
+  } else {
+    EXPECT_EQ(r.out, "no USB devices connected (libusb lists none besides the root hubs)\n");
+  }
+  // A board whose compass is a USB device nobody plugged in: named, with the reason.
+  TempBoardDir dir;
+  const std::string usb_compass = replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                                           "[devices.compass]\nbackend = \"nmea\"\nport = \"usb:1209:0001:TL-NOPE\"\n"
+                                           "[devices.compass.sim]\n");
+  const auto board = dir.write("usb.toml", usb_compass);
+  r = touchline_cli("devices --board '" + board.string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.out, HasSubstr("[devices.compass] port = \"usb:1209:0001:TL-NOPE\": NOT SATISFIED: "
+                               "no connected USB device is usb:1209:0001:TL-NOPE"));
+  EXPECT_THAT(r.out, HasSubstr("1 board entry is not satisfied"));
+  // A malformed name is a board error: file, line, what was expected.
+  const auto bad = dir.write("bad.toml", replaced(usb_compass, "usb:1209:0001:TL-NOPE", "usb:1209"));
+  r = touchline_cli("devices --board '" + bad.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("bad.toml:"));
+  EXPECT_THAT(r.err, HasSubstr("'port' in [devices.compass] is not a valid USB name: 'usb:1209': no product id after "
+                               "the vendor id (expected usb:VVVV:PPPP[:SERIAL]"));
+  // The simulated board names no device: nothing to satisfy.
+  r = touchline_cli("devices --board boards/sim.toml");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("boards/sim.toml: 0 device entries"));
+}

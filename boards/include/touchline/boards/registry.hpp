@@ -36,6 +36,10 @@ using DeviceFactory = std::function<std::unique_ptr<hal::Device>(const DeviceSpe
 using ProblemReport = std::function<void(const std::string& key, const std::string& message)>;
 using DeviceCheck = std::function<void(const DeviceSpec&, const ProblemReport&)>;
 
+// For a key that names a device node: a "usb:..." value must be a well-formed
+// usb:VVVV:PPPP[:SERIAL] (the problem says which part is wrong); paths pass.
+void check_usb_name(const DeviceSpec& spec, const std::string& key, const ProblemReport& report);
+
 struct RoleSpec {
   std::string role;
   hal::DeviceKind kind;

@@ -16,6 +16,11 @@
 // setting). The head records a device fault, waits `recovery_backoff`, then re-enables
 // torque (1.0) or reboots the servo and re-enables it (2.0), and says so in
 // last_recovery(). Nothing here sleeps: the back-off is a time checked on the next call.
+//
+// A line that goes away (the USB adapter unplugged: `disconnected`) is reopened by the
+// next command() or read_state(), at most once per reopen_interval (a usb: port is
+// resolved again, onto whatever node the adapter comes back as); once it is back, torque
+// is enabled again and the head carries on. reopens() counts the times.
 
 #include <chrono>
 #include <cstdint>
@@ -45,6 +50,7 @@ struct DynamixelPanTiltConfig {
   hal::PanTiltLimits limits;
   hal::Duration latency_allowance = std::chrono::microseconds(1500);
   hal::Duration recovery_backoff = std::chrono::milliseconds(500);
+  hal::Duration reopen_interval = std::chrono::milliseconds(500);  // after the line was lost
   std::function<void(dynamixel::TraceDirection, std::span<const std::uint8_t>)> trace;
 };
 
@@ -64,6 +70,7 @@ class DynamixelPanTilt final : public hal::PanTiltHead {
   // before the first.
   std::string_view last_recovery() const { return {recovery_text_.data(), recovery_length_}; }
   std::uint64_t recoveries() const { return recoveries_; }
+  std::uint64_t reopens() const { return reopens_; }
   dynamixel::DynamixelBus* bus() { return bus_.get(); }
 
  private:
@@ -92,6 +99,10 @@ class DynamixelPanTilt final : public hal::PanTiltHead {
   // Notes a hardware fault in a reply; returns the device fault to report.
   hal::Result<void> check_fault(const dynamixel::Reply& reply);
   void maybe_recover();
+  // The line was lost: reopen it (rate-limited) and enable torque again.
+  hal::Result<void> reconnect();
+  template <class T>
+  hal::Result<T> note_loss(hal::Result<T> result);
   void note_recovery(const char* fmt, ...);
 
   TransportOpener open_;
@@ -108,6 +119,10 @@ class DynamixelPanTilt final : public hal::PanTiltHead {
   std::uint64_t recoveries_ = 0;
   std::array<char, 160> recovery_text_{};
   std::size_t recovery_length_ = 0;
+  // Recovery after the line was lost.
+  bool line_lost_ = false;
+  hal::Timestamp next_reopen_;
+  std::uint64_t reopens_ = 0;
 };
 
 }  // namespace touchline::drivers

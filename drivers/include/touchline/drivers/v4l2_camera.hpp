@@ -32,6 +32,7 @@
 namespace touchline::drivers {
 
 class UsbHotplugMonitor;
+class UsbWatch;
 
 // A control to set at configure(), by touchline's name of it.
 struct V4l2ControlSetting {
@@ -92,7 +93,7 @@ class V4l2Camera final : public hal::Camera {
   hal::Result<void> on_start() override;
   hal::Result<void> on_stop() override;
 
-  hal::Result<std::vector<std::string>> resolve_device() const;
+  hal::Result<std::vector<std::string>> resolve_device();
   hal::Result<void> open_device(std::string& adjustments);
   hal::Result<void> map_buffers();
   void unmap_and_close();
@@ -104,6 +105,9 @@ class V4l2Camera final : public hal::Camera {
   V4l2CameraConfig config_;
   V4l2Syscalls& sys_;
   std::string path_;
+  std::shared_ptr<const UsbWatch> usb_watch_;  // for a usb: device
+  bool usb_failed_ = false;                     // the last resolve found nothing ...
+  std::uint64_t usb_failed_generation_ = 0;     // ... at this generation of the watch
   std::string card_;
   int fd_ = -1;
   hal::CameraFormat format_;

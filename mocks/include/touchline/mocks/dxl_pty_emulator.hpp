@@ -30,6 +30,11 @@ class PtyEmulator {
   // Errors: io (no pty, no thread, the link), each message naming what failed.
   static hal::Result<std::unique_ptr<PtyEmulator>> start(std::unique_ptr<DxlBusEmulator> bus,
                                                          std::string link_path = {});
+  // The same emulator served on a tty that already exists, e.g. the gadget side of a USB
+  // serial gadget (/dev/ttyGS0 in the kernel bench), put in raw mode. A hang-up there (the
+  // host side unplugged) pauses the serving; it carries on when the line is back.
+  static hal::Result<std::unique_ptr<PtyEmulator>> serve_tty(std::unique_ptr<DxlBusEmulator> bus,
+                                                             const std::string& tty_path);
   ~PtyEmulator();
   PtyEmulator(const PtyEmulator&) = delete;
   PtyEmulator& operator=(const PtyEmulator&) = delete;
