@@ -21,8 +21,15 @@ std::string signature_of(const std::vector<UsbDevice>& devices, const UsbName& n
   return s;
 }
 
-int on_libusb_event(libusb_context*, libusb_device*, libusb_hotplug_event, void* flag) {
-  static_cast<std::atomic<bool>*>(flag)->store(true);
+struct EventSink {
+  std::atomic<bool>* wake;
+  std::atomic<std::uint64_t>* count;
+};
+
+int on_libusb_event(libusb_context*, libusb_device*, libusb_hotplug_event, void* sink) {
+  auto* s = static_cast<EventSink*>(sink);
+  s->count->fetch_add(1);
+  s->wake->store(true);
   return 0;  // stay registered
 }
 
@@ -87,11 +94,12 @@ void UsbHotplugMonitor::stop() {
 void UsbHotplugMonitor::run() {
   libusb_context* ctx = nullptr;
   libusb_hotplug_callback_handle handle{};
+  EventSink sink{&event_, &libusb_events_};
   if (options_.use_libusb_events && backend_->has_hotplug() && libusb_init(&ctx) == 0) {
     const int events = LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED | LIBUSB_HOTPLUG_EVENT_DEVICE_LEFT;
     listening_ = libusb_hotplug_register_callback(ctx, events, LIBUSB_HOTPLUG_NO_FLAGS, LIBUSB_HOTPLUG_MATCH_ANY,
                                                   LIBUSB_HOTPLUG_MATCH_ANY, LIBUSB_HOTPLUG_MATCH_ANY,
-                                                  on_libusb_event, &event_, &handle) == LIBUSB_SUCCESS;
+                                                  on_libusb_event, &sink, &handle) == LIBUSB_SUCCESS;
   }
   auto next_poll = std::chrono::steady_clock::now() + options_.poll_interval;
   while (!stop_) {

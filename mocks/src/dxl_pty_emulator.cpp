@@ -108,6 +108,7 @@ hal::Result<std::unique_ptr<PtyEmulator>> PtyEmulator::serve_tty(std::unique_ptr
   tty->master_fd_ = ::open(tty_path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (tty->master_fd_ < 0) return os_error(tty_path.c_str(), errno);
   tty->path_ = tty_path;
+  tty->served_tty_ = true;
   if (!make_raw(tty->master_fd_)) return os_error("raw mode on the tty", errno);
   tty->wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   if (tty->wake_fd_ < 0) return os_error("eventfd", errno);
@@ -153,6 +154,14 @@ void PtyEmulator::write_due_replies() {
   }
 }
 
+// A hung-up tty stays hung up for the descriptor that saw it (a gadget's ttyGS0 after the
+// host side unplugged): only a new open gets the line back.
+void PtyEmulator::reopen_tty() {
+  close_fd(master_fd_);
+  master_fd_ = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (master_fd_ >= 0 && !make_raw(master_fd_)) close_fd(master_fd_);
+}
+
 void PtyEmulator::serve() {
   std::array<std::uint8_t, 1024> received{};
   while (!stopping_.load()) {
@@ -171,11 +180,23 @@ void PtyEmulator::serve() {
     std::array<pollfd, 2> fds{{{master_fd_, POLLIN, 0}, {wake_fd_, POLLIN, 0}}};
     const int ready = ::ppoll(fds.data(), fds.size(), &timeout, nullptr);
     if (ready < 0) continue;  // EINTR
+    if (served_tty_ && master_fd_ < 0) {
+      detail::sleep_until_monotonic(detail::monotonic_now() + kIdleStep);
+      reopen_tty();
+      continue;
+    }
     if ((fds[0].revents & POLLIN) != 0) {
       const ssize_t n = ::read(master_fd_, received.data(), received.size());
-      if (n > 0)
+      if (n > 0) {
         bus_->receive(std::span<const std::uint8_t>(received.data(), static_cast<std::size_t>(n)),
                       detail::monotonic_now());
+      } else if (served_tty_ && (n == 0 || (errno != EAGAIN && errno != EINTR))) {
+        detail::sleep_until_monotonic(detail::monotonic_now() + kIdleStep);
+        reopen_tty();
+      }
+    } else if (served_tty_ && (fds[0].revents & (POLLHUP | POLLERR)) != 0) {
+      detail::sleep_until_monotonic(detail::monotonic_now() + kIdleStep);
+      reopen_tty();
     } else if ((fds[0].revents & (POLLHUP | POLLERR)) != 0) {
       // A pty: cannot happen while our slave descriptor is open. A served tty: the other
       // end is away (a gadget's host unplugged). Either way, do not spin on it.

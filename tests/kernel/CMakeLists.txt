@@ -40,6 +40,22 @@ touchline_kernel_test(NAME kernel_hid_uhid
                       MODULES uhid hid_generic
                       TIMEOUT 180)
 
+# A USB serial gadget (usb_acm_gadget.sh: 0403:6014 on dummy_hcd, /dev/ttyACM0 on the
+# host side, /dev/ttyGS0 on the gadget side): libusb discovery of usb: names, the NMEA
+# compass and the Dynamixel bus through the real USB serial path, unplug and replug by
+# unbinding the gadget, and `touchline devices`.
+touchline_guest_test(usb_gadget_test SOURCES usb_gadget_test.cpp
+                     DEPENDS touchline::drivers touchline::boards touchline::mocks)
+touchline_kernel_test(NAME kernel_usb_gadget
+                      TARGETS usb_gadget_test
+                      MODULES dummy_hcd libcomposite usb_f_acm cdc_acm
+                      SETUP usb_acm_gadget.sh
+                      FILES "$<TARGET_FILE:touchline>=/usr/bin/touchline"
+                            "${PROJECT_SOURCE_DIR}/boards/sim.toml=/kbench/boards/sim.toml"
+                            "${PROJECT_SOURCE_DIR}/boards/fields/ballblaster.toml=/kbench/boards/fields/ballblaster.toml"
+                      TIMEOUT 240)
+add_dependencies(usb_gadget_test touchline)
+
 # `make bench-kernel`: the backend's cost per frame against OpenCV's own V4L2 capture, in
 # the guest. Built only where OpenCV's videoio is installed (scripts/install-deps
 # --bench-kernel); not a ctest test, since its initramfs carries OpenCV's 240 libraries.

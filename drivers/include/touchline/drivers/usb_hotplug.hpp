@@ -78,7 +78,9 @@ class UsbHotplugMonitor {
   void start();  // no-op when running
   void stop();
   bool running() const { return thread_.joinable(); }
-  bool listening_to_libusb() const { return listening_; }
+  bool listening_to_libusb() const { return listening_.load(); }
+  // libusb hot-plug events received (each one wakes a scan).
+  std::uint64_t libusb_events() const { return libusb_events_.load(); }
 
  private:
   void run();
@@ -91,7 +93,8 @@ class UsbHotplugMonitor {
   std::atomic<std::uint64_t> scans_{0};
   std::atomic<bool> stop_{false};
   std::atomic<bool> event_{false};  // a libusb event came: rescan now
-  bool listening_ = false;
+  std::atomic<bool> listening_{false};
+  std::atomic<std::uint64_t> libusb_events_{0};
   std::thread thread_;
   std::mutex wake_mutex_;
   std::condition_variable wake_;

@@ -57,12 +57,14 @@ class PtyEmulator {
   explicit PtyEmulator(std::unique_ptr<DxlBusEmulator> bus) : bus_(std::move(bus)) {}
   void serve();
   void write_due_replies();
+  void reopen_tty();
 
   std::unique_ptr<DxlBusEmulator> bus_;
   int master_fd_ = -1;
   int slave_fd_ = -1;  // kept open: with no slave open, the master would report hang-ups
   int wake_fd_ = -1;   // eventfd that wakes the thread for stop()
   std::string path_;
+  bool served_tty_ = false;  // serve_tty(): path_ is a tty of someone else's, reopened after a hang-up
   std::string link_path_;
   std::atomic<bool> stopping_{false};
   std::thread thread_;
