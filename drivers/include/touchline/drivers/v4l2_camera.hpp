@@ -1,8 +1,8 @@
 #pragma once
 // A V4L2 camera (a USB webcam through uvcvideo; vivid in the kernel bench).
 //
-// configure() opens the device (a path, a /dev/v4l/by-id name, or "usb:VVVV:PPPP", the
-// first capture node of that USB vendor and product), checks it can capture and stream,
+// configure() opens the device (a path, a /dev/v4l/by-id name, or "usb:VVVV:PPPP[:SERIAL]",
+// the first capture node of that USB device, resolved by usb_discovery.hpp), checks it can capture and stream,
 // negotiates the format and the frame rate, and reports what the driver changed, as
 // libcamera's validate does: `valid`, `adjusted` with the changes, or an Error for a
 // device that cannot do the request at all. It then sets the board's controls (exposure,
