@@ -55,7 +55,8 @@ touchline_test(dynamixel_pan_tilt_test SOURCES drivers/dynamixel_pan_tilt_test.c
 touchline_test(v4l2_camera_test SOURCES drivers/v4l2_camera_test.cpp support/heap_counter.cpp
                DEPENDS touchline::drivers PkgConfig::TURBOJPEG)
 # usb: names, discovery and hot-plug on a fake device list and sysfs tree; a usb: serial port on a pty.
-touchline_test(usb_discovery_test SOURCES drivers/usb_discovery_test.cpp DEPENDS touchline::drivers)
+touchline_test(usb_discovery_test SOURCES drivers/usb_discovery_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::drivers)
 # The NMEA 0183 parser, and the compass backend over a pseudo-terminal.
 touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 # The HID report layouts and descriptor parser, and the HID compass backend at its seam.

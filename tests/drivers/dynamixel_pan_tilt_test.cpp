@@ -219,3 +219,95 @@ TEST(DynamixelPanTilt, ATimeoutTooShortForTheRepliesIsRefusedAtOnce) {
   EXPECT_EQ(r.error().code(), hal::ErrorCode::invalid_argument);
   EXPECT_THAT(std::string(r.error().message()), HasSubstr("shorter than the"));
 }
+
+namespace {
+// A line that can be unplugged: the emulator's transport behind a switch, as a USB adapter
+// is behind its cable. While unplugged every call is `disconnected`, reopen() included.
+class UnpluggableLine final : public hal::ByteTransport {
+ public:
+  UnpluggableLine(std::unique_ptr<hal::ByteTransport> inner, const bool& unplugged)
+      : inner_(std::move(inner)), unplugged_(unplugged) {}
+  hal::Result<void> write_all(std::span<const std::uint8_t> bytes) override {
+    if (unplugged_) return gone();
+    return inner_->write_all(bytes);
+  }
+  hal::Result<std::size_t> read_some(std::span<std::uint8_t> into, hal::Timestamp deadline) override {
+    if (unplugged_) return gone();
+    return inner_->read_some(into, deadline);
+  }
+  void discard_input() override { inner_->discard_input(); }
+  hal::Timestamp now() const override { return inner_->now(); }
+  std::uint32_t baud_rate() const override { return inner_->baud_rate(); }
+  hal::Result<void> reopen() override {
+    ++reopen_calls;
+    if (unplugged_) return gone();
+    return inner_->reopen();
+  }
+  std::string_view describe() const override { return "/dev/ttyACM0"; }
+  int reopen_calls = 0;
+
+ private:
+  static hal::Error gone() { return hal::Error(hal::ErrorCode::disconnected, "/dev/ttyACM0", "device gone"); }
+  std::unique_ptr<hal::ByteTransport> inner_;
+  const bool& unplugged_;
+};
+}  // namespace
+
+TEST(DynamixelPanTilt, ALostLineIsReopenedAtMostEveryIntervalAndTorqueComesBack) {
+  touchline::executive::VirtualClock clock;
+  bool unplugged = false;
+  auto bus = std::make_unique<mocks::DxlBusEmulator>(dxl::Protocol::v1, *mocks::parse_servo_list("AX-12A:1,AX-12A:2"),
+                                                     1'000'000);
+  auto* emulator = bus.get();
+  auto line = std::make_unique<UnpluggableLine>(std::make_unique<mocks::EmulatorTransport>(std::move(bus), clock),
+                                                unplugged);
+  auto* wire = line.get();
+  auto pending = std::make_shared<std::unique_ptr<hal::ByteTransport>>(std::move(line));
+  drivers::DynamixelPanTiltConfig c;
+  c.protocol = dxl::Protocol::v1;
+  c.model = dxl::find_model("AX-12A", dxl::Protocol::v1);
+  c.pan.zero_rad = c.tilt.zero_rad = 512 * 300.0 / 1023.0 * kDeg;
+  c.limits = {-90 * kDeg, 90 * kDeg, -45 * kDeg, 30 * kDeg, 300 * kDeg};
+  c.reopen_interval = 500ms;
+  drivers::DynamixelPanTilt head(
+      "pan_tilt", [pending]() -> hal::Result<std::unique_ptr<hal::ByteTransport>> { return std::move(*pending); }, c);
+  ASSERT_TRUE(head.configure().ok());
+  ASSERT_TRUE(head.start().ok());
+  ASSERT_TRUE(head.command({10 * kDeg, 0.0, 1.0}).ok());
+
+  // Unplugged; the servos lose power with the adapter (torque off).
+  unplugged = true;
+  emulator->write_item(1, "torque_enable", 0);
+  emulator->write_item(2, "torque_enable", 0);
+  auto lost = head.command({10 * kDeg, 0.0, 1.0});
+  ASSERT_FALSE(lost.ok());
+  EXPECT_EQ(lost.error().code(), hal::ErrorCode::disconnected);
+  EXPECT_EQ(head.health().state, hal::HealthState::failed);
+  const hal::Timestamp lost_at = wire->now();
+  clock.sleep_until(lost_at + 100ms);
+  auto waiting = head.read_state(50ms);
+  ASSERT_FALSE(waiting.ok());
+  EXPECT_THAT(std::string(waiting.error().message()), HasSubstr("pan_tilt: /dev/ttyACM0 lost; next reopen in 400 ms"));
+  EXPECT_EQ(wire->reopen_calls, 0) << "not before the interval";
+  clock.sleep_until(lost_at + 500ms);
+  auto still = head.command({10 * kDeg, 0.0, 1.0});
+  ASSERT_FALSE(still.ok());
+  EXPECT_EQ(wire->reopen_calls, 1);
+  EXPECT_THAT(std::string(still.error().message()), HasSubstr("pan_tilt: /dev/ttyACM0: device gone"));
+
+  // Plugged in again: the next try after the interval reopens and turns torque on.
+  unplugged = false;
+  clock.sleep_until(lost_at + 1000ms);
+  auto back = head.command({-20 * kDeg, 5 * kDeg, 1.0});
+  ASSERT_TRUE(back.ok()) << back.error().message();
+  EXPECT_EQ(wire->reopen_calls, 2);
+  EXPECT_EQ(head.reopens(), 1u);
+  EXPECT_EQ(emulator->read_item(1, "torque_enable"), 1);
+  EXPECT_EQ(emulator->read_item(2, "torque_enable"), 1);
+  EXPECT_EQ(emulator->read_item(1, "goal_position"), std::llround(512 - 20 * 1023.0 / 300.0));
+  for (int i = 0; i < 12; ++i) {
+    clock.sleep_until(clock.now() + 20ms);
+    ASSERT_TRUE(head.read_state(50ms).ok());
+  }
+  EXPECT_EQ(head.health().state, hal::HealthState::ok);
+}

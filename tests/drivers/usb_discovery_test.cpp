@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "fake_usb.hpp"
+#include "heap_counter.hpp"
 #include "pty.hpp"
 #include "touchline/drivers/serial_port.hpp"
 #include "touchline/drivers/usb_discovery.hpp"
@@ -271,6 +272,10 @@ TEST(SerialPortByUsbName, FollowsTheDeviceThroughUnplugAndReplug) {
   ASSERT_FALSE(waiting.ok());
   EXPECT_THAT(message(waiting.error()), HasSubstr("usb:0403:6014:S1: not plugged in; waiting for the hot-plug monitor"));
   EXPECT_EQ(backend.lists, lists) << "no change seen: the reopen did not enumerate";
+  // That is the reopen a lost port's owner makes from the control loop: no allocation.
+  const auto heap_before = touchline::testing::heap_allocations();
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE((*port)->reopen().ok());
+  EXPECT_EQ(touchline::testing::heap_allocations(), heap_before);
 
   // Back, as ttyACM1 on another port.
   touchline::testing::Pty second;
