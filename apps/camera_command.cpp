@@ -139,7 +139,7 @@ void add_camera_commands(CLI::App& app, CameraArgs& a, CameraCommands& cmds) {
   cmds.info = camera->add_subcommand("info", "A device's formats, frame sizes, frame rates and controls");
   cmds.info->add_option("--device", a.device, "The device: /dev/videoN or a /dev/v4l/by-id name")->capture_default_str();
   cmds.grab = camera->add_subcommand("grab", "Stream frames and write them as PNG files; print the achieved rate");
-  cmds.grab->add_option("--device", a.device, "The device: /dev/videoN, a /dev/v4l/by-id name, or usb:VVVV:PPPP")
+  cmds.grab->add_option("--device", a.device, "The device: /dev/videoN, a /dev/v4l/by-id name, or usb:VVVV:PPPP[:SERIAL]")
       ->capture_default_str();
   cmds.grab->add_option("--format", a.format, "yuyv, mjpeg, grey or rgb24")->capture_default_str();
   cmds.grab->add_option("--size", a.size, "WIDTHxHEIGHT")->capture_default_str();

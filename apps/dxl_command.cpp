@@ -228,7 +228,7 @@ void add_dxl_commands(CLI::App& app, DxlArgs& a, DxlCommands& cmds) {
   dxl_cmd->require_subcommand(1);
   auto common = [&a](CLI::App* c, bool port) {
     if (port) {
-      c->add_option("--port", a.port, "Serial port (/dev/ttyUSB0) or emulator:MODEL:ID,... for a bus in this process")
+      c->add_option("--port", a.port, "Serial port (/dev/ttyUSB0, usb:VVVV:PPPP[:SERIAL]) or emulator:MODEL:ID,... for a bus in this process")
           ->required();
     }
     c->add_option("--baud", a.baud, "Line rate in bits per second")->capture_default_str();
