@@ -48,7 +48,9 @@ std::string read_attribute(const fs::path& file) {
 long node_number(const std::string& name) {
   std::size_t i = name.size();
   while (i > 0 && std::isdigit(static_cast<unsigned char>(name[i - 1]))) --i;
-  return i < name.size() ? std::stol(name.substr(i)) : -1;
+  long n = 0;
+  for (std::size_t k = i; k < name.size() && k < i + 9; ++k) n = n * 10 + (name[k] - '0');
+  return i < name.size() ? n : -1;
 }
 
 bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
@@ -238,13 +240,9 @@ hal::Result<std::vector<UsbDevice>> UsbDiscovery::devices() const {
     d.manufacturer = read_attribute(dir / "manufacturer");
     d.product_name = read_attribute(dir / "product");
     std::error_code ec;
-    if (!fs::exists(dir, ec)) {
-      // No sysfs entry (a fake list in tests, or sysfs not mounted): libusb must open it.
-      const UsbStrings s = backend_.descriptor_strings(l);
-      d.serial = s.serial;
-      d.manufacturer = s.manufacturer;
-      d.product_name = s.product;
-    } else if (d.serial.empty() && d.manufacturer.empty() && d.product_name.empty()) {
+    if (d.serial.empty() && d.manufacturer.empty() && d.product_name.empty()) {
+      // sysfs has none (no entry: sysfs not mounted; or a device without them): only then
+      // open the device through libusb for its string descriptors.
       const UsbStrings s = backend_.descriptor_strings(l);
       d.serial = s.serial;
       d.manufacturer = s.manufacturer;
