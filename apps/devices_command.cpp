@@ -2,6 +2,7 @@
 
 #include "devices_command.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -29,8 +30,12 @@ struct Requirement {
   bool satisfied = false;
 };
 
+// The hid backend names its devices "hid:VVVV:PPPP[:SERIAL]" (drivers/hid_device.hpp);
+// for a USB HID device that is the same identity, with a hidraw node.
+bool is_hid_name(const std::string& value) { return value.rfind("hid:", 0) == 0; }
+
 bool names_a_device(const std::string& value) {
-  return drivers::is_usb_name(value) || value.rfind("/dev/", 0) == 0;
+  return drivers::is_usb_name(value) || is_hid_name(value) || value.rfind("/dev/", 0) == 0;
 }
 
 std::vector<Requirement> requirements_of(const boards::Board& board) {
@@ -52,8 +57,9 @@ std::string join_nodes(const drivers::UsbDevice& d) {
 }
 
 void judge(Requirement& r, const std::vector<drivers::UsbDevice>& devices) {
-  if (drivers::is_usb_name(r.value)) {
-    auto name = drivers::parse_usb_name(r.value);
+  if (drivers::is_usb_name(r.value) || is_hid_name(r.value)) {
+    const bool hid = is_hid_name(r.value);
+    auto name = drivers::parse_usb_name(hid ? "usb:" + r.value.substr(4) : r.value);
     if (!name) {
       r.reason = std::string(name.error().message());
       return;
@@ -63,7 +69,8 @@ void judge(Requirement& r, const std::vector<drivers::UsbDevice>& devices) {
       if (d.matches(*name)) matching.push_back(&d);
     }
     if (matching.empty()) {
-      r.reason = "no connected USB device is " + name->text();
+      r.reason = "no connected USB device is " + r.value;
+      if (hid) r.reason += " (a HID device on another bus, such as uhid or Bluetooth, is not listed here)";
     } else if (matching.size() > 1) {
       r.reason = std::to_string(matching.size()) + " devices match (";
       for (std::size_t i = 0; i < matching.size(); ++i) {
@@ -71,6 +78,10 @@ void judge(Requirement& r, const std::vector<drivers::UsbDevice>& devices) {
                     (matching[i]->serial.empty() ? "(none)" : matching[i]->serial);
       }
       r.reason += "): add the serial, usb:VVVV:PPPP:SERIAL";
+    } else if (hid && std::none_of(matching.front()->nodes.begin(), matching.front()->nodes.end(),
+                                   [](const drivers::UsbNode& n) { return n.kind == drivers::UsbNodeKind::hidraw; })) {
+      r.satisfied_by = matching.front()->sysfs_name;
+      r.reason = "the device is there but has no hidraw node (is hid_generic loaded?)";
     } else if (matching.front()->nodes.empty()) {
       r.satisfied_by = matching.front()->sysfs_name;
       r.reason = "the device is there but has no node (is its driver loaded?)";

@@ -288,6 +288,14 @@ TEST(Cli, DevicesListsTheUsbDevicesAndChecksABoardAgainstThem) {
   EXPECT_THAT(r.err, HasSubstr("bad.toml:"));
   EXPECT_THAT(r.err, HasSubstr("'port' in [devices.compass] is not a valid USB name: 'usb:1209': no product id after "
                                "the vendor id (expected usb:VVVV:PPPP[:SERIAL]"));
+  // The hid backend's names are USB identities too.
+  const auto hid = dir.write("hid.toml", replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                                                  "[devices.compass]\nbackend = \"hid\"\ndevice = \"hid:16c0:05df\"\n"
+                                                  "layout = \"touchline\"\n[devices.compass.sim]\n"));
+  r = touchline_cli("devices --board '" + hid.string() + "'");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("[devices.compass] device = \"hid:16c0:05df\": NOT SATISFIED: no connected USB device "
+                               "is hid:16c0:05df (a HID device on another bus"));
   // The simulated board names no device: nothing to satisfy.
   r = touchline_cli("devices --board boards/sim.toml");
   EXPECT_EQ(r.status, 0) << r.out << r.err;
