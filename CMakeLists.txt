@@ -29,6 +29,11 @@ pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 # USB HID compasses through hidapi's hidraw backend (0.13: Debian 12).
 pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw>=0.13)
+# GPIO lines through libgpiod 1.6 (Debian 12's; its 2.x API is another backend, not yet written).
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET "libgpiod>=1.6")
+if(GPIOD_VERSION VERSION_GREATER_EQUAL 2)
+  message(FATAL_ERROR "libgpiod ${GPIOD_VERSION}: touchline's GPIO backend is written for the 1.x API (drivers/src/gpiod_v1.cpp)")
+endif()
 
 # Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
 #   apps -> boards -> executive, localization, control, drivers, mocks -> hal

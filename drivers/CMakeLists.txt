@@ -13,5 +13,8 @@ touchline_library(drivers SOURCES
   src/hid_report.cpp
   src/hid_device.cpp
   src/hid_compass.cpp
+  src/gpio.cpp
+  src/gpiod_v1.cpp
+  src/gpio_devices.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI PkgConfig::GPIOD)

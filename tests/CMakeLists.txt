@@ -59,6 +59,8 @@ touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/h
 # The HID report layouts and descriptor parser, and the HID compass backend at its seam.
 touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_compass_test.cpp
                support/heap_counter.cpp DEPENDS touchline::drivers)
+# GPIO lines and the ball-sensor device against a fake of the GPIO seam.
+touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
 add_dependencies(cli_test touchline)
 
