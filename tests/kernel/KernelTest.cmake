@@ -8,6 +8,7 @@
 # touchline_kernel_test(NAME <name>
 #                       TARGETS <guest test target>...
 #                       [MODULES <module name or .ko path>...]
+#                       [BUILT_MODULES <build script>...]
 #                       [MODULE_ARGS "<module> <param>=<value>..."...]
 #                       [SETUP <guest shell snippet>]
 #                       [FILES <host path>[=<guest path>]...]
@@ -17,7 +18,8 @@
 #   dependencies, in order, by the guest's modprobe; MODULE_ARGS become modprobe.d
 #   options), runs SETUP with `sh -e`, then every TARGETS binary, and passes only if each
 #   one exits 0. An out-of-tree module is given as the path of its .ko (a generator
-#   expression works). FILES land in /kbench/files/<name> unless a guest path is given;
+#   expression works), or as a script that builds it for the kernel booted and prints
+#   the .ko's path (BUILT_MODULES, loaded after MODULES; tests/kernel/build-gpio-sim). FILES land in /kbench/files/<name> unless a guest path is given;
 #   an executable among them brings its shared libraries. TIMEOUT (default 120) bounds
 #   the boot and the run; the test fails with the guest's console when it is exceeded.
 #   Relative SETUP and FILES paths are relative to the calling CMakeLists.txt.
@@ -29,7 +31,7 @@ function(touchline_guest_test name)
 endfunction()
 
 function(touchline_kernel_test)
-  cmake_parse_arguments(ARG "" "NAME;SETUP;TIMEOUT" "TARGETS;MODULES;MODULE_ARGS;FILES;ENV" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME;SETUP;TIMEOUT" "TARGETS;MODULES;BUILT_MODULES;MODULE_ARGS;FILES;ENV" ${ARGN})
   if(ARG_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "touchline_kernel_test: unexpected arguments: ${ARG_UNPARSED_ARGUMENTS}")
   endif()
@@ -52,6 +54,10 @@ function(touchline_kernel_test)
   endforeach()
   foreach(m IN LISTS ARG_MODULES)
     list(APPEND cmd --module "${m}")
+  endforeach()
+  foreach(b IN LISTS ARG_BUILT_MODULES)
+    get_filename_component(_script "${b}" ABSOLUTE BASE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+    list(APPEND cmd --module-build "${_script}")
   endforeach()
   foreach(a IN LISTS ARG_MODULE_ARGS)
     list(APPEND cmd --module-args "${a}")
