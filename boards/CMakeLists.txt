@@ -14,6 +14,7 @@ touchline_library(boards SOURCES
   src/v4l2_backends.cpp
   src/nmea_backends.cpp
   src/hid_backends.cpp
+  src/gpiod_backends.cpp
   src/robot.cpp
   src/run_summary.cpp
   DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control

@@ -1,10 +1,12 @@
 // The roles a board may name and the backends built into touchline. This file and the
 // registry are the only places that name concrete backends.
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
+#include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/hal/kinematics.hpp"
@@ -23,6 +25,7 @@ void add_dynamixel_backends(Registry& r);  // dynamixel_backends.cpp
 void add_v4l2_backends(Registry& r);       // v4l2_backends.cpp
 void add_nmea_backends(Registry& r);       // nmea_backends.cpp
 void add_hid_backends(Registry& r);        // hid_backends.cpp
+void add_gpiod_backends(Registry& r);      // gpiod_backends.cpp
 
 namespace {
 
@@ -95,8 +98,24 @@ void add_roles(Registry& r) {
               }});
   r.add_role({"ball_sensors", DeviceKind::digital_inputs, false,
               {ParamSpec{"channels", ParamType::string_array, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
-                         "names of the detector lines, e.g. [\"ball_left\", \"ball_right\"]"}},
-              "IR ball detectors; the ball is held when any channel is active", {}});
+                         "names of the detector lines, e.g. [\"ball_left\", \"ball_right\"]"},
+               ParamSpec{"meanings", ParamType::string_array, false, std::nullopt, std::nullopt, std::nullopt, 0,
+                         std::vector<std::string>(kBallSensorMeanings.begin(), kBallSensorMeanings.end()),
+                         "what each channel tells, one per channel: ball_held, reverse_collision or lift_off "
+                         "(default: all ball_held)"}},
+              "IR ball detectors; the ball is held when any ball_held channel is active",
+              [](const DeviceSpec& spec, const ProblemReport& report) {
+                const auto& p = spec.role_params;
+                if (!p.has("meanings")) return;
+                const auto channels = p.strings("channels").size();
+                const auto& meanings = p.strings("meanings");
+                if (meanings.size() != channels) {
+                  report("meanings", "needs one meaning per channel: " + std::to_string(channels) + " channels, " +
+                                         std::to_string(meanings.size()) + " meanings");
+                } else if (std::find(meanings.begin(), meanings.end(), "ball_held") == meanings.end()) {
+                  report("meanings", "needs at least one 'ball_held' channel (the robot's ball held comes from them)");
+                }
+              }});
   for (const char* output : {"roller", "kicker", "status_led"}) {
     r.add_role({output, DeviceKind::digital_output, false, {}, "a digital output", {}});
   }
@@ -244,6 +263,16 @@ void add_sim_backends(Registry& r) {
                  "a head that slews at its speed limit", {}});
 }
 
+}  // namespace
+
+std::vector<std::string> ball_sensor_meanings(const DeviceSpec& spec) {
+  const auto channels = spec.role_params.strings("channels").size();
+  if (spec.role_params.has("meanings")) return spec.role_params.strings("meanings");
+  return std::vector<std::string>(channels, "ball_held");
+}
+
+namespace {
+
 hal::PixelFormat pixel_format(const std::string& name) {
   if (name == "mjpeg") return hal::PixelFormat::mjpeg;
   if (name == "grey") return hal::PixelFormat::grey;
@@ -371,6 +400,7 @@ Registry make_builtin() {
   add_v4l2_backends(r);
   add_nmea_backends(r);
   add_hid_backends(r);
+  add_gpiod_backends(r);
   return r;
 }
 

@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 
+#include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/control/path_follower.hpp"
@@ -85,6 +86,8 @@ struct Truth {
   hal::Pose2 last;
   bool have_last = false;
   std::uint64_t ball_held_ticks = 0;
+  std::uint64_t reverse_collision_ticks = 0;
+  std::uint64_t lift_off_ticks = 0;
 };
 
 }  // namespace
@@ -338,19 +341,51 @@ class Robot::Impl {
     auto* balls = as<hal::DigitalInputs>(devices_, "ball_sensors");
     auto* sonar = as<hal::RangeSensor>(devices_, "sonar");
     auto* roller = as<hal::DigitalOutput>(devices_, "roller");
-    if (balls) ball_channel_ = &exec_->channel<hal::DigitalSample>("ball_held");
+    if (balls) {
+      // Each channel's meaning (the role's `meanings`): ball held comes from the ball_held
+      // channels only; a reverse_collision or lift_off channel publishes its own channel.
+      const auto meanings = ball_sensor_meanings(*board_.device("ball_sensors"));
+      for (std::size_t ch = 0; ch < meanings.size() && ch < balls->channel_count(); ++ch) {
+        if (meanings[ch] == "reverse_collision") {
+          reverse_collision_lines_.push_back(ch);
+        } else if (meanings[ch] == "lift_off") {
+          lift_off_lines_.push_back(ch);
+        } else {
+          ball_held_lines_.push_back(ch);
+        }
+      }
+      ball_channel_ = &exec_->channel<hal::DigitalSample>("ball_held");
+      if (!reverse_collision_lines_.empty()) {
+        reverse_collision_channel_ = &exec_->channel<hal::DigitalSample>("reverse_collision");
+      }
+      if (!lift_off_lines_.empty()) lift_off_channel_ = &exec_->channel<hal::DigitalSample>("lift_off");
+    }
     auto* range_channel = sonar ? &exec_->channel<hal::RangeSample>("sonar_range") : nullptr;
     const auto id = exec_->add_task(cfg, [this, balls, sonar, roller](const TickContext& ctx) {
       if (balls) {
         std::array<hal::DigitalEdge, 16> edges{};
         (void)balls->read_edges(edges);  // drains the queue; the level below is what counts
-        hal::DigitalSample held{false, ctx.release};
-        for (std::size_t ch = 0; ch < balls->channel_count(); ++ch) {
-          auto s = balls->read(ch);
-          if (s && s->active) held = *s;  // "ball held" when either detector sees it (Ball Blaster)
-        }
+        // Active when any of its channels is (the Ball Blaster's two detectors across the
+        // roller: "ball held" when either sees the ball).
+        const auto any_active = [&](const std::vector<std::size_t>& lines) {
+          hal::DigitalSample out{false, ctx.release};
+          for (const std::size_t ch : lines) {
+            auto s = balls->read(ch);
+            if (s && s->active) out = *s;
+          }
+          return out;
+        };
+        const hal::DigitalSample held = any_active(ball_held_lines_);
         ball_writer_.write(held, held.stamp);
         if (roller) (void)roller->write(held.active);
+        if (reverse_collision_channel_) {
+          const auto s = any_active(reverse_collision_lines_);
+          reverse_collision_writer_.write(s, s.stamp);
+        }
+        if (lift_off_channel_) {
+          const auto s = any_active(lift_off_lines_);
+          lift_off_writer_.write(s, s.stamp);
+        }
       }
       if (sonar) {
         auto r = sonar->read();
@@ -358,6 +393,8 @@ class Robot::Impl {
       }
     });
     if (balls) ball_writer_ = exec_->writes(id, *ball_channel_);
+    if (reverse_collision_channel_) reverse_collision_writer_ = exec_->writes(id, *reverse_collision_channel_);
+    if (lift_off_channel_) lift_off_writer_ = exec_->writes(id, *lift_off_channel_);
     if (sonar) range_writer_ = exec_->writes(id, *range_channel);
   }
 
@@ -405,6 +442,8 @@ class Robot::Impl {
   // estimate with the truth at the time of the data it came from.
   void monitor(const TickContext& ctx) {
     if (ball_channel_ && ball_channel_->peek().value.active) ++truth_.ball_held_ticks;
+    if (reverse_collision_channel_ && reverse_collision_channel_->peek().value.active) ++truth_.reverse_collision_ticks;
+    if (lift_off_channel_ && lift_off_channel_->peek().value.active) ++truth_.lift_off_ticks;
     if (!world_) return;
     const hal::Pose2 truth_now = world_->state_at(ctx.release).pose;
     if (truth_.have_last) {
@@ -499,7 +538,10 @@ class Robot::Impl {
     s.laps = follower_ ? follower_->laps() : 0;
     s.wall_contacts = world_ ? world_->wall_contacts() : 0;
     s.world_history_misses = world_ ? world_->history_misses() : 0;
-    s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * static_cast<double>(board_.base_period_us) * 1e-6;
+    const double tick_s = static_cast<double>(board_.base_period_us) * 1e-6;
+    s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * tick_s;
+    s.reverse_collision_s = static_cast<double>(truth_.reverse_collision_ticks) * tick_s;
+    s.lift_off_s = static_cast<double>(truth_.lift_off_ticks) * tick_s;
     s.trace_hash = exec_->trace_hex();
     return s;
   }
@@ -530,6 +572,11 @@ class Robot::Impl {
   executive::Writer<FrameInfo> frame_writer_;
   executive::Channel<PoseEstimate>* estimate_channel_ = nullptr;
   executive::Channel<hal::DigitalSample>* ball_channel_ = nullptr;
+  executive::Writer<hal::DigitalSample> reverse_collision_writer_;
+  executive::Writer<hal::DigitalSample> lift_off_writer_;
+  executive::Channel<hal::DigitalSample>* reverse_collision_channel_ = nullptr;  // when a channel means it
+  executive::Channel<hal::DigitalSample>* lift_off_channel_ = nullptr;
+  std::vector<std::size_t> ball_held_lines_, reverse_collision_lines_, lift_off_lines_;  // channels by meaning
 
   Truth truth_;
   std::uint64_t last_estimate_version_ = 0;

@@ -74,7 +74,9 @@ std::string summary_json(const RunSummary& s) {
         {"laps", s.laps},
         {"wall_contacts", s.wall_contacts},
         {"world_history_misses", s.world_history_misses},
-        {"ball_held_s", s.ball_held_s}}},
+        {"ball_held_s", s.ball_held_s},
+        {"reverse_collision_s", s.reverse_collision_s},
+        {"lift_off_s", s.lift_off_s}}},
       {"wall_time_s", s.wall_time_s},
       {"trace_hash", s.trace_hash},
   };
@@ -115,7 +117,10 @@ std::string summary_text(const RunSummary& s) {
       << " estimates; own sigma at the end " << std::setprecision(3) << s.localization.final_sigma_x_m << " m x "
       << s.localization.final_sigma_y_m << " m\n";
   out << "match         drove " << std::setprecision(1) << s.distance_driven_m << " m, " << s.laps << " laps, "
-      << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s\n\n";
+      << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s";
+  if (s.reverse_collision_s > 0.0) out << ", reverse collision " << s.reverse_collision_s << " s";
+  if (s.lift_off_s > 0.0) out << ", lift-off " << s.lift_off_s << " s";
+  out << "\n\n";
   out << "devices\n";
   for (const auto& d : s.devices) {
     char line[200];

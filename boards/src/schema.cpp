@@ -204,6 +204,15 @@ struct Checker {
                               what + "[" + std::to_string(i) + "] in " + where + " must be a string, found " +
                                   describe((*arr)[i].type()));
             good = false;
+          } else if (!spec.choices.empty() && std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end()) {
+            std::string list;
+            for (const auto& c : spec.choices) list += (list.empty() ? "'" : ", '") + c + "'";
+            const std::string near = nearest_match(*s, spec.choices);
+            diagnostics.error(file, position_of((*arr)[i].source()),
+                              what + "[" + std::to_string(i) + "] in " + where + " must be one of " + list + ", found '" +
+                                  *s + "'",
+                              near.empty() ? spec.help : "did you mean '" + near + "'?");
+            good = false;
           } else {
             out.push_back(*s);
           }

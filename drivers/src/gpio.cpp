@@ -41,17 +41,17 @@ std::string with_hint(std::string_view wanted, const std::vector<std::string>& n
 
 }  // namespace
 
-hal::Result<std::size_t> find_gpio_chip(std::string_view wanted, std::span<const GpioChipInfo> chips) {
+hal::Result<std::size_t> find_gpio_chip(std::string_view wanted, std::string_view line,
+                                        std::span<const GpioChipInfo> chips) {
   if (wanted.empty()) return hal::Error(ErrorCode::invalid_argument, "gpio", "no chip given");
   std::string_view name = wanted;
   if (name.starts_with("/dev/")) name.remove_prefix(5);
   for (std::size_t i = 0; i < chips.size(); ++i) {
     if (chips[i].name == name || chips[i].label == wanted) return i;
   }
+  const std::string asked = std::string(wanted) + " line " + std::string(line);
   if (chips.empty()) {
-    return hal::Error::format(ErrorCode::disconnected, "gpio",
-                              "no GPIO chip '%.*s': this machine has no GPIO chips (/dev/gpiochip*)",
-                              static_cast<int>(wanted.size()), wanted.data());
+    return hal::Error(ErrorCode::disconnected, asked, "no such GPIO chip: this machine has none (no /dev/gpiochip*)");
   }
   std::vector<std::string> names, listed;
   for (const auto& c : chips) {
@@ -59,9 +59,10 @@ hal::Result<std::size_t> find_gpio_chip(std::string_view wanted, std::span<const
     names.push_back(c.label);
     listed.push_back(c.name + " (" + c.label + ")");
   }
-  const std::string head = "no GPIO chip '" + std::string(wanted) + "'" + with_hint(wanted, names) + "; chips are: ";
-  const std::size_t room = hal::Error::kMessageCapacity > head.size() + 12 ? hal::Error::kMessageCapacity - head.size() - 12 : 8;
-  return hal::Error(ErrorCode::disconnected, "gpio", head + join_some(listed, room));
+  const std::string head = "no such GPIO chip" + with_hint(wanted, names) + "; chips are: ";
+  const std::size_t used = asked.size() + 2 + head.size() + 6;
+  const std::size_t room = hal::Error::kMessageCapacity > used + 8 ? hal::Error::kMessageCapacity - used : 8;
+  return hal::Error(ErrorCode::disconnected, asked, head + join_some(listed, room));
 }
 
 hal::Result<unsigned> find_gpio_line(const GpioChipInfo& chip, std::string_view wanted) {

@@ -17,16 +17,16 @@ hal::Result<hal::ConfigureReport> GpioDigitalInputs::on_configure() {
   if (channels_.empty()) return error(hal::ErrorCode::invalid_argument, "no channels");
   lines_.reserve(channels_.size());
   for (const auto& ch : channels_) {
+    // The error says which channel: "ball_sensors: channel ball_left: gpiochip0 line GPIO17: ..."
+    const auto failed = [&](const hal::Error& e) {
+      lines_.clear();
+      return hal::Error::format(e.code(), name(), "channel %s: %.*s", ch.name.c_str(),
+                                static_cast<int>(e.message().size()), e.message().data());
+    };
     auto input = GpioInput::open(ch.line, backend_);
-    if (!input) {
-      lines_.clear();
-      return error(input.error().code(), input.error().message());
-    }
+    if (!input) return failed(input.error());
     auto level = input->level();
-    if (!level) {
-      lines_.clear();
-      return error(level.error().code(), level.error().message());
-    }
+    if (!level) return failed(level.error());
     lines_.push_back(Line{std::move(*input), EdgeDebouncer(debounce_, *level), std::nullopt});
   }
   return hal::ConfigureReport::valid();

@@ -143,7 +143,7 @@ class GpiodV1Backend final : public GpioBackend {
  public:
   hal::Result<GpioRequest> request(const GpioLineSpec& spec, GpioDirection direction, bool initial_active) override {
     auto all = open_all_chips();
-    auto index = find_gpio_chip(spec.chip, all.info);
+    auto index = find_gpio_chip(spec.chip, spec.line, all.info);
     if (!index) return index.error();
     const auto& info = all.info[*index];
     ChipPtr chip = std::move(all.chips[*index]);

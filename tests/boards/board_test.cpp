@@ -8,6 +8,7 @@
 #include <string>
 
 #include "temp_board.hpp"
+#include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
@@ -493,4 +494,50 @@ TEST(Board, AHidCompassValidatesAndSaysWhichDeviceIsMissing) {
   EXPECT_THAT(single(hid("device = \"hid:16c0:05df\"\nlayout = \"hid_sensor\"\nhard_iron_x_ut = 3.0\n")).message,
               HasSubstr("applies to layout \"touchline\" only"));
   EXPECT_THAT(single(hid("layout = \"touchline\"\n")).message, HasSubstr("missing 'device'"));
+}
+
+// --- GPIO: the ball sensors' meanings and the gpiod backend ---------------------------------
+
+TEST(Board, BallSensorMeaningsAreCheckedOnePerChannel) {
+  const std::string channels = "channels = [\"ball_left\", \"ball_right\"]";
+  auto d = single(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"ball_held\", \"lift_of\"]"));
+  EXPECT_EQ(d.message,
+            "'meanings'[1] in [devices.ball_sensors] must be one of 'ball_held', 'reverse_collision', 'lift_off', "
+            "found 'lift_of'");
+  EXPECT_EQ(d.hint, "did you mean 'lift_off'?");
+  d = single(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"ball_held\"]"));
+  EXPECT_EQ(d.message, "'meanings' in [devices.ball_sensors] needs one meaning per channel: 2 channels, 1 meanings");
+  d = single(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"lift_off\", \"reverse_collision\"]"));
+  EXPECT_THAT(d.message, HasSubstr("needs at least one 'ball_held' channel"));
+  EXPECT_TRUE(diagnose(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"ball_held\", \"lift_off\"]")).empty());
+}
+
+TEST(Board, ThePiBallBlasterBoardLoadsWithItsGpioLines) {
+  const auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "pi-ballblaster.toml");
+  EXPECT_FALSE(board.all_simulated());
+  const auto* balls = board.device("ball_sensors");
+  ASSERT_NE(balls, nullptr);
+  EXPECT_EQ(balls->backend, "gpiod");
+  EXPECT_EQ(balls->backend_params.string("chip"), "gpiochip0");
+  EXPECT_EQ(balls->backend_params.strings("lines").size(), 4u);
+  EXPECT_EQ(boards::ball_sensor_meanings(*balls),
+            (std::vector<std::string>{"ball_held", "ball_held", "reverse_collision", "lift_off"}));
+  EXPECT_EQ(balls->backend_params.integer("debounce_us"), 2000);
+  EXPECT_EQ(board.device("roller")->backend, "gpiod");
+  EXPECT_EQ(board.device("compass")->backend, "nmea");
+}
+
+TEST(Board, GpiodBackendKeysAreChecked) {
+  const std::string sim_balls =
+      "backend = \"sim\"\nchannels = [\"ball_left\", \"ball_right\"]   # the two detectors across the roller\npositions = [[0.1, 0.03], [0.1, -0.03]]\nrange_m = 0.05";
+  const std::string gpiod = "backend = \"gpiod\"\nchannels = [\"ball_left\", \"ball_right\"]\nchip = \"gpiochip0\"\n";
+  auto d = single(replaced(sim_board_text(), sim_balls, gpiod + "lines = [\"GPIO17\"]"));
+  EXPECT_EQ(d.message, "'lines' in [devices.ball_sensors] needs one line per channel: 2 channels, 1 lines");
+  d = single(replaced(sim_board_text(), sim_balls, gpiod + "lines = [\"17\", \"27\"]\nbias = \"pullup\""));
+  EXPECT_THAT(d.message, HasSubstr("'bias' in [devices.ball_sensors] must be one of 'as-is', 'disable', 'pull-up', 'pull-down'"));
+  EXPECT_EQ(d.hint, "did you mean 'pull-up'?");
+  d = single(replaced(sim_board_text(), sim_balls, gpiod + "lines = [\"17\", \"27\"]\ndebounce_us = -1"));
+  EXPECT_THAT(d.message, HasSubstr("'debounce_us'"));
+  d = single(replaced(sim_board_text(), "[devices.roller]\nbackend = \"sim\"", "[devices.roller]\nbackend = \"gpiod\"\nchip = \"gpiochip0\""));
+  EXPECT_THAT(d.message, HasSubstr("'line'"));
 }

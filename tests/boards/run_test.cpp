@@ -202,3 +202,37 @@ TEST(Run, TheDynamixelHeadOnTheEmulatorRunsInVirtualTimeAndMovesTheWorldsHead) {
   again.duration_s = 2.0;
   EXPECT_EQ(boards::run_robot(board, again).trace_hash, boards::run_robot(board, again).trace_hash);
 }
+
+// The ball_sensors' meanings: ball held comes from the ball_held channels only; a
+// reverse_collision or lift_off channel publishes its own channel (the simulated backend
+// here, the gpiod one in the kernel bench).
+TEST(Run, BallHeldComesOnlyFromTheBallHeldChannels) {
+  const std::string sensors = "channels = [\"ball_left\", \"ball_right\"]   # the two detectors across the roller\n"
+                              "positions = [[0.1, 0.03], [0.1, -0.03]]";
+  TempBoardDir dir;
+  // Both detectors where the ball is, the second meaning lift-off.
+  const auto both = dir.write("both.toml", replaced(sim_board_text(), sensors,
+                                                    "channels = [\"ball_left\", \"floor\"]\n"
+                                                    "meanings = [\"ball_held\", \"lift_off\"]\n"
+                                                    "positions = [[0.1, 0.03], [0.1, -0.03]]"));
+  const auto s = run(boards::load_board(both), 1, 10.0);
+  EXPECT_GT(s.ball_held_s, 0.0);
+  EXPECT_GT(s.lift_off_s, 0.0);
+  EXPECT_EQ(s.reverse_collision_s, 0.0);
+  // The ball_held detector at the back, where the ball never is: no ball held, however
+  // long the lift-off detector in front sees it.
+  const auto behind = dir.write("behind.toml", replaced(sim_board_text(), sensors,
+                                                        "channels = [\"rear\", \"front\"]\n"
+                                                        "meanings = [\"ball_held\", \"reverse_collision\"]\n"
+                                                        "positions = [[-0.1, 0.0], [0.1, 0.0]]"));
+  const auto b = run(boards::load_board(behind), 1, 10.0);
+  EXPECT_EQ(b.ball_held_s, 0.0);
+  EXPECT_GT(b.reverse_collision_s, 0.0);
+  EXPECT_EQ(b.lift_off_s, 0.0);
+  // Without meanings both are ball_held, as before.
+  const auto plain = run(default_board(), 1, 10.0);
+  EXPECT_GT(plain.ball_held_s, 0.0);
+  EXPECT_EQ(plain.lift_off_s, 0.0);
+  const auto j = nlohmann::json::parse(boards::summary_json(b));
+  EXPECT_GT(j.at("match").at("reverse_collision_s").get<double>(), 0.0);
+}

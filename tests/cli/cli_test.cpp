@@ -249,3 +249,16 @@ TEST(Cli, TheWebcamBoardIsValidAndSaysWhenTheCameraIsMissing) {
     EXPECT_THAT(r.err, HasSubstr("configuring head_camera: open /dev/video0: No such file or directory"));
   }
 }
+
+// The Raspberry Pi Ball Blaster: it validates anywhere; run here (no GPIO chips: CI and
+// development machines), it stops at once, naming the chip and the line it looked for.
+TEST(Cli, ThePiBallBlasterValidatesAndFailsToRunWithoutItsGpioChip) {
+  auto r = touchline_cli("check-board boards/pi-ballblaster.toml");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("backend = \"gpiod\""));
+  EXPECT_THAT(r.out, HasSubstr("meanings = [\"ball_held\", \"ball_held\", \"reverse_collision\", \"lift_off\"]"));
+  if (std::filesystem::exists("/dev/gpiochip0")) GTEST_SKIP() << "this machine has /dev/gpiochip0";
+  r = touchline_cli("run --board boards/pi-ballblaster.toml --duration 1");
+  EXPECT_NE(r.status, 0);
+  EXPECT_THAT(r.err, HasSubstr("configuring ball_sensors: channel ball_left: gpiochip0 line GPIO17: no such GPIO chip"));
+}

@@ -74,7 +74,7 @@ TEST_F(GpioTest, UnknownChipListsTheChips) {
   auto in = GpioInput::open({"gpiochip7", "GPIO4"}, gpio);
   ASSERT_FALSE(in);
   EXPECT_EQ(in.error().code(), ErrorCode::disconnected);
-  EXPECT_THAT(std::string(in.error().message()), HasSubstr("no GPIO chip 'gpiochip7'"));
+  EXPECT_THAT(std::string(in.error().message()), HasSubstr("gpiochip7 line GPIO4: no such GPIO chip"));
   EXPECT_THAT(std::string(in.error().message()),
               HasSubstr("chips are: gpiochip0 (pinctrl-bcm2711), gpiochip1 (raspberrypi-exp-gpio)"));
   auto typo = GpioInput::open({"pinctrl-bcm2771", "GPIO4"}, gpio);
@@ -86,7 +86,7 @@ TEST_F(GpioTest, NoChipsAtAllSaysSo) {
   FakeGpio none;
   auto in = GpioInput::open({"gpiochip0", "GPIO17"}, none);
   ASSERT_FALSE(in);
-  EXPECT_THAT(std::string(in.error().message()), HasSubstr("no GPIO chip 'gpiochip0': this machine has no GPIO chips"));
+  EXPECT_THAT(std::string(in.error().message()), HasSubstr("gpiochip0 line GPIO17: no such GPIO chip: this machine has none (no /dev/gpiochip*)"));
 }
 
 TEST_F(GpioTest, UnknownLineListsTheLines) {
@@ -275,7 +275,7 @@ TEST_F(BallSensorsTest, ConfigureFailsWithTheLineThatIsMissing) {
                           gpio);
   auto r = balls.configure();
   ASSERT_FALSE(r);
-  EXPECT_THAT(std::string(r.error().message()), HasSubstr("ball_sensors: gpiochip0: no line 'GPIO42'"));
+  EXPECT_THAT(std::string(r.error().message()), HasSubstr("ball_sensors: channel b: gpiochip0: no line 'GPIO42'"));
   EXPECT_FALSE(gpio.line(0, 2).requested);  // what was requested before is released
 }
 

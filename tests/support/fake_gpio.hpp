@@ -55,7 +55,7 @@ class FakeGpio final : public drivers::GpioBackend {
                                            bool initial_active) override {
     std::vector<drivers::GpioChipInfo> infos;
     for (const auto& c : chips_) infos.push_back(c->info);
-    auto index = drivers::find_gpio_chip(spec.chip, infos);
+    auto index = drivers::find_gpio_chip(spec.chip, spec.line, infos);
     if (!index) return index.error();
     Chip& chip = *chips_[*index];
     auto offset = drivers::find_gpio_line(chip.info, spec.line);

@@ -126,7 +126,9 @@ struct RunSummary {
   std::uint64_t laps = 0;
   std::uint64_t wall_contacts = 0;
   std::uint64_t world_history_misses = 0;  // reads older than the world's history (should be 0)
-  double ball_held_s = 0.0;
+  double ball_held_s = 0.0;          // the ball_held channel active (the ball_held ball sensors)
+  double reverse_collision_s = 0.0;  // a reverse_collision ball sensor active (0 without one)
+  double lift_off_s = 0.0;           // a lift_off ball sensor active (0 without one)
 
   std::string trace_hash;
 };

@@ -32,7 +32,7 @@ struct ParamSpec {
   std::optional<double> min;  // integers, numbers, and each element of an array
   std::optional<double> max;
   std::size_t length = 0;     // number_array: exact length when > 0
-  std::vector<std::string> choices;  // string: the allowed values, when not empty
+  std::vector<std::string> choices;  // string, and each string of a string_array: the allowed values, when not empty
   std::string help;
 };
 

@@ -82,8 +82,10 @@ struct GpioChipInfo {
 };
 
 // The index in `chips` of the chip `wanted` names (its name, label or /dev path), or an
-// error listing the chips there are (and the nearest name to a typo).
-hal::Result<std::size_t> find_gpio_chip(std::string_view wanted, std::span<const GpioChipInfo> chips);
+// error about `line` (as asked: "gpiochip7 line GPIO17: no such GPIO chip") listing the
+// chips there are (and the nearest name to a typo).
+hal::Result<std::size_t> find_gpio_chip(std::string_view wanted, std::string_view line,
+                                        std::span<const GpioChipInfo> chips);
 // The offset of `wanted` (a line name or a decimal offset) on `chip`, or an error listing
 // its lines (and the nearest name to a typo).
 hal::Result<unsigned> find_gpio_line(const GpioChipInfo& chip, std::string_view wanted);
