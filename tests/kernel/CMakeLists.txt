@@ -54,3 +54,15 @@ if(TOUCHLINE_OPENCV_INCLUDE AND TOUCHLINE_OPENCV_VIDEOIO AND TOUCHLINE_OPENCV_CO
     DEPENDS touchline::drivers benchmark::benchmark ${TOUCHLINE_OPENCV_VIDEOIO} ${TOUCHLINE_OPENCV_CORE})
   target_include_directories(v4l2_bench SYSTEM PRIVATE ${TOUCHLINE_OPENCV_INCLUDE})
 endif()
+
+# GPIO lines, the ball-sensor device and a robot on them, against gpio-sim: built out of
+# tree from Debian's packages by build-gpio-sim (docs/kernel-bench.md), with a chip of 8
+# named lines made by gpio_sim_chip.sh.
+touchline_guest_test(gpio_sim_test SOURCES gpio_sim_test.cpp DEPENDS touchline::drivers touchline::boards)
+touchline_kernel_test(NAME kernel_gpio_sim
+                      TARGETS gpio_sim_test
+                      BUILT_MODULES build-gpio-sim
+                      SETUP gpio_sim_chip.sh
+                      FILES "${PROJECT_SOURCE_DIR}/boards/sim.toml"
+                            "${PROJECT_SOURCE_DIR}/boards/fields/ballblaster.toml"
+                      TIMEOUT 240)
