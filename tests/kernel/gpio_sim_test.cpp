@@ -161,15 +161,20 @@ TEST_F(GpioSim, EdgesComeInOrderWithMonotonicTimestamps) {
   ASSERT_TRUE(in);
   std::array<GpioEvent, 4> none{};
   EXPECT_EQ(*in->read_events(none), 0u);  // nothing waits, and it does not block
+  // gpio-sim raises its interrupt through irq_work: pulls quicker than that merge into one
+  // interrupt (as edges quicker than a real line's interrupt would), so each pull waits
+  // for its event before the next, and the events are read together at the end.
   const Timestamp before = monotonic_now();
-  sim.pull(0, true);
-  sim.pull(0, false);
-  sim.pull(0, true);
+  for (const bool up : {true, false, true}) {
+    sim.pull(0, up);
+    pollfd p{in->event_fd(), POLLIN, 0};
+    ASSERT_EQ(poll(&p, 1, 5000), 1) << "no event within 5 s";
+    std::this_thread::sleep_for(20ms);
+  }
   const auto ev = wait_events(*in, 3);
   const Timestamp after = monotonic_now();
   ASSERT_EQ(ev.size(), 3u);
-  // The v1 uAPI reports the level read in its interrupt thread; gpio-sim's pulls come one
-  // by one from this thread, so each edge's level is the one pulled.
+  // The v1 uAPI reports the level read in its interrupt thread: the one pulled.
   EXPECT_TRUE(ev[0].active);
   EXPECT_FALSE(ev[1].active);
   EXPECT_TRUE(ev[2].active);
@@ -209,7 +214,9 @@ TEST_F(GpioSim, ADeviceDebouncesABurstIntoOneCleanEdge) {
   ASSERT_TRUE(balls.configure());
   ASSERT_TRUE(balls.start());
   const Timestamp before = monotonic_now();
-  for (int i = 0; i < 5; ++i) sim.pull(0, i % 2 == 0);  // up, down, up, down, up
+  // Up, down, up, down, up as fast as sysfs takes them: gpio-sim may merge some of them
+  // into one interrupt, but whatever reaches the debouncer ends up.
+  for (int i = 0; i < 5; ++i) sim.pull(0, i % 2 == 0);
   std::this_thread::sleep_for(1s);
   std::array<touchline::hal::DigitalEdge, 8> edges{};
   auto n = balls.read_edges(edges);
