@@ -13,6 +13,7 @@
 #include <array>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -143,7 +144,15 @@ class GpiodV1Backend final : public GpioBackend {
  public:
   hal::Result<GpioRequest> request(const GpioLineSpec& spec, GpioDirection direction, bool initial_active) override {
     auto all = open_all_chips();
-    auto index = find_gpio_chip(spec.chip, spec.line, all.info);
+    // A path may be a udev link to the chip (/dev/gpio-header -> gpiochip0): name the chip
+    // it points to.
+    std::string chip_name = spec.chip;
+    if (chip_name.starts_with("/")) {
+      std::error_code ec;
+      const auto target = std::filesystem::canonical(chip_name, ec);
+      if (!ec) chip_name = target.string();
+    }
+    auto index = find_gpio_chip(chip_name, spec.line, all.info);
     if (!index) return index.error();
     const auto& info = all.info[*index];
     ChipPtr chip = std::move(all.chips[*index]);

@@ -102,6 +102,12 @@ TEST_F(GpioSim, RequestsByLabelByNameByPathAndByOffset) {
   auto by_path = GpioInput::open({"/dev/" + sim.chip, "3"});
   ASSERT_TRUE(by_path) << by_path.error().message();
   EXPECT_EQ(by_path->describe(), sim.chip + " line 3 (FLOOR)");
+  // A udev-style link to the chip names the chip it points to.
+  std::filesystem::remove("/tmp/gpio-header");
+  std::filesystem::create_symlink("/dev/" + sim.chip, "/tmp/gpio-header");
+  auto by_link = GpioInput::open({"/tmp/gpio-header", "SPARE"});
+  ASSERT_TRUE(by_link) << by_link.error().message();
+  EXPECT_EQ(by_link->describe(), sim.chip + " line 7 (SPARE)");
   auto unnamed = GpioInput::open({sim.chip, "6"});
   ASSERT_TRUE(unnamed) << unnamed.error().message();
   EXPECT_EQ(unnamed->describe(), sim.chip + " line 6");
