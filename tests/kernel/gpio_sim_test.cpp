@@ -319,3 +319,36 @@ TEST_F(GpioSim, ARobotPublishesBallHeldAndLiftOffFromTheirChannels) {
 }
 
 }  // namespace
+
+namespace {
+
+// Last in the file (GoogleTest runs a suite in order), since it takes the chip away: a
+// chip that goes (gpio-sim's live set to 0, as a USB GPIO adapter unplugged) makes the
+// kernel answer ENODEV on the lines still held, and the devices fail, naming the line.
+TEST_F(GpioSim, WhenTheChipGoesTheDevicesFailNamingTheLine) {
+  touchline::drivers::MonotonicClock clock;
+  touchline::drivers::GpioDigitalInputs balls(
+      "ball_sensors", {{"ball_left", {kLabel, "BALL_L"}}, {"ball_right", {kLabel, "BALL_R"}}}, 5ms, clock);
+  touchline::drivers::GpioDigitalOutput roller("roller", {kLabel, "ROLLER"});
+  ASSERT_TRUE(balls.configure());
+  ASSERT_TRUE(balls.start());
+  ASSERT_TRUE(roller.configure());
+  ASSERT_TRUE(roller.start());
+  ASSERT_TRUE(balls.read(0));
+  write_text(kConfig + "/live", "0");
+  auto left = balls.read(0);
+  ASSERT_FALSE(left);
+  EXPECT_EQ(left.error().code(), touchline::hal::ErrorCode::disconnected);
+  EXPECT_THAT(std::string(left.error().message()), HasSubstr(sim.chip + " line 0 (BALL_L): reading events: No such device"));
+  std::array<touchline::hal::DigitalEdge, 4> edges{};
+  EXPECT_TRUE(balls.read_edges(edges));  // no edges, but the call itself does not fail
+  EXPECT_EQ(balls.health().state, touchline::hal::HealthState::failed);
+  ASSERT_TRUE(balls.health().last_error);
+  EXPECT_THAT(std::string(balls.health().last_error->message()), HasSubstr("ball_sensors: " + sim.chip + " line 0 (BALL_L)"));
+  auto w = roller.write(true);
+  ASSERT_FALSE(w);
+  EXPECT_THAT(std::string(w.error().message()), HasSubstr("roller: " + sim.chip + " line 4 (ROLLER): setting the level"));
+  EXPECT_EQ(roller.health().state, touchline::hal::HealthState::failed);
+}
+
+}  // namespace
