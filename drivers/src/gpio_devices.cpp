@@ -45,6 +45,7 @@ hal::Result<void> GpioDigitalInputs::on_start() {
     if (!level) return error(level.error().code(), level.error().message());
     line.debounce = EdgeDebouncer(debounce_, *level);
     line.error.reset();
+    line.level_differs = false;
   }
   edge_count_ = 0;
   pumped_ = false;
@@ -82,12 +83,13 @@ void GpioDigitalInputs::pump() {
       auto n = line.input.read_events(batch);
       if (!n) {
         line.error = n.error();
-        if (!first_error) first_error = &*line.error;
         break;
       }
       for (std::size_t i = 0; i < *n; ++i) line.debounce.raw_edge({batch[i].active, batch[i].stamp});
       if (*n < batch.size()) break;
     }
+    if (!line.error) resync(line);
+    if (line.error && !first_error) first_error = &*line.error;
     while (auto e = line.debounce.clean_edge(now)) push_edge({static_cast<std::uint32_t>(ch), e->level, e->stamp});
   }
   if (first_error) {
@@ -95,6 +97,27 @@ void GpioDigitalInputs::pump() {
   } else {
     (void)track(hal::ok());
   }
+}
+
+void GpioDigitalInputs::resync(Line& line) {
+  auto level = line.input.level();
+  if (!level) {
+    line.error = level.error();
+    return;
+  }
+  if (*level == line.debounce.raw_level()) {
+    line.level_differs = false;
+    return;
+  }
+  // An edge that came between the drain and this read is in the queue: it is read next
+  // time, and then the levels agree. A difference seen twice is events the kernel dropped.
+  if (!line.level_differs) {
+    line.level_differs = true;
+    return;
+  }
+  line.debounce.raw_edge({*level, clock_.now()});  // now, after every event read so far
+  line.level_differs = false;
+  ++resyncs_;
 }
 
 hal::Result<hal::DigitalSample> GpioDigitalInputs::read(std::size_t channel) {

@@ -309,3 +309,55 @@ TEST_F(GpioTest, DigitalOutputIsOffUntilWrittenAndOffAfterStop) {
 }
 
 }  // namespace
+
+namespace {
+
+// The kernel keeps 16 events per line: a line that bounced more between two reads loses
+// the newest, and the events end at a level that is not the line's. The device notices
+// (the level is asked each read) and, when the difference is still there at the next
+// read, takes the line's level as a raw edge then.
+TEST_F(BallSensorsTest, LevelsLostWithDroppedEventsAreResynced) {
+  auto balls = make(0ms);
+  ASSERT_TRUE(balls.configure());
+  ASSERT_TRUE(balls.start());
+  auto& left = gpio.line(0, 2);
+  gpio.drive(0, 2, false, ms(1));  // ball in (active-low): queued
+  left.requested = false;          // the fake queues nothing while a line is not requested:
+  gpio.drive(0, 2, true, ms(2));   // these two edges are the ones the kernel dropped
+  gpio.drive(0, 2, false, ms(3));
+  gpio.drive(0, 2, true, ms(4));   // the line ends high: no ball
+  left.requested = true;
+  std::array<touchline::hal::DigitalEdge, 8> edges{};
+  clock.set(ms(10));
+  ASSERT_EQ(*balls.read_edges(edges), 1u);  // the one edge the events tell
+  EXPECT_TRUE(edges[0].active);
+  EXPECT_TRUE(balls.read(0)->active);  // the first difference may be an edge in flight
+  EXPECT_EQ(balls.resyncs(), 0u);
+  clock.set(ms(15));
+  ASSERT_EQ(*balls.read_edges(edges), 1u);  // still different: the line's level wins
+  EXPECT_FALSE(edges[0].active);
+  EXPECT_EQ(edges[0].stamp, ms(15));
+  EXPECT_FALSE(balls.read(0)->active);
+  EXPECT_EQ(balls.resyncs(), 1u);
+}
+
+// An edge that comes between the drain and the level check is read the next time: no resync.
+TEST_F(BallSensorsTest, AnEdgeInFlightIsNoResync) {
+  auto balls = make(0ms);
+  ASSERT_TRUE(balls.configure());
+  ASSERT_TRUE(balls.start());
+  auto& left = gpio.line(0, 2);
+  left.requested = false;  // the pin goes low, its event not yet queued
+  gpio.drive(0, 2, false, ms(1));
+  left.requested = true;
+  std::array<touchline::hal::DigitalEdge, 8> edges{};
+  clock.set(ms(2));
+  EXPECT_EQ(*balls.read_edges(edges), 0u);
+  left.events.push_back({true, ms(1)});  // the event arrives
+  clock.set(ms(3));
+  ASSERT_EQ(*balls.read_edges(edges), 1u);
+  EXPECT_EQ(edges[0].stamp, ms(1));
+  EXPECT_EQ(balls.resyncs(), 0u);
+}
+
+}  // namespace

@@ -12,6 +12,7 @@
 #include <time.h>
 
 #include <array>
+#include <cstdio>
 #include <cstdlib>
 #include <chrono>
 #include <filesystem>
@@ -263,6 +264,28 @@ TEST_F(GpioSim, TheBallSensorDeviceSeesABallInAndOut) {
   EXPECT_FALSE(edges[0].active);
   EXPECT_FALSE(balls.read(1)->active);
   EXPECT_EQ(balls.line_description(3), sim.chip + " line 3 (FLOOR)");
+}
+
+// The kernel keeps 16 events per line and drops newer ones: 17 pulls without a read end
+// at "up" while the 16 events kept end at "down". The device reads the line's level too
+// and takes it when the difference lasts over two reads.
+TEST_F(GpioSim, TheLevelIsRightAfterTheKernelDroppedEvents) {
+  touchline::drivers::MonotonicClock clock;
+  touchline::drivers::GpioDigitalInputs balls("ball_sensors", {{"ball_left", {kLabel, "BALL_L"}}}, 0ms, clock);
+  ASSERT_TRUE(balls.configure());
+  ASSERT_TRUE(balls.start());
+  for (int i = 0; i < 17; ++i) {
+    sim.pull(0, i % 2 == 0);               // up, down, ..., up
+    std::this_thread::sleep_for(20ms);     // one interrupt each (gpio-sim merges quicker pulls)
+  }
+  std::array<touchline::hal::DigitalEdge, 32> edges{};
+  ASSERT_TRUE(balls.read_edges(edges));
+  std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(balls.read_edges(edges));
+  EXPECT_TRUE(balls.read(0)->active);
+  std::printf("events dropped by the kernel: the device resynced %llu time(s)\n",
+              static_cast<unsigned long long>(balls.resyncs()));
+  EXPECT_EQ(balls.resyncs(), 1u);  // the 16 kept end at "down"
 }
 
 // A whole robot on the real clock with the gpiod backends: ball sensors with their

@@ -33,6 +33,7 @@ class EdgeDebouncer {
   std::optional<LineEdge> clean_edge(hal::Timestamp now);
 
   bool level() const { return stable_; }
+  bool raw_level() const { return raw_level_; }  // the level of the last raw edge (or the initial one)
   std::uint64_t glitches() const { return glitches_; }  // bursts that ended where they began
   std::uint64_t lost() const { return lost_; }          // clean edges not asked for in time
 

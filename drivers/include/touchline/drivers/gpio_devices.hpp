@@ -7,6 +7,11 @@
 // the clean edges of all lines in time order, read() the debounced level. The control
 // loop's calls drain the kernel's queues without blocking and allocate nothing. A line
 // that errors degrades the device's health (its message names the chip and line).
+//
+// The kernel keeps 16 events per line and drops the newer ones beyond (a bouncing line
+// between two reads): then the level the events tell is not the line's. So each read
+// also asks the line's level; a difference that is still there at the next read (not
+// an edge in flight) becomes a raw edge at that time, counted in resyncs().
 
 #include <array>
 #include <cstdint>
@@ -43,6 +48,7 @@ class GpioDigitalInputs final : public hal::DigitalInputs {
   std::string_view line_description(std::size_t channel) const;
   std::uint64_t glitches(std::size_t channel) const;  // bursts the debounce swallowed
   std::uint64_t edges_lost() const;                   // clean edges dropped because nobody read them
+  std::uint64_t resyncs() const { return resyncs_; }  // levels corrected after the kernel dropped events
 
  private:
   hal::Result<hal::ConfigureReport> on_configure() override;
@@ -53,11 +59,15 @@ class GpioDigitalInputs final : public hal::DigitalInputs {
   // queue; records the outcome in the health (once per instant).
   void pump();
   void push_edge(const hal::DigitalEdge& edge);
+  struct Line;
+  // Compares the line's level with the one its events told (see above).
+  void resync(Line& line);
 
   struct Line {
     GpioInput input;
     EdgeDebouncer debounce;
     std::optional<hal::Error> error;  // the last pump's error on this line
+    bool level_differs = false;       // the last pump found the line's level not the events' one
   };
 
   std::vector<GpioInputChannel> channels_;
@@ -68,6 +78,7 @@ class GpioDigitalInputs final : public hal::DigitalInputs {
   std::array<hal::DigitalEdge, kEdgeCapacity> edges_{};
   std::size_t edge_count_ = 0;
   std::uint64_t edges_lost_ = 0;
+  std::uint64_t resyncs_ = 0;
   hal::Timestamp last_pump_;
   bool pumped_ = false;
 };
