@@ -15,5 +15,8 @@ touchline_library(drivers SOURCES
   src/hid_compass.cpp
   src/usb_discovery.cpp
   src/usb_hotplug.cpp
+  src/gpio.cpp
+  src/gpiod_v1.cpp
+  src/gpio_devices.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI PkgConfig::LIBUSB)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI PkgConfig::LIBUSB PkgConfig::GPIOD)
