@@ -230,7 +230,10 @@ TEST(Cli, DxlEmulateServesAPtyThatScanFinds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE(std::filesystem::exists(link));
-  auto r = touchline_cli("dxl scan --port '" + link + "' --protocol 1 --last-id 4");
+  // The emulator is another process: on a loaded machine (CI runs the kernel bench's QEMU
+  // beside this) its reply can come well past a real bus's few milliseconds. This test is
+  // about discovery, so it allows 200 ms.
+  auto r = touchline_cli("dxl scan --port '" + link + "' --protocol 1 --last-id 4 --latency-us 200000");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("ID   1  AX-12A"));
   EXPECT_THAT(r.out, HasSubstr("ID   2  AX-12A"));
