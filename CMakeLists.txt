@@ -27,6 +27,10 @@ pkg_check_modules(QRENCODE REQUIRED IMPORTED_TARGET libqrencode)
 pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
 # MJPEG frames from V4L2 cameras are decoded with libjpeg-turbo's TurboJPEG API.
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# USB HID compasses through hidapi's hidraw backend (0.13: Debian 12).
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw>=0.13)
+# USB discovery and hot-plug (drivers/usb_discovery, usb_hotplug).
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 # GPIO lines through libgpiod 1.6 (Debian 12's; its 2.x API is another backend, not yet written).
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET "libgpiod>=1.6")
 if(GPIOD_VERSION VERSION_GREATER_EQUAL 2)

@@ -10,12 +10,17 @@ touchline_library(drivers SOURCES
   src/v4l2_camera.cpp
   src/v4l2_inspect.cpp
   src/debounce.cpp
-  src/sysfs_pwm.cpp
-  src/quadrature.cpp
+  src/hid_report.cpp
+  src/hid_device.cpp
+  src/hid_compass.cpp
+  src/usb_discovery.cpp
+  src/usb_hotplug.cpp
   src/gpio.cpp
   src/gpiod_v1.cpp
   src/gpio_devices.cpp
+  src/sysfs_pwm.cpp
+  src/quadrature.cpp
   src/hbridge_motor.cpp
   src/quadrature_encoder.cpp
   DEPENDS touchline::hal touchline::dynamixel
-  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::GPIOD)
+  PRIVATE_DEPENDS PkgConfig::TURBOJPEG PkgConfig::HIDAPI PkgConfig::LIBUSB PkgConfig::GPIOD)

@@ -56,11 +56,17 @@ touchline_test(dynamixel_pan_tilt_test SOURCES drivers/dynamixel_pan_tilt_test.c
 # The V4L2 camera backend against a fake device at its syscall seam.
 touchline_test(v4l2_camera_test SOURCES drivers/v4l2_camera_test.cpp support/heap_counter.cpp
                DEPENDS touchline::drivers PkgConfig::TURBOJPEG)
+# usb: names, discovery and hot-plug on a fake device list and sysfs tree; a usb: serial port on a pty.
+touchline_test(usb_discovery_test SOURCES drivers/usb_discovery_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::drivers)
 # The NMEA 0183 parser, and the compass backend over a pseudo-terminal.
 touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(sysfs_pwm_test SOURCES drivers/sysfs_pwm_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(hbridge_motor_test SOURCES drivers/hbridge_motor_test.cpp DEPENDS touchline::drivers)
 touchline_test(quadrature_test SOURCES unit/quadrature_test.cpp DEPENDS touchline::drivers)
+# The HID report layouts and descriptor parser, and the HID compass backend at its seam.
+touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_compass_test.cpp
+               support/heap_counter.cpp DEPENDS touchline::drivers)
 # GPIO lines and the ball-sensor device against a fake of the GPIO seam.
 touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)

@@ -3,7 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+#include <string>
+
 #include "temp_board.hpp"
+#include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
@@ -119,7 +124,7 @@ TEST(Board, AnUnknownBackendListsTheAvailableOnes) {
   auto d = diagnose(text);
   ASSERT_FALSE(d.empty());
   EXPECT_EQ(d[0].message, "unknown backend 'hidapi' for [devices.compass] (a compass)");
-  EXPECT_EQ(d[0].hint, "available: sim, nmea");
+  EXPECT_EQ(d[0].hint, "available: sim, nmea, hid");
   EXPECT_EQ(d[0].position.line, line_of(text, "\"hidapi\""));
   EXPECT_EQ(d.size(), 1u);  // its other keys are not called unknown
 }
@@ -468,4 +473,137 @@ TEST(Board, ThePidDriveValidatesAndChecksOneLinePerWheel) {
   EXPECT_EQ(d.message, "'encoder_b' in [devices.drive] needs one entry per wheel: 2 wheels, 1 entries");
   const auto m = single(replaced(text, "mirrored = [\"right\"]", "mirrored = [\"rigth\"]"));
   EXPECT_THAT(m.message, HasSubstr("names no wheel 'rigth'; the wheels are left, right"));
+}
+
+// The commented `hid` alternative of boards/webcam.toml, uncommented in place of the sim
+// compass: it validates, and running it with no such device fails naming the ids.
+TEST(Board, TheHidCompassAlternativeOfTheWebcamBoardValidatesAndNamesItsMissingDevice) {
+  const auto source = touchline::testing::source_dir() / "boards" / "webcam.toml";
+  std::ifstream in(source);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string sim = "backend = \"sim\"\nbias_deg = 2.0\nnoise_deg = 1.5\nrate_hz = 20.0\n";
+  const auto at = text.find("[devices.compass]\n" + sim);
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at + std::string("[devices.compass]\n").size(), sim.size());
+  for (const char* key : {"backend", "device", "layout", "declination_deg", "noise_deg"}) {
+    const auto commented = text.find(std::string("# ") + key + " ", at);
+    ASSERT_NE(commented, std::string::npos) << key;
+    text.erase(commented, 2);
+  }
+  TempBoardDir dir;
+  const auto board = boards::load_board(dir.write("webcam-hid.toml", text));
+  const auto* compass = board.device("compass");
+  ASSERT_NE(compass, nullptr);
+  EXPECT_EQ(compass->backend, "hid");
+  EXPECT_EQ(compass->backend_params.string("device"), "hid:16c0:05df");
+  EXPECT_EQ(compass->backend_params.string("layout"), "touchline");
+  EXPECT_DOUBLE_EQ(compass->backend_params.number("stale_after_s"), 0.5);  // a default
+  // With the camera simulated, the compass is the one real device, and it is not here.
+  const auto run_board = boards::load_board(dir.write("webcam-hid2.toml", text), {{"head_camera"}, nullptr});
+  boards::RunOptions o;
+  o.duration_s = 0.1;
+  try {
+    (void)boards::run_robot(run_board, o);
+    ADD_FAILURE() << "a compass with no device must not run";
+  } catch (const boards::RunError& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("compass: no HID device 16c0:05df; present: "));
+  }
+}
+
+TEST(Board, AHidCompassValidatesAndSaysWhichDeviceIsMissing) {
+  const auto hid = [](const std::string& keys) {
+    return replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                    "[devices.compass]\nbackend = \"hid\"\n" + keys + "[devices.compass.sim]\n");
+  };
+  TempBoardDir dir;
+  const auto board = boards::load_board(dir.write("hid.toml", hid("device = \"hid:16c0:05df:TL-404\"\nlayout = \"hid_sensor\"\n")));
+  EXPECT_EQ(board.device("compass")->backend, "hid");
+  EXPECT_FALSE(board.all_simulated());
+  boards::RunOptions o;
+  o.duration_s = 0.1;
+  try {
+    (void)boards::run_robot(board, o);
+    ADD_FAILURE() << "a compass with no device must not run";
+  } catch (const boards::RunError& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("no HID device 16c0:05df serial TL-404; present: "));
+  }
+  // --sim compass switches it back.
+  EXPECT_TRUE(boards::load_board(dir.write("hid2.toml", hid("device = \"/dev/hidraw9\"\n")), {{"compass"}, nullptr})
+                  .all_simulated());
+  // Bad keys, each named.
+  EXPECT_EQ(single(hid("device = \"16c0:05df\"\n")).message,
+            "'device' in [devices.compass] expected \"hid:VVVV:PPPP\", \"hid:VVVV:PPPP:SERIAL\" or a /dev/hidraw path");
+  EXPECT_THAT(single(hid("device = \"hid:16c0:5df\"\n")).message, HasSubstr("four hex digits each"));
+  EXPECT_THAT(single(hid("device = \"hid:16c0:05df\"\nlayout = \"sensor\"\n")).message, HasSubstr("layout"));
+  EXPECT_THAT(single(hid("device = \"hid:16c0:05df\"\nlayout = \"hid_sensor\"\nhard_iron_x_ut = 3.0\n")).message,
+              HasSubstr("applies to layout \"touchline\" only"));
+  EXPECT_THAT(single(hid("layout = \"touchline\"\n")).message, HasSubstr("missing 'device'"));
+}
+
+TEST(Board, AUsbNameIsCheckedWhereverAPortOrDeviceIsNamed) {
+  // The Dynamixel port, the NMEA compass's port and the V4L2 camera's device.
+  const auto dxl = single(with_dynamixel_head("port = \"usb:403:6014\"\n"));
+  EXPECT_EQ(dxl.message,
+            "'port' in [devices.pan_tilt] is not a valid USB name: 'usb:403:6014': the vendor id '403' is not 4 hex digits "
+            "(expected usb:VVVV:PPPP[:SERIAL], e.g. usb:0403:6014)");
+  EXPECT_GT(dxl.position.line, 0) << "the problem points at the line";
+  const std::string nmea = replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                                    "[devices.compass]\nbackend = \"nmea\"\nport = \"usb:0403:6014:\"\n"
+                                    "[devices.compass.sim]\n");
+  EXPECT_THAT(single(nmea).message, HasSubstr("'port' in [devices.compass] is not a valid USB name: 'usb:0403:6014:': "
+                                              "empty serial after the product id"));
+  const std::string camera =
+      sim_board_text() + "\n[devices.front_camera]\nbackend = \"v4l2\"\ndevice = \"usb:046d\"\n";
+  EXPECT_THAT(single(camera).message,
+              HasSubstr("'device' in [devices.front_camera] is not a valid USB name: 'usb:046d': no product id"));
+  // Well-formed names load (nothing is resolved until the robot is built).
+  TempBoardDir dir;
+  const auto board = boards::load_board(dir.write("usb.toml", with_dynamixel_head("port = \"usb:0403:6014:FT1\"\n")));
+  EXPECT_EQ(board.device("pan_tilt")->backend_params.string("port"), "usb:0403:6014:FT1");
+}
+
+// --- GPIO: the ball sensors' meanings and the gpiod backend ---------------------------------
+
+TEST(Board, BallSensorMeaningsAreCheckedOnePerChannel) {
+  const std::string channels = "channels = [\"ball_left\", \"ball_right\"]";
+  auto d = single(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"ball_held\", \"lift_of\"]"));
+  EXPECT_EQ(d.message,
+            "'meanings'[1] in [devices.ball_sensors] must be one of 'ball_held', 'reverse_collision', 'lift_off', "
+            "found 'lift_of'");
+  EXPECT_EQ(d.hint, "did you mean 'lift_off'?");
+  d = single(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"ball_held\"]"));
+  EXPECT_EQ(d.message, "'meanings' in [devices.ball_sensors] needs one meaning per channel: 2 channels, 1 meanings");
+  d = single(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"lift_off\", \"reverse_collision\"]"));
+  EXPECT_THAT(d.message, HasSubstr("needs at least one 'ball_held' channel"));
+  EXPECT_TRUE(diagnose(replaced(sim_board_text(), channels, channels + "\nmeanings = [\"ball_held\", \"lift_off\"]")).empty());
+}
+
+TEST(Board, ThePiBallBlasterBoardLoadsWithItsGpioLines) {
+  const auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "pi-ballblaster.toml");
+  EXPECT_FALSE(board.all_simulated());
+  const auto* balls = board.device("ball_sensors");
+  ASSERT_NE(balls, nullptr);
+  EXPECT_EQ(balls->backend, "gpiod");
+  EXPECT_EQ(balls->backend_params.string("chip"), "gpiochip0");
+  EXPECT_EQ(balls->backend_params.strings("lines").size(), 4u);
+  EXPECT_EQ(boards::ball_sensor_meanings(*balls),
+            (std::vector<std::string>{"ball_held", "ball_held", "reverse_collision", "lift_off"}));
+  EXPECT_EQ(balls->backend_params.integer("debounce_us"), 2000);
+  EXPECT_EQ(board.device("roller")->backend, "gpiod");
+  EXPECT_EQ(board.device("compass")->backend, "nmea");
+}
+
+TEST(Board, GpiodBackendKeysAreChecked) {
+  const std::string sim_balls =
+      "backend = \"sim\"\nchannels = [\"ball_left\", \"ball_right\"]   # the two detectors across the roller\npositions = [[0.1, 0.03], [0.1, -0.03]]\nrange_m = 0.05";
+  const std::string gpiod = "backend = \"gpiod\"\nchannels = [\"ball_left\", \"ball_right\"]\nchip = \"gpiochip0\"\n";
+  auto d = single(replaced(sim_board_text(), sim_balls, gpiod + "lines = [\"GPIO17\"]"));
+  EXPECT_EQ(d.message, "'lines' in [devices.ball_sensors] needs one line per channel: 2 channels, 1 lines");
+  d = single(replaced(sim_board_text(), sim_balls, gpiod + "lines = [\"17\", \"27\"]\nbias = \"pullup\""));
+  EXPECT_THAT(d.message, HasSubstr("'bias' in [devices.ball_sensors] must be one of 'as-is', 'disable', 'pull-up', 'pull-down'"));
+  EXPECT_EQ(d.hint, "did you mean 'pull-up'?");
+  d = single(replaced(sim_board_text(), sim_balls, gpiod + "lines = [\"17\", \"27\"]\ndebounce_us = -1"));
+  EXPECT_THAT(d.message, HasSubstr("'debounce_us'"));
+  d = single(replaced(sim_board_text(), "[devices.roller]\nbackend = \"sim\"", "[devices.roller]\nbackend = \"gpiod\"\nchip = \"gpiochip0\""));
+  EXPECT_THAT(d.message, HasSubstr("'line'"));
 }

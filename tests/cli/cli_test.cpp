@@ -231,7 +231,10 @@ TEST(Cli, DxlEmulateServesAPtyThatScanFinds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE(std::filesystem::exists(link));
-  auto r = touchline_cli("dxl scan --port '" + link + "' --protocol 1 --last-id 4");
+  // The emulator is another process: on a loaded machine (CI runs the kernel bench's QEMU
+  // beside this) its reply can come well past a real bus's few milliseconds. This test is
+  // about discovery, so it allows 200 ms.
+  auto r = touchline_cli("dxl scan --port '" + link + "' --protocol 1 --last-id 4 --latency-us 200000");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("ID   1  AX-12A"));
   EXPECT_THAT(r.out, HasSubstr("ID   2  AX-12A"));
@@ -316,4 +319,69 @@ TEST(Cli, APidDriveWithoutItsHardwareSaysWhichWheelAndChip) {
   r = touchline_cli("run --duration 1 --board '" + board.string() + "'");
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.err, HasSubstr("drive: wheel left: pwmchip7/pwm0: no PWM chip"));
+}
+
+namespace {
+// Whether this machine has any USB device (not a root hub): sysfs names them "B-P...".
+bool machine_has_usb_devices() {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/sys/bus/usb/devices", ec)) {
+    const auto name = e.path().filename().string();
+    if (name.find('-') != std::string::npos && name.find(':') == std::string::npos) return true;
+  }
+  return false;
+}
+}  // namespace
+
+TEST(Cli, DevicesListsTheUsbDevicesAndChecksABoardAgainstThem) {
+  auto r = touchline_cli("devices");
+  EXPECT_EQ(r.status, 0) << r.err;
+  if (machine_has_usb_devices()) {
+    EXPECT_THAT(r.out, HasSubstr("connected:"));
+  } else {
+    EXPECT_EQ(r.out, "no USB devices connected (libusb lists none besides the root hubs)\n");
+  }
+  // A board whose compass is a USB device nobody plugged in: named, with the reason.
+  TempBoardDir dir;
+  const std::string usb_compass = replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                                           "[devices.compass]\nbackend = \"nmea\"\nport = \"usb:1209:0001:TL-NOPE\"\n"
+                                           "[devices.compass.sim]\n");
+  const auto board = dir.write("usb.toml", usb_compass);
+  r = touchline_cli("devices --board '" + board.string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.out, HasSubstr("[devices.compass] port = \"usb:1209:0001:TL-NOPE\": NOT SATISFIED: "
+                               "no connected USB device is usb:1209:0001:TL-NOPE"));
+  EXPECT_THAT(r.out, HasSubstr("1 board entry is not satisfied"));
+  // A malformed name is a board error: file, line, what was expected.
+  const auto bad = dir.write("bad.toml", replaced(usb_compass, "usb:1209:0001:TL-NOPE", "usb:1209"));
+  r = touchline_cli("devices --board '" + bad.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("bad.toml:"));
+  EXPECT_THAT(r.err, HasSubstr("'port' in [devices.compass] is not a valid USB name: 'usb:1209': no product id after "
+                               "the vendor id (expected usb:VVVV:PPPP[:SERIAL]"));
+  // The hid backend's names are USB identities too.
+  const auto hid = dir.write("hid.toml", replaced(sim_board_text(), "[devices.compass]\nbackend = \"sim\"\n",
+                                                  "[devices.compass]\nbackend = \"hid\"\ndevice = \"hid:16c0:05df\"\n"
+                                                  "layout = \"touchline\"\n[devices.compass.sim]\n"));
+  r = touchline_cli("devices --board '" + hid.string() + "'");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("[devices.compass] device = \"hid:16c0:05df\": NOT SATISFIED: no connected USB device "
+                               "is hid:16c0:05df (a HID device on another bus"));
+  // The simulated board names no device: nothing to satisfy.
+  r = touchline_cli("devices --board boards/sim.toml");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("boards/sim.toml: 0 device entries"));
+}
+
+// The Raspberry Pi Ball Blaster: it validates anywhere; run here (no GPIO chips: CI and
+// development machines), it stops at once, naming the chip and the line it looked for.
+TEST(Cli, ThePiBallBlasterValidatesAndFailsToRunWithoutItsGpioChip) {
+  auto r = touchline_cli("check-board boards/pi-ballblaster.toml");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("backend = \"gpiod\""));
+  EXPECT_THAT(r.out, HasSubstr("meanings = [\"ball_held\", \"ball_held\", \"reverse_collision\", \"lift_off\"]"));
+  if (std::filesystem::exists("/dev/gpiochip0")) GTEST_SKIP() << "this machine has /dev/gpiochip0";
+  r = touchline_cli("run --board boards/pi-ballblaster.toml --duration 1");
+  EXPECT_NE(r.status, 0);
+  EXPECT_THAT(r.err, HasSubstr("configuring ball_sensors: channel ball_left: gpiochip0 line GPIO17: no such GPIO chip"));
 }

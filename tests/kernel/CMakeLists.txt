@@ -31,6 +31,31 @@ touchline_kernel_test(NAME kernel_camera_cli
                       TIMEOUT 180)
 add_dependencies(camera_cli_test touchline)
 
+# The HID compass backend through hidapi against virtual HID devices made with uhid: a
+# touchline-layout compass and a HID sensor compass, headings, malformed reports, the
+# unplug (UHID_DESTROY) and the replug.
+touchline_guest_test(hid_uhid_test SOURCES hid_uhid_test.cpp DEPENDS touchline::drivers)
+touchline_kernel_test(NAME kernel_hid_uhid
+                      TARGETS hid_uhid_test
+                      MODULES uhid hid_generic
+                      TIMEOUT 180)
+
+# A USB serial gadget (usb_acm_gadget.sh: 0403:6014 on dummy_hcd, /dev/ttyACM0 on the
+# host side, /dev/ttyGS0 on the gadget side): libusb discovery of usb: names, the NMEA
+# compass and the Dynamixel bus through the real USB serial path, unplug and replug by
+# unbinding the gadget, and `touchline devices`.
+touchline_guest_test(usb_gadget_test SOURCES usb_gadget_test.cpp
+                     DEPENDS touchline::drivers touchline::boards touchline::mocks)
+touchline_kernel_test(NAME kernel_usb_gadget
+                      TARGETS usb_gadget_test
+                      MODULES dummy_hcd libcomposite usb_f_acm cdc_acm
+                      SETUP usb_acm_gadget.sh
+                      FILES "$<TARGET_FILE:touchline>=/usr/bin/touchline"
+                            "${PROJECT_SOURCE_DIR}/boards/sim.toml=/kbench/boards/sim.toml"
+                            "${PROJECT_SOURCE_DIR}/boards/fields/ballblaster.toml=/kbench/boards/fields/ballblaster.toml"
+                      TIMEOUT 240)
+add_dependencies(usb_gadget_test touchline)
+
 # `make bench-kernel`: the backend's cost per frame against OpenCV's own V4L2 capture, in
 # the guest. Built only where OpenCV's videoio is installed (scripts/install-deps
 # --bench-kernel); not a ctest test, since its initramfs carries OpenCV's 240 libraries.
@@ -45,3 +70,15 @@ if(TOUCHLINE_OPENCV_INCLUDE AND TOUCHLINE_OPENCV_VIDEOIO AND TOUCHLINE_OPENCV_CO
     DEPENDS touchline::drivers benchmark::benchmark ${TOUCHLINE_OPENCV_VIDEOIO} ${TOUCHLINE_OPENCV_CORE})
   target_include_directories(v4l2_bench SYSTEM PRIVATE ${TOUCHLINE_OPENCV_INCLUDE})
 endif()
+
+# GPIO lines, the ball-sensor device and a robot on them, against gpio-sim: built out of
+# tree from Debian's packages by build-gpio-sim (docs/kernel-bench.md), with a chip of 8
+# named lines made by gpio_sim_chip.sh.
+touchline_guest_test(gpio_sim_test SOURCES gpio_sim_test.cpp DEPENDS touchline::drivers touchline::boards)
+touchline_kernel_test(NAME kernel_gpio_sim
+                      TARGETS gpio_sim_test
+                      BUILT_MODULES build-gpio-sim
+                      SETUP gpio_sim_chip.sh
+                      FILES "${PROJECT_SOURCE_DIR}/boards/sim.toml"
+                            "${PROJECT_SOURCE_DIR}/boards/fields/ballblaster.toml"
+                      TIMEOUT 240)

@@ -115,7 +115,7 @@ TEST(QuadratureMerger, KeepsEdgesPastTheHorizonForTheNextCall) {
 TEST(QuadratureMerger, AFullQueueSaysHowManyItLost) {
   touchline::drivers::QuadratureMerger m;
   std::vector<touchline::drivers::GpioEvent> many;
-  for (std::size_t i = 0; i < touchline::drivers::QuadratureMerger::kCapacity + 5; ++i) many.push_back(at(i % 2 == 0, i));
+  for (std::size_t i = 0; i < touchline::drivers::QuadratureMerger::kCapacity + 5; ++i) many.push_back(at(i % 2 == 0, static_cast<double>(i)));
   EXPECT_EQ(m.add(QuadratureChannel::a, many), 5u);
   EXPECT_EQ(m.waiting(), touchline::drivers::QuadratureMerger::kCapacity);
 }

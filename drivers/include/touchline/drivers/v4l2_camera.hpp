@@ -1,8 +1,8 @@
 #pragma once
 // A V4L2 camera (a USB webcam through uvcvideo; vivid in the kernel bench).
 //
-// configure() opens the device (a path, a /dev/v4l/by-id name, or "usb:VVVV:PPPP", the
-// first capture node of that USB vendor and product), checks it can capture and stream,
+// configure() opens the device (a path, a /dev/v4l/by-id name, or "usb:VVVV:PPPP[:SERIAL]",
+// the first capture node of that USB device, resolved by usb_discovery.hpp), checks it can capture and stream,
 // negotiates the format and the frame rate, and reports what the driver changed, as
 // libcamera's validate does: `valid`, `adjusted` with the changes, or an Error for a
 // device that cannot do the request at all. It then sets the board's controls (exposure,
@@ -31,6 +31,9 @@
 
 namespace touchline::drivers {
 
+class UsbHotplugMonitor;
+class UsbWatch;
+
 // A control to set at configure(), by touchline's name of it.
 struct V4l2ControlSetting {
   std::string name;  // "exposure", "gain", "white_balance", "brightness", "auto_exposure", "auto_white_balance"
@@ -43,7 +46,9 @@ struct V4l2CameraConfig {
   std::uint32_t buffers = 4;
   std::vector<V4l2ControlSetting> controls;
   hal::Duration reopen_interval = std::chrono::milliseconds(500);
-  std::string sysfs_root = "/sys";  // where "usb:VVVV:PPPP" looks (tests point it elsewhere)
+  // Resolves a "usb:VVVV:PPPP[:SERIAL]" device (tests give one on a fake tree); nullptr:
+  // the process's own.
+  UsbHotplugMonitor* usb_monitor = nullptr;
 };
 
 // One control the device has, as VIDIOC_QUERYCTRL describes it.
@@ -88,7 +93,7 @@ class V4l2Camera final : public hal::Camera {
   hal::Result<void> on_start() override;
   hal::Result<void> on_stop() override;
 
-  hal::Result<std::string> resolve_device() const;
+  hal::Result<std::vector<std::string>> resolve_device();
   hal::Result<void> open_device(std::string& adjustments);
   hal::Result<void> map_buffers();
   void unmap_and_close();
@@ -100,6 +105,9 @@ class V4l2Camera final : public hal::Camera {
   V4l2CameraConfig config_;
   V4l2Syscalls& sys_;
   std::string path_;
+  std::shared_ptr<const UsbWatch> usb_watch_;  // for a usb: device
+  bool usb_failed_ = false;                     // the last resolve found nothing ...
+  std::uint64_t usb_failed_generation_ = 0;     // ... at this generation of the watch
   std::string card_;
   int fd_ = -1;
   hal::CameraFormat format_;

@@ -30,6 +30,11 @@ class PtyEmulator {
   // Errors: io (no pty, no thread, the link), each message naming what failed.
   static hal::Result<std::unique_ptr<PtyEmulator>> start(std::unique_ptr<DxlBusEmulator> bus,
                                                          std::string link_path = {});
+  // The same emulator served on a tty that already exists, e.g. the gadget side of a USB
+  // serial gadget (/dev/ttyGS0 in the kernel bench), put in raw mode. A hang-up there (the
+  // host side unplugged) pauses the serving; it carries on when the line is back.
+  static hal::Result<std::unique_ptr<PtyEmulator>> serve_tty(std::unique_ptr<DxlBusEmulator> bus,
+                                                             const std::string& tty_path);
   ~PtyEmulator();
   PtyEmulator(const PtyEmulator&) = delete;
   PtyEmulator& operator=(const PtyEmulator&) = delete;
@@ -52,12 +57,14 @@ class PtyEmulator {
   explicit PtyEmulator(std::unique_ptr<DxlBusEmulator> bus) : bus_(std::move(bus)) {}
   void serve();
   void write_due_replies();
+  void reopen_tty();
 
   std::unique_ptr<DxlBusEmulator> bus_;
   int master_fd_ = -1;
   int slave_fd_ = -1;  // kept open: with no slave open, the master would report hang-ups
   int wake_fd_ = -1;   // eventfd that wakes the thread for stop()
   std::string path_;
+  bool served_tty_ = false;  // serve_tty(): path_ is a tty of someone else's, reopened after a hang-up
   std::string link_path_;
   std::atomic<bool> stopping_{false};
   std::thread thread_;
