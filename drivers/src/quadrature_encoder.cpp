@@ -24,6 +24,7 @@ constexpr std::size_t kBatch = 64;
 // moment the reader drained both lines, so that a late-queued edge of one line is never
 // decoded after a later edge of the other. The count lags the wheel by about this much.
 constexpr hal::Duration kGuard = std::chrono::milliseconds(1);
+constexpr hal::Duration kIdleCheck = std::chrono::milliseconds(100);
 
 hal::Timestamp monotonic_now() {
   timespec ts{};
@@ -106,8 +107,11 @@ void QuadratureEncoder::read_loop() {
   std::array<pollfd, 3> fds{pollfd{a_->event_fd(), POLLIN, 0}, pollfd{b_->event_fd(), POLLIN, 0},
                             pollfd{stop_fd_, POLLIN, 0}};
   while (true) {
-    // With edges waiting for the horizon to pass them, wake up again when it has.
-    const int timeout_ms = merger.waiting() > 0 ? static_cast<int>(kGuard.count() / 1'000'000) + 1 : -1;
+    // With edges waiting for the horizon to pass them, wake up again when it has; else
+    // at least every kIdleCheck, to read the lines once: a 6.1 kernel does not wake a
+    // poller when the GPIO chip goes away, but a read then fails with ENODEV.
+    const int timeout_ms = merger.waiting() > 0 ? static_cast<int>(kGuard.count() / 1'000'000) + 1
+                                                : static_cast<int>(kIdleCheck.count() / 1'000'000);
     if (::poll(fds.data(), fds.size(), timeout_ms) < 0) {
       if (errno == EINTR) continue;
       failure_.store(errno, std::memory_order_release);

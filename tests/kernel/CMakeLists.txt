@@ -75,8 +75,10 @@ endif()
 # tree from Debian's packages by build-gpio-sim (docs/kernel-bench.md), with a chip of 8
 # named lines made by gpio_sim_chip.sh.
 touchline_guest_test(gpio_sim_test SOURCES gpio_sim_test.cpp DEPENDS touchline::drivers touchline::boards)
+# The wheel drive's GPIO parts (quadrature encoder, H-bridge direction) on a chip of their own.
+touchline_guest_test(wheel_gpio_test SOURCES wheel_gpio_test.cpp DEPENDS touchline::drivers)
 touchline_kernel_test(NAME kernel_gpio_sim
-                      TARGETS gpio_sim_test
+                      TARGETS gpio_sim_test wheel_gpio_test
                       BUILT_MODULES build-gpio-sim
                       SETUP gpio_sim_chip.sh
                       FILES "${PROJECT_SOURCE_DIR}/boards/sim.toml"
