@@ -72,7 +72,7 @@ hal::Result<hal::ConfigureReport> DynamixelPanTilt::on_configure() {
   bus_.reset();
   port_.reset();
   auto port = open_();
-  if (!port) return port.error();
+  if (!port) return hal::Error(port.error().code(), name(), port.error().message());  // "pan_tilt: /dev/ttyUSB0: ..."
   port_ = std::move(*port);
   dxl::BusOptions options;
   options.protocol = config_.protocol;

@@ -385,3 +385,29 @@ TEST(Cli, ThePiBallBlasterValidatesAndFailsToRunWithoutItsGpioChip) {
   EXPECT_NE(r.status, 0);
   EXPECT_THAT(r.err, HasSubstr("configuring ball_sensors: channel ball_left: gpiochip0 line GPIO17: no such GPIO chip"));
 }
+
+// Each real device of the Pi Ball Blaster, run alone (every other device switched to its
+// simulator), says which hardware it looked for when it is not there.
+TEST(Cli, EachRealDeviceOfThePiBallBlasterNamesItsMissingHardware) {
+  if (std::filesystem::exists("/dev/gpiochip0") || std::filesystem::exists("/sys/class/pwm/pwmchip0")) {
+    GTEST_SKIP() << "this machine has GPIO or PWM hardware";
+  }
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"drive", "configuring drive: wheel left: pwmchip0/pwm0: no PWM chip /sys/class/pwm/pwmchip0"},
+      {"ball_sensors", "configuring ball_sensors: channel ball_left: gpiochip0 line GPIO17: no such GPIO chip"},
+      {"roller", "configuring roller: gpiochip0 line GPIO24: no such GPIO chip"},
+      {"status_led", "configuring status_led: gpiochip0 line GPIO25: no such GPIO chip"},
+      {"head_camera", "configuring head_camera: usb:046d:0825: no such USB device is plugged in"},
+      {"pan_tilt", "configuring pan_tilt: usb:0403:6014: no such USB device is plugged in"},
+      {"compass", "configuring compass: /dev/serial0: no such device"},
+  };
+  for (const auto& [device, message] : expected) {
+    std::string sims;
+    for (const auto& [other, unused] : expected) {
+      if (other != device) sims += " --sim " + other;
+    }
+    const auto r = touchline_cli("run --quiet --duration 1 --board boards/pi-ballblaster.toml" + sims);
+    EXPECT_EQ(r.status, 1) << device;
+    EXPECT_THAT(r.err, HasSubstr(message)) << device;
+  }
+}
