@@ -24,13 +24,6 @@ namespace touchline::boards {
 
 namespace {
 
-drivers::GpioBias bias_of(const std::string& name) {
-  if (name == "disable") return drivers::GpioBias::disable;
-  if (name == "pull-up") return drivers::GpioBias::pull_up;
-  if (name == "pull-down") return drivers::GpioBias::pull_down;
-  return drivers::GpioBias::as_is;
-}
-
 ParamSpec chip_key() {
   return required_string("chip", "the GPIO chip: its name (gpiochip0), label (pinctrl-bcm2711) or path (/dev/gpiochip0)");
 }
@@ -61,7 +54,7 @@ void add_gpiod_backends(Registry& r) {
          std::vector<drivers::GpioInputChannel> channels;
          for (std::size_t i = 0; i < names.size(); ++i) {
            channels.push_back({names[i],
-                               {p.string("chip"), lines[i], p.boolean("active_low"), bias_of(p.string("bias")),
+                               {p.string("chip"), lines[i], p.boolean("active_low"), drivers::gpio_bias_named(p.string("bias")),
                                 p.string("consumer")}});
          }
          return std::make_unique<drivers::GpioDigitalInputs>(

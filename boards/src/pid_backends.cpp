@@ -30,13 +30,6 @@ namespace touchline::boards {
 
 namespace {
 
-drivers::GpioBias bias_of(const std::string& s) {
-  if (s == "pull-up") return drivers::GpioBias::pull_up;
-  if (s == "pull-down") return drivers::GpioBias::pull_down;
-  if (s == "disable") return drivers::GpioBias::disable;
-  return drivers::GpioBias::as_is;
-}
-
 ParamSpec string_list(std::string key, std::string help) {
   return ParamSpec{std::move(key), ParamType::string_array, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
                    std::move(help)};
@@ -46,20 +39,17 @@ ParamSpec string_list(std::string key, std::string help) {
 
 void add_pid_backends(Registry& r) {
   std::vector<ParamSpec> params = {
-      ParamSpec{"pwm_chip", ParamType::integer, true, std::nullopt, 0.0, 1024.0, 0, {},
-                "the PWM chip: N of /sys/class/pwm/pwmchipN"},
+      required_integer("pwm_chip", 0, 1024, "the PWM chip: N of /sys/class/pwm/pwmchipN"),
       ParamSpec{"pwm_channels", ParamType::number_array, true, std::nullopt, 0.0, 1024.0, 0, {},
                 "each wheel's PWM channel on that chip, in wheel order"},
       optional_integer("pwm_period_ns", 50000, 1000, 100'000'000, "PWM period (50000: 20 kHz)"),
       ParamSpec{"pwm_inverted", ParamType::boolean, false, ParamValue(false), std::nullopt, std::nullopt, 0, {},
                 "the bridges are on while the PWM line is low"},
-      ParamSpec{"direction_chip", ParamType::string, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
-                "GPIO chip of the direction lines (name, label or /dev path)"},
+      required_string("direction_chip", "GPIO chip of the direction lines (name, label or /dev path)"),
       string_list("direction_lines", "each wheel's direction line (name or offset), active = reverse"),
       ParamSpec{"direction_active_low", ParamType::boolean, false, ParamValue(false), std::nullopt, std::nullopt, 0,
                 {}, "the direction lines are active low"},
-      ParamSpec{"encoder_chip", ParamType::string, true, std::nullopt, std::nullopt, std::nullopt, 0, {},
-                "GPIO chip of the encoder lines"},
+      required_string("encoder_chip", "GPIO chip of the encoder lines"),
       string_list("encoder_a", "each wheel's encoder channel A line"),
       string_list("encoder_b", "each wheel's encoder channel B line"),
       optional_string("encoder_bias", "as-is", "bias of the encoder lines (open-collector encoders need pull-up)",
@@ -90,7 +80,7 @@ void add_pid_backends(Registry& r) {
                           drivers::GpioBias::as_is, p.string("consumer")};
            m.invert = flip;
            drivers::QuadratureEncoderConfig e;
-           const auto bias = bias_of(p.string("encoder_bias"));
+           const auto bias = drivers::gpio_bias_named(p.string("encoder_bias"));
            e.a = {p.string("encoder_chip"), p.strings("encoder_a")[i], false, bias, p.string("consumer")};
            e.b = {p.string("encoder_chip"), p.strings("encoder_b")[i], false, bias, p.string("consumer")};
            e.invert = flip;

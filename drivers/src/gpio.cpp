@@ -20,6 +20,13 @@ std::string_view to_string(GpioBias bias) {
   return "?";
 }
 
+GpioBias gpio_bias_named(std::string_view name) {
+  for (GpioBias b : {GpioBias::disable, GpioBias::pull_up, GpioBias::pull_down}) {
+    if (name == to_string(b)) return b;
+  }
+  return GpioBias::as_is;
+}
+
 namespace {
 
 // "a, b, c" until `budget` characters, then ", ...". An error message holds 159

@@ -20,6 +20,7 @@
 #include <string>
 #include <thread>
 
+#include "sysfs_text.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/robot.hpp"
 #include "touchline/drivers/gpio.hpp"
@@ -40,19 +41,8 @@ using ::testing::HasSubstr;
 constexpr const char* kLabel = "touchline-bench";
 const std::string kConfig = "/sys/kernel/config/gpio-sim/bench";
 
-std::string read_line(const std::string& path) {
-  std::ifstream in(path);
-  std::string s;
-  std::getline(in, s);
-  return s;
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  out.flush();
-  ASSERT_TRUE(out.good()) << "cannot write '" << text << "' to " << path;
-}
+using touchline::testing::read_line;
+using touchline::testing::write_text;
 
 struct SimChip {
   std::string dev = read_line(kConfig + "/dev_name");         // gpio-sim.0

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "fake_pwm.hpp"
+#include "sysfs_text.hpp"
 #include "touchline/drivers/hbridge_motor.hpp"
 #include "touchline/drivers/quadrature_encoder.hpp"
 
@@ -31,19 +32,8 @@ using touchline::drivers::QuadratureEncoderConfig;
 constexpr const char* kLabel = "touchline-wheels";
 const std::string kConfig = "/sys/kernel/config/gpio-sim/wheels";
 
-std::string read_line(const std::string& path) {
-  std::ifstream in(path);
-  std::string s;
-  std::getline(in, s);
-  return s;
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  out.flush();
-  ASSERT_TRUE(out.good()) << "cannot write '" << text << "' to " << path;
-}
+using touchline::testing::read_line;
+using touchline::testing::write_text;
 
 class WheelGpio : public ::testing::Test {
  protected:

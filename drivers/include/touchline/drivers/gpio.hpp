@@ -26,6 +26,8 @@ namespace touchline::drivers {
 
 enum class GpioBias : unsigned char { as_is, disable, pull_up, pull_down };
 std::string_view to_string(GpioBias bias);  // "as-is", "disable", "pull-up", "pull-down"
+// The bias of one of those names (a board file's); as-is for any other.
+GpioBias gpio_bias_named(std::string_view name);
 
 struct GpioLineSpec {
   std::string chip;  // "gpiochip0", a label ("pinctrl-bcm2711", "gpio-sim.0-node0") or "/dev/gpiochip0"
