@@ -1,0 +1,6 @@
+# vision: colour classification, features and coded landmarks in camera frames, camera
+# models and calibration (issue #8, docs/vision.md). On hal, field and OpenCV.
+touchline_library(vision SOURCES
+  src/colour_class.cpp
+  DEPENDS touchline::hal touchline::field
+  PRIVATE_DEPENDS touchline::opencv)
