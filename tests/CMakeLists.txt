@@ -85,3 +85,5 @@ touchline_executable(dxl_bench SOURCES benchmarks/dxl_bench.cpp
   DEPENDS touchline::drivers touchline::mocks benchmark::benchmark)
 touchline_executable(render_bench SOURCES benchmarks/render_bench.cpp
   DEPENDS touchline::mocks touchline::executive benchmark::benchmark)
+# The landmark pole (AVBSLS 3.2) on rendered frames of the AVBSLS field.
+touchline_test(pole_detector_test SOURCES unit/pole_detector_test.cpp DEPENDS touchline::vision touchline::mocks touchline::boards)

@@ -2,5 +2,6 @@
 # models and calibration (issue #8, docs/vision.md). On hal, field and OpenCV.
 touchline_library(vision SOURCES
   src/colour_class.cpp
+  src/pole_detector.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv)

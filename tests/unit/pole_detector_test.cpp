@@ -1,0 +1,253 @@
+// The landmark pole detector (AVBSLS 3.2) on frames the simulator renders of the AVBSLS
+// field (boards/fields/robocup-kidsize-2009.toml) through the sim-avbsls camera (320x240,
+// 60 degree view, 0.45 m up), at near-mode distances (0.5 to 1.9 m) and several bearings
+// and tilts, against the truth worked out from the pole's cylinder: its silhouette's sides
+// are the vertical lines through the tangent points seen from the camera, its top and
+// bottom the extreme projections of the front halves of its rims.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include "touchline/boards/board.hpp"
+#include "touchline/hal/camera_model.hpp"
+#include "touchline/mocks/scene_renderer.hpp"
+#include "touchline/vision/pole_detector.hpp"
+
+namespace hal = touchline::hal;
+namespace mocks = touchline::mocks;
+namespace field = touchline::field;
+namespace vision = touchline::vision;
+
+namespace {
+
+constexpr int kW = 320;
+constexpr int kH = 240;
+constexpr double kDeg = std::numbers::pi / 180.0;
+const mocks::CameraMount kMount{0.05, 0.45};  // boards/sim-avbsls.toml, head_camera
+
+field::Field avbsls_field() {
+  return touchline::boards::load_field(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/fields/robocup-kidsize-2009.toml");
+}
+
+// The test's own classification (the colour tables are another part of issue #8): each
+// pixel gets the field colour nearest to it in RGB.
+void classify_nearest(const std::vector<std::uint8_t>& rgb, vision::ClassImage& out) {
+  const auto& names = field::color_names();
+  std::vector<field::Rgb> colours;
+  for (const auto& n : names) colours.push_back(*field::named_color(n));
+  for (int v = 0; v < kH; ++v)
+    for (int u = 0; u < kW; ++u) {
+      const std::uint8_t* p = &rgb[(static_cast<std::size_t>(v) * kW + u) * 3];
+      int best = 0;
+      long best_d = std::numeric_limits<long>::max();
+      for (std::size_t i = 0; i < colours.size(); ++i) {
+        const long dr = p[0] - colours[i].r, dg = p[1] - colours[i].g, db = p[2] - colours[i].b;
+        const long d = dr * dr + dg * dg + db * db;
+        if (d < best_d) {
+          best_d = d;
+          best = static_cast<int>(i);
+        }
+      }
+      out.set(u, v, static_cast<vision::ColourClass>(1 + best));
+    }
+}
+
+struct Truth {
+  double left = 0, right = 0, top = 0, bottom = 0;  // silhouette box
+  double f_h = 0, f_v = 0, centre_u = 0;
+  std::vector<double> segment_rows;  // the axis's image row at each segment boundary, bottom up
+};
+
+// The pole's silhouette in the image, from its geometry alone.
+Truth pole_truth(const field::Pole& pole, const mocks::CameraPose& cam, const hal::CameraIntrinsics& k) {
+  auto pix = [&](double x, double y, double z) {
+    const auto p = hal::project(k, mocks::to_camera_frame(cam, {x, y, z}));
+    EXPECT_TRUE(p.has_value());
+    return p.value_or(hal::Pixel{0, 0});
+  };
+  const double cx = cam.position[0], cy = cam.position[1];
+  const double dx = pole.position[0] - cx, dy = pole.position[1] - cy;
+  const double d = std::hypot(dx, dy), r = pole.radius_m, h = pole.height_m();
+  const double heading = std::atan2(dy, dx), alpha = std::asin(r / d), t = std::sqrt(d * d - r * r);
+  // The two tangent points (left of the camera's view: +alpha).
+  std::array<hal::Pixel, 2> side_bottom, side_top;
+  for (int s = 0; s < 2; ++s) {
+    const double a = heading + (s == 0 ? alpha : -alpha);
+    side_bottom[s] = pix(cx + t * std::cos(a), cy + t * std::sin(a), 0.0);
+    side_top[s] = pix(cx + t * std::cos(a), cy + t * std::sin(a), h);
+  }
+  Truth out;
+  for (std::size_t i = 0; i <= pole.segments.size(); ++i)
+    out.segment_rows.push_back(pix(pole.position[0], pole.position[1], static_cast<double>(i) * pole.segment_height_m)[1]);
+  out.top = 1e9;
+  out.bottom = -1e9;
+  for (int i = 0; i < 3600; ++i) {  // the rims' front halves
+    const double a = heading + std::numbers::pi + (i / 3600.0 - 0.5) * std::numbers::pi;
+    const double x = pole.position[0] + r * std::cos(a), y = pole.position[1] + r * std::sin(a);
+    out.top = std::min(out.top, pix(x, y, h)[1]);
+    out.bottom = std::max(out.bottom, pix(x, y, 0.0)[1]);
+  }
+  auto side_u = [&](int s, double v) {  // the side through its two ends, at row v
+    const auto& b = side_bottom[s];
+    const auto& a = side_top[s];
+    return a[0] + (b[0] - a[0]) * (v - a[1]) / (b[1] - a[1]);
+  };
+  const double lt = side_u(0, out.top), lb = side_u(0, out.bottom), rt = side_u(1, out.top), rb = side_u(1, out.bottom);
+  // Side 0 is on the camera's left, so the smaller u.
+  out.left = std::min(lt, lb);
+  out.right = std::max(rt, rb);
+  out.f_h = ((rt - lt) + (rb - lb)) / 2.0;
+  out.f_v = out.bottom - out.top;
+  out.centre_u = (lt + lb + rt + rb) / 4.0;
+  return out;
+}
+
+struct View {
+  double distance_m;  // camera to the pole's axis, along the floor
+  double bearing_deg;  // of the pole from the optical axis, left positive
+  double tilt_deg;
+};
+
+struct Result {
+  Truth truth;
+  vision::PoleObservation seen;
+};
+
+// The robot placed so the camera is `distance` from the left pole (0, 2.4), the pole at
+// `bearing` off its axis.
+Result look(const mocks::SceneRenderer& renderer, const field::Pole& pole, vision::PoleDetector& detector,
+            const View& view) {
+  const double heading = -std::numbers::pi / 2.0 - view.bearing_deg * kDeg;  // facing -y, toward the pole
+  // Camera = robot + forward * heading; the pole at distance along (pole - camera) at bearing.
+  const double to_pole = heading + view.bearing_deg * kDeg;
+  const double cam_x = pole.position[0] - view.distance_m * std::cos(to_pole);
+  const double cam_y = pole.position[1] - view.distance_m * std::sin(to_pole);
+  const hal::Pose2 robot{cam_x - kMount.forward_m * std::cos(heading), cam_y - kMount.forward_m * std::sin(heading),
+                         heading};
+  const auto cam = mocks::camera_pose(robot, kMount, 0.0, view.tilt_deg * kDeg);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(kW) * kH * 3);
+  mocks::SceneBall ball;
+  ball.visible = false;
+  renderer.render(cam, ball, rgb);
+  vision::ClassImage classes(kW, kH);
+  classify_nearest(rgb, classes);
+  return {pole_truth(pole, cam, renderer.intrinsics()), detector.detect(classes)};
+}
+
+const field::Pole& left_pole(const field::Field& f) {
+  for (const auto& p : f.poles)
+    if (p.id == "left") return p;
+  throw std::runtime_error("no left pole in the field file");
+}
+
+}  // namespace
+
+TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
+  const auto f = avbsls_field();
+  const auto& pole = left_pole(f);
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, 60.0 * kDeg);
+  mocks::SceneRenderer renderer(f, k);
+  const auto classes = vision::PoleDetector::segment_classes(pole);
+  vision::PoleDetector detector(classes, kW, kH);
+
+  int views = 0, found = 0, measured = 0, flagged = 0;
+  double worst_h = 0, worst_v = 0;
+  for (double d : {0.5, 0.7, 1.0, 1.3, 1.6, 1.9})
+    for (double bearing : {-18.0, -9.0, 0.0, 7.0, 16.0})
+      for (double tilt : {0.0, -15.0, -25.0}) {
+        const auto r = look(renderer, pole, detector, {d, bearing, tilt});
+        SCOPED_TRACE(::testing::Message() << "d " << d << " bearing " << bearing << " tilt " << tilt);
+        // In view: some of every segment (3 rows or more) in the frame.
+        bool in_view = r.truth.right > 3 && r.truth.left < kW - 3;
+        for (std::size_t s = 0; s + 1 < r.truth.segment_rows.size(); ++s)
+          in_view = in_view && std::min(r.truth.segment_rows[s], double{kH}) - std::max(r.truth.segment_rows[s + 1], 0.0) >= 3.0;
+        if (!in_view) continue;
+        ++views;
+        if (!r.seen.found) continue;
+        ++found;
+        const bool horizontally_clear = r.truth.left >= 33 && r.truth.right <= kW - 33;
+        const bool horizontally_cut = r.truth.left < 31 || r.truth.right > kW - 31;
+        const bool vertically_clear = r.truth.top >= 2 && r.truth.bottom <= kH - 2;
+        const bool vertically_cut = r.truth.top < -0.01 || r.truth.bottom > kH - 1 + 0.01;
+        if (horizontally_cut || vertically_cut) {
+          EXPECT_FALSE(r.seen.complete);
+          EXPECT_EQ(r.seen.f_h, 0.0);  // not measured
+          if (!r.seen.complete) ++flagged;
+          continue;
+        }
+        if (!horizontally_clear || !vertically_clear) continue;  // within a pixel of a margin: either answer
+        EXPECT_TRUE(r.seen.complete);
+        if (!r.seen.complete) continue;
+        ++measured;
+        EXPECT_NEAR(r.seen.f_h, r.truth.f_h, 1.0);
+        EXPECT_NEAR(r.seen.f_v, r.truth.f_v, 1.0);
+        EXPECT_NEAR(r.seen.centre.x, r.truth.centre_u, 1.0);
+        EXPECT_NEAR(r.seen.centre.y, (r.truth.top + r.truth.bottom) / 2.0, 1.0);
+        EXPECT_NEAR(r.seen.corners[0].y, r.truth.top, 0.75);
+        EXPECT_NEAR(r.seen.corners[3].y, r.truth.bottom, 0.75);
+        worst_h = std::max(worst_h, std::abs(r.seen.f_h - r.truth.f_h));
+        worst_v = std::max(worst_v, std::abs(r.seen.f_v - r.truth.f_v));
+      }
+  std::printf("pole views %d, found %d, measured %d, flagged incomplete %d; worst |F_H error| %.3f px, |F_V error| %.3f px\n",
+              views, found, measured, flagged, worst_h, worst_v);
+  EXPECT_EQ(found, views);       // every pole in view is found
+  EXPECT_GE(measured, 25);       // and most are complete and measured
+  EXPECT_GE(flagged, 10);        // the grid does cut poles at the edges
+}
+
+TEST(PoleDetector, TheOtherPolesOrderIsNotThisPole) {
+  const auto f = avbsls_field();
+  const auto& pole = left_pole(f);  // yellow-blue-yellow
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, 60.0 * kDeg);
+  mocks::SceneRenderer renderer(f, k);
+  field::Pole right;
+  for (const auto& p : f.poles)
+    if (p.id == "right") right = p;
+  vision::PoleDetector wrong_order(vision::PoleDetector::segment_classes(right), kW, kH);
+  const auto r = look(renderer, pole, wrong_order, {1.3, 0.0, -15.0});
+  EXPECT_FALSE(r.seen.found);
+  vision::PoleDetector right_order(vision::PoleDetector::segment_classes(pole), kW, kH);
+  EXPECT_TRUE(look(renderer, pole, right_order, {1.3, 0.0, -15.0}).seen.found);
+}
+
+TEST(PoleDetector, EdgeMarginIsThePapers32Pixels) {
+  // A pole drawn straight into a class image: yellow-blue-yellow, 20 px wide, 60 rows.
+  const auto y = *vision::colour_class_named("yellow"), b = *vision::colour_class_named("blue");
+  const std::array<vision::ColourClass, 3> segs{y, b, y};
+  vision::PoleDetector detector(segs, kW, kH);
+  auto draw = [&](int u0) {
+    vision::ClassImage img(kW, kH);
+    for (int v = 100; v < 160; ++v)
+      for (int u = u0; u < u0 + 20; ++u) img.set(u, v, v < 120 || v >= 140 ? y : b);
+    return detector.detect(img);
+  };
+  const auto inside = draw(32);
+  ASSERT_TRUE(inside.found);
+  EXPECT_TRUE(inside.complete);
+  EXPECT_NEAR(inside.f_h, 20.0, 1e-9);
+  EXPECT_NEAR(inside.f_v, 60.0, 1e-9);
+  EXPECT_NEAR(inside.centre.x, 41.5, 1e-9);
+  EXPECT_NEAR(inside.centre.y, 129.5, 1e-9);
+  const auto near_edge = draw(31);
+  ASSERT_TRUE(near_edge.found);
+  EXPECT_FALSE(near_edge.complete);
+  EXPECT_EQ(near_edge.f_h, 0.0);
+  EXPECT_FALSE(draw(kW - 32 - 20 + 1).complete);
+  EXPECT_TRUE(draw(kW - 32 - 20).complete);
+}
+
+TEST(PoleDetector, RejectsBadSetUp) {
+  EXPECT_THROW(vision::PoleDetector({}, kW, kH), std::invalid_argument);
+  const std::array<vision::ColourClass, 1> one{*vision::colour_class_named("blue")};
+  EXPECT_THROW(vision::PoleDetector(one, 0, kH), std::invalid_argument);
+  const std::array<vision::ColourClass, 1> unknown{vision::kUnknown};
+  EXPECT_THROW(vision::PoleDetector(unknown, kW, kH), std::invalid_argument);
+  field::Pole p;
+  p.id = "odd";
+  p.segment_names = {"mauve"};
+  EXPECT_THROW(vision::PoleDetector::segment_classes(p), std::invalid_argument);
+}
