@@ -87,3 +87,6 @@ touchline_executable(render_bench SOURCES benchmarks/render_bench.cpp
   DEPENDS touchline::mocks touchline::executive benchmark::benchmark)
 # The landmark pole (AVBSLS 3.2) on rendered frames of the AVBSLS field.
 touchline_test(pole_detector_test SOURCES unit/pole_detector_test.cpp DEPENDS touchline::vision touchline::mocks touchline::boards)
+# The SAURO infrared beacons: drawn anti-aliased discs and the rendered SAURO room.
+touchline_test(beacon_detector_test SOURCES unit/beacon_detector_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)
