@@ -90,3 +90,6 @@ touchline_test(pole_detector_test SOURCES unit/pole_detector_test.cpp DEPENDS to
 # The SAURO infrared beacons: drawn anti-aliased discs and the rendered SAURO room.
 touchline_test(beacon_detector_test SOURCES unit/beacon_detector_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# The lens model (OpenCV's five coefficients) and its inverse through a table, against OpenCV.
+touchline_test(undistort_table_test SOURCES unit/undistort_table_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::vision touchline::opencv)

@@ -4,5 +4,6 @@ touchline_library(vision SOURCES
   src/colour_class.cpp
   src/pole_detector.cpp
   src/beacon_detector.cpp
+  src/undistort_table.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv)

@@ -335,6 +335,9 @@ void add_sim_camera(Registry& r) {
                   optional_number("cy", -1.0, -1.0, 1e5, "principal point, pixels (-1: the image centre)"),
                   optional_number("k1", 0.0, -2.0, 2.0, "radial distortion (OpenCV's k1)"),
                   optional_number("k2", 0.0, -2.0, 2.0, "radial distortion (OpenCV's k2)"),
+                  optional_number("p1", 0.0, -0.5, 0.5, "tangential distortion (OpenCV's p1)"),
+                  optional_number("p2", 0.0, -0.5, 0.5, "tangential distortion (OpenCV's p2)"),
+                  optional_number("k3", 0.0, -2.0, 2.0, "radial distortion, sixth order (OpenCV's k3)"),
                   optional_number("mount_height_m", 0.3, 0.01, 5.0, "height of the camera above the floor"),
                   optional_number("mount_forward_m", 0.0, -2.0, 2.0, "how far ahead of the robot's centre"),
                   ParamSpec{"on_head", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0, {},
@@ -370,6 +373,9 @@ void add_sim_camera(Registry& r) {
                    if (p.number("cy") >= 0.0) c.intrinsics.cy = p.number("cy");
                    c.intrinsics.k1 = p.number("k1");
                    c.intrinsics.k2 = p.number("k2");
+                   c.intrinsics.p1 = p.number("p1");
+                   c.intrinsics.p2 = p.number("p2");
+                   c.intrinsics.k3 = p.number("k3");
                    c.mount = {p.number("mount_forward_m"), p.number("mount_height_m")};
                    c.on_head = p.boolean("on_head");
                    c.fixed_tilt_rad = hal::deg_to_rad(p.number("tilt_deg"));

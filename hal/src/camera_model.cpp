@@ -18,13 +18,18 @@ CameraIntrinsics CameraIntrinsics::from_fov(int width, int height, double horizo
   return k;
 }
 
+std::array<double, 2> distort(const CameraIntrinsics& k, const std::array<double, 2>& xy) {
+  const double x = xy[0], y = xy[1];
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (k.k1 + r2 * (k.k2 + r2 * k.k3));
+  return {x * radial + 2.0 * k.p1 * x * y + k.p2 * (r2 + 2.0 * x * x),
+          y * radial + k.p1 * (r2 + 2.0 * y * y) + 2.0 * k.p2 * x * y};
+}
+
 std::optional<Pixel> project(const CameraIntrinsics& k, const Vec3& p) {
   if (!(p[2] > 1e-9)) return std::nullopt;
-  const double x = p[0] / p[2];
-  const double y = p[1] / p[2];
-  const double r2 = x * x + y * y;
-  const double d = 1.0 + k.k1 * r2 + k.k2 * r2 * r2;
-  return Pixel{k.fx * x * d + k.cx, k.fy * y * d + k.cy};
+  const auto d = distort(k, {p[0] / p[2], p[1] / p[2]});
+  return Pixel{k.fx * d[0] + k.cx, k.fy * d[1] + k.cy};
 }
 
 std::array<double, 2> unproject(const CameraIntrinsics& k, const Pixel& pixel) {
@@ -32,11 +37,13 @@ std::array<double, 2> unproject(const CameraIntrinsics& k, const Pixel& pixel) {
   const double yd = (pixel[1] - k.cy) / k.fy;
   double x = xd;
   double y = yd;
-  for (int i = 0; i < 20; ++i) {
+  for (int i = 0; i < 20; ++i) {  // x' = (x'' - tangential(x')) / radial(x'), OpenCV's iteration
     const double r2 = x * x + y * y;
-    const double d = 1.0 + k.k1 * r2 + k.k2 * r2 * r2;
-    x = xd / d;
-    y = yd / d;
+    const double radial = 1.0 + r2 * (k.k1 + r2 * (k.k2 + r2 * k.k3));
+    const double tx = 2.0 * k.p1 * x * y + k.p2 * (r2 + 2.0 * x * x);
+    const double ty = k.p1 * (r2 + 2.0 * y * y) + 2.0 * k.p2 * x * y;
+    x = (xd - tx) / radial;
+    y = (yd - ty) / radial;
   }
   return {x, y};
 }

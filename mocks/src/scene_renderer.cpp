@@ -69,12 +69,12 @@ CameraPose omni_camera_pose(const hal::Pose2& robot, const CameraMount& mount) {
 
 SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsics)
     : field_(std::move(field)), intrinsics_(intrinsics), width_(intrinsics.width), height_(intrinsics.height) {
-  // The radius (squared, normalised) up to which r (1 + k1 r^2 + k2 r^4) still grows: beyond
+  // The radius (squared, normalised) up to which r (1 + k1 r^2 + k2 r^4 + k3 r^6) still grows: beyond
   // it a lens model folds back, and neither projection nor its inverse is meaningful.
   monotonic_r2_ = 1e12;
   for (double r = 0.0; r < 4.0; r += 0.001) {
     const double r2 = r * r;
-    if (1.0 + 3.0 * intrinsics.k1 * r2 + 5.0 * intrinsics.k2 * r2 * r2 <= 0.0) {
+    if (1.0 + 3.0 * intrinsics.k1 * r2 + 5.0 * intrinsics.k2 * r2 * r2 + 7.0 * intrinsics.k3 * r2 * r2 * r2 <= 0.0) {
       monotonic_r2_ = r2;
       break;
     }

@@ -1,11 +1,12 @@
 #pragma once
-// The pinhole camera with radial distortion, in OpenCV's convention, so a calibration
-// from OpenCV (camera matrix and k1, k2) carries over unchanged. Camera frame: x right,
-// y down, z forward (along the optical axis), metres.
+// The pinhole camera with lens distortion, in OpenCV's convention, so a calibration
+// from OpenCV (camera matrix and k1, k2, p1, p2, k3) carries over unchanged. Camera
+// frame: x right, y down, z forward (along the optical axis), metres.
 //
-//   x' = X / Z,  y' = Y / Z,  r^2 = x'^2 + y'^2
-//   u = fx x' (1 + k1 r^2 + k2 r^4) + cx
-//   v = fy y' (1 + k1 r^2 + k2 r^4) + cy
+//   x' = X / Z,  y' = Y / Z,  r^2 = x'^2 + y'^2,  radial = 1 + k1 r^2 + k2 r^4 + k3 r^6
+//   x'' = x' radial + 2 p1 x' y' + p2 (r^2 + 2 x'^2)
+//   y'' = y' radial + p1 (r^2 + 2 y'^2) + 2 p2 x' y'
+//   u = fx x'' + cx,  v = fy y'' + cy
 //
 // (the Ball Blaster report's model, section 4.2: K with f, the principal point and two
 // radial terms; the AVBSLS robot's 320 x 240 camera is the same model without k).
@@ -25,6 +26,9 @@ struct CameraIntrinsics {
   double cy = 0.0;
   double k1 = 0.0;  // radial distortion
   double k2 = 0.0;
+  double p1 = 0.0;  // tangential distortion
+  double p2 = 0.0;
+  double k3 = 0.0;  // radial, sixth order
 
   // A distortion-free camera of the given horizontal field of view, principal point at
   // the image centre, square pixels.
@@ -34,6 +38,9 @@ struct CameraIntrinsics {
 using Vec3 = std::array<double, 3>;
 using Pixel = std::array<double, 2>;  // u (column), v (row)
 
+// The distorted normalised coordinates (x'', y'') of undistorted ones (x', y').
+std::array<double, 2> distort(const CameraIntrinsics& k, const std::array<double, 2>& undistorted);
+
 // The pixel where a point in the camera frame appears; nullopt behind the camera. The pixel
 // may lie outside the image.
 std::optional<Pixel> project(const CameraIntrinsics& k, const Vec3& point_camera);
@@ -41,7 +48,8 @@ std::optional<Pixel> project(const CameraIntrinsics& k, const Vec3& point_camera
 // The undistorted normalised coordinates (x', y') of a pixel: the ray (x', y', 1) through
 // it. Inverts the distortion by fixed-point iteration, which converges for modest k1, k2
 // (|k1| up to about 0.2 over a 60 degree view); for strong distortion it may not, so a
-// caller that needs certainty reprojects the result (the renderer does).
+// caller that needs certainty reprojects the result (the renderer does). For feature
+// points every frame, vision::UndistortTable looks the ray up in a table instead.
 std::array<double, 2> unproject(const CameraIntrinsics& k, const Pixel& pixel);
 
 // An omnidirectional (catadioptric) camera: a camera looking up into a mirror with a single
