@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "calibrate_command.hpp"
 #include "camera_command.hpp"
 #include "devices_command.hpp"
 #include "dxl_command.hpp"
@@ -260,6 +261,10 @@ int main(int argc, char** argv) {
   touchline::apps::PidArgs pid_args;
   touchline::apps::PidCommands pid_commands;
   touchline::apps::add_pid_commands(app, pid_args, pid_commands);
+
+  touchline::apps::CalibrateArgs calibrate_args;
+  touchline::apps::CalibrateCommands calibrate_commands;
+  touchline::apps::add_calibrate_commands(app, calibrate_args, calibrate_commands);
   touchline::apps::DevicesArgs devices_args;
   auto* devices = touchline::apps::add_devices_command(app, devices_args);
 
@@ -282,6 +287,8 @@ int main(int argc, char** argv) {
     if (*backends) return backends_command();
     if (touchline::apps::dxl_command_chosen(dxl_commands)) return touchline::apps::run_dxl_command(dxl_args, dxl_commands);
     if (touchline::apps::pid_command_chosen(pid_commands)) return touchline::apps::run_pid_command(pid_args, pid_commands);
+    if (touchline::apps::calibrate_command_chosen(calibrate_commands))
+      return touchline::apps::run_calibrate_command(calibrate_args, calibrate_commands);
     if (*devices) return touchline::apps::run_devices_command(devices_args);
     if (touchline::apps::camera_command_chosen(camera_commands)) {
       return touchline::apps::run_camera_command(camera_args, camera_commands);

@@ -93,3 +93,6 @@ touchline_test(beacon_detector_test SOURCES unit/beacon_detector_test.cpp suppor
 # The lens model (OpenCV's five coefficients) and its inverse through a table, against OpenCV.
 touchline_test(undistort_table_test SOURCES unit/undistort_table_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::opencv)
+# Chessboard calibration (library and `touchline calibrate camera`) on views the test renders.
+touchline_test(camera_calibration_test SOURCES unit/camera_calibration_test.cpp DEPENDS touchline::vision touchline::opencv)
+add_dependencies(camera_calibration_test touchline)

@@ -5,5 +5,6 @@ touchline_library(vision SOURCES
   src/pole_detector.cpp
   src/beacon_detector.cpp
   src/undistort_table.cpp
+  src/camera_calibration.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv)

@@ -1,0 +1,179 @@
+// Chessboard calibration on views the test renders itself: a planar 9x6 chessboard (25 mm
+// squares) seen by a known 640x480 camera with known distortion from twelve poses, each
+// pixel's colour found by tracing 4 x 4 rays per pixel (through the lens model's inverse)
+// to the board's plane, so the images are anti-aliased as a real camera's. Then
+// vision::calibrate_chessboard and the `touchline calibrate camera` command must recover
+// the camera.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <sstream>
+#include <system_error>
+#include <unistd.h>
+#include <sys/wait.h>
+
+#include "touchline/vision/camera_calibration.hpp"
+#include "touchline/vision/undistort_table.hpp"
+
+namespace hal = touchline::hal;
+namespace vision = touchline::vision;
+namespace fs = std::filesystem;
+
+namespace {
+
+hal::CameraIntrinsics truth() {
+  hal::CameraIntrinsics k;
+  k.width = 640;
+  k.height = 480;
+  k.fx = 610.0;
+  k.fy = 604.0;
+  k.cx = 325.0;
+  k.cy = 236.5;
+  k.k1 = -0.22;
+  k.k2 = 0.06;
+  return k;
+}
+
+constexpr int kCols = 9, kRows = 6;
+constexpr double kSquare = 0.025;
+
+// The view of the board from a camera at rotation `rvec` (Rodrigues) with the board's
+// centre at `centre` in the camera frame.
+vision::GreyImage render_board(const vision::UndistortTable& lens, cv::Vec3d rvec, cv::Vec3d centre) {
+  const auto& k = lens.camera();
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  const cv::Vec3d board_centre((kCols - 1) * kSquare / 2.0, (kRows - 1) * kSquare / 2.0, 0.0);
+  const cv::Vec3d t = centre - r * board_centre;
+  const cv::Matx33d rt = r.t();
+  const cv::Vec3d rt_t = rt * t;
+  vision::GreyImage img{k.width, k.height, std::vector<std::uint8_t>(static_cast<std::size_t>(k.width) * k.height)};
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      double sum = 0.0;
+      for (int sy = 0; sy < 4; ++sy)
+        for (int sx = 0; sx < 4; ++sx) {
+          const auto ray = lens.ray({u - 0.375 + 0.25 * sx, v - 0.375 + 0.25 * sy});
+          double value = 128.0;  // the room behind
+          if (ray) {
+            const cv::Vec3d d = rt * cv::Vec3d((*ray)[0], (*ray)[1], 1.0);  // in the board's frame
+            if (std::abs(d[2]) > 1e-12) {
+              const double s = rt_t[2] / d[2];  // X_board = s d - R^T t on the plane z = 0
+              if (s > 0) {
+                const double x = s * d[0] - rt_t[0], y = s * d[1] - rt_t[1];
+                // Squares from one square before the first inner corner to one after the last;
+                // a white margin of one square around them.
+                const int i = static_cast<int>(std::floor(x / kSquare)), j = static_cast<int>(std::floor(y / kSquare));
+                if (i >= -2 && i <= kCols && j >= -2 && j <= kRows) {
+                  const bool margin = i == -2 || i == kCols || j == -2 || j == kRows;
+                  value = margin || ((i + j) & 1) ? 225.0 : 25.0;
+                }
+              }
+            }
+          }
+          sum += value;
+        }
+      img.pixels[static_cast<std::size_t>(v) * k.width + u] = static_cast<std::uint8_t>(std::lround(sum / 16.0));
+    }
+  return img;
+}
+
+fs::path make_views() {
+  const fs::path dir = fs::temp_directory_path() / ("touchline-calib-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const vision::UndistortTable lens(truth(), 2);
+  // Tilted both ways, near the image's corners and its centre, at 0.35 to 0.55 m.
+  const std::vector<std::pair<cv::Vec3d, cv::Vec3d>> poses{
+      {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.40}},        {{0.35, 0.0, 0.0}, {0.0, 0.0, 0.45}},
+      {{-0.35, 0.0, 0.05}, {0.0, 0.0, 0.45}},     {{0.0, 0.4, 0.0}, {0.0, 0.0, 0.45}},
+      {{0.0, -0.4, -0.05}, {0.0, 0.0, 0.45}},     {{0.2, 0.25, 0.1}, {-0.10, -0.07, 0.42}},
+      {{-0.2, 0.25, -0.1}, {0.10, -0.07, 0.42}},  {{0.2, -0.25, 0.0}, {-0.10, 0.07, 0.42}},
+      {{-0.2, -0.25, 0.1}, {0.10, 0.07, 0.42}},   {{0.1, 0.1, 0.3}, {0.0, 0.0, 0.55}},
+      {{0.3, 0.3, 0.0}, {0.05, 0.0, 0.38}},       {{-0.1, -0.3, -0.2}, {-0.05, 0.04, 0.50}}};
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    vision::write_pgm(dir / ("view" + std::to_string(10 + i) + ".pgm"), render_board(lens, poses[i].first, poses[i].second));
+  std::ofstream(dir / "notes.txt") << "not an image: ignored\n";
+  return dir;
+}
+
+struct Views {
+  fs::path dir = make_views();
+  ~Views() {
+    std::error_code ignored;
+    fs::remove_all(dir, ignored);
+  }
+};
+
+const fs::path& views() {
+  static const Views v;
+  return v.dir;
+}
+
+}  // namespace
+
+TEST(CameraCalibration, RecoversTheCameraFromRenderedChessboards) {
+  const auto pattern = vision::parse_pattern("chessboard:9x6", kSquare);
+  const auto r = vision::calibrate_chessboard(views(), pattern);
+  const auto k = truth();
+  std::printf("calibration from %zu views (%zu skipped): fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f, RMS %.4f px\n",
+              r.used.size(), r.skipped.size(), r.camera.fx, r.camera.fy, r.camera.cx, r.camera.cy, r.camera.k1,
+              r.camera.k2, r.rms_px);
+  EXPECT_GE(r.used.size(), 10u);
+  EXPECT_LT(r.rms_px, 0.5);
+  EXPECT_NEAR(r.camera.fx, k.fx, 0.01 * k.fx);
+  EXPECT_NEAR(r.camera.fy, k.fy, 0.01 * k.fy);
+  EXPECT_NEAR(r.camera.cx, k.cx, 3.0);
+  EXPECT_NEAR(r.camera.cy, k.cy, 3.0);
+  EXPECT_NEAR(r.camera.k1, k.k1, 0.02);
+  EXPECT_EQ(r.camera.width, 640);
+  EXPECT_EQ(r.camera.height, 480);
+}
+
+TEST(CameraCalibration, CommandWritesACameraToml) {
+  const fs::path out = views().parent_path() / ("touchline-camera-" + std::to_string(::getpid()) + ".toml");
+  const std::string cmd = std::string(TOUCHLINE_BINARY) + " calibrate camera --images " + views().string() +
+                          " --pattern chessboard:9x6 --square 0.025 --out " + out.string() + " > " + out.string() +
+                          ".log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::stringstream log, toml;
+  log << std::ifstream(out.string() + ".log").rdbuf();
+  toml << std::ifstream(out).rdbuf();
+  EXPECT_NE(log.str().find("RMS reprojection error"), std::string::npos) << log.str();
+  EXPECT_NE(toml.str().find("[camera]"), std::string::npos);
+  const auto fx_at = toml.str().find("\nfx = ");
+  ASSERT_NE(fx_at, std::string::npos);
+  EXPECT_NEAR(std::stod(toml.str().substr(fx_at + 6)), truth().fx, 0.01 * truth().fx);
+  // A pattern the board does not have: no views, a clear error, exit status 1.
+  const std::string bad = std::string(TOUCHLINE_BINARY) + " calibrate camera --images " + views().string() +
+                          " --pattern chessboard:7x4 --square 0.025 --out " + out.string() + " > " + out.string() +
+                          ".log 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 1);
+  std::stringstream bad_log;
+  bad_log << std::ifstream(out.string() + ".log").rdbuf();
+  EXPECT_NE(bad_log.str().find("at least 3 views"), std::string::npos) << bad_log.str();
+  fs::remove(out);
+  fs::remove(out.string() + ".log");
+}
+
+TEST(CameraCalibration, BadInputGetsClearErrors) {
+  EXPECT_THROW(vision::parse_pattern("chessboard:9", 0.025), std::invalid_argument);
+  EXPECT_THROW(vision::parse_pattern("circles:9x6", 0.025), std::invalid_argument);
+  EXPECT_THROW(vision::parse_pattern("chessboard:9x6", 0.0), std::invalid_argument);
+  const fs::path bad = fs::temp_directory_path() / ("touchline-bad-" + std::to_string(::getpid()) + ".pgm");
+  std::ofstream(bad) << "P5\n10 10\n255\nshort";
+  try {
+    vision::read_pnm(bad);
+    ADD_FAILURE() << "a short file was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut short"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+  }
+  std::ofstream(bad) << "P2\n10 10\n255\n0 0 0";
+  EXPECT_THROW(vision::read_pnm(bad), std::runtime_error);
+  fs::remove(bad);
+}

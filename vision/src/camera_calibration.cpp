@@ -1,0 +1,193 @@
+#include "touchline/vision/camera_calibration.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+
+namespace touchline::vision {
+
+namespace {
+std::runtime_error file_error(const std::filesystem::path& path, const std::string& what) {
+  return std::runtime_error(path.string() + ": " + what);
+}
+
+// The next header token, skipping whitespace and # comments.
+std::string token(std::istream& in) {
+  std::string out;
+  int c = in.get();
+  while (c != EOF) {
+    if (c == '#') {
+      while (c != EOF && c != '\n') c = in.get();
+    } else if (!std::isspace(c)) {
+      break;
+    }
+    c = in.get();
+  }
+  while (c != EOF && !std::isspace(c) && c != '#') {
+    out.push_back(static_cast<char>(c));
+    c = in.get();
+  }
+  return out;  // the single whitespace after the last header token is consumed here
+}
+
+int header_number(std::istream& in, const std::filesystem::path& path, const char* what) {
+  const std::string t = token(in);
+  try {
+    std::size_t used = 0;
+    const int n = std::stoi(t, &used);
+    if (used != t.size() || n <= 0) throw std::invalid_argument(t);
+    return n;
+  } catch (const std::exception&) {
+    throw file_error(path, std::string("expected a positive ") + what + " in the header, found '" + t + "'");
+  }
+}
+
+bool is_pnm(const std::filesystem::path& p) {
+  auto ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".pgm" || ext == ".ppm" || ext == ".pnm";
+}
+}  // namespace
+
+GreyImage read_pnm(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw file_error(path, "cannot open");
+  const std::string magic = token(in);
+  if (magic != "P5" && magic != "P6")
+    throw file_error(path, "expected a binary PGM (P5) or PPM (P6), found '" + magic.substr(0, 8) + "'");
+  GreyImage img;
+  img.width = header_number(in, path, "width");
+  img.height = header_number(in, path, "height");
+  const int maxval = header_number(in, path, "maxval");
+  if (maxval != 255) throw file_error(path, "expected maxval 255 (8 bits per sample), found " + std::to_string(maxval));
+  if (img.width > 20000 || img.height > 20000)
+    throw file_error(path, "image of " + std::to_string(img.width) + "x" + std::to_string(img.height) + " is too large");
+  const int channels = magic == "P6" ? 3 : 1;
+  const std::size_t n = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
+  std::vector<std::uint8_t> raw(n * channels);
+  in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()));
+  if (static_cast<std::size_t>(in.gcount()) != raw.size())
+    throw file_error(path, "pixel data cut short: expected " + std::to_string(raw.size()) + " bytes, found " +
+                               std::to_string(in.gcount()));
+  if (channels == 1) {
+    img.pixels = std::move(raw);
+  } else {
+    img.pixels.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      img.pixels[i] = static_cast<std::uint8_t>((299 * raw[3 * i] + 587 * raw[3 * i + 1] + 114 * raw[3 * i + 2] + 500) / 1000);
+  }
+  return img;
+}
+
+void write_pgm(const std::filesystem::path& path, const GreyImage& image) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw file_error(path, "cannot write");
+  out << "P5\n" << image.width << ' ' << image.height << "\n255\n";
+  out.write(reinterpret_cast<const char*>(image.pixels.data()), static_cast<std::streamsize>(image.pixels.size()));
+  if (!out) throw file_error(path, "write failed");
+}
+
+ChessboardPattern parse_pattern(const std::string& text, double square_m) {
+  const std::string prefix = "chessboard:";
+  ChessboardPattern p;
+  p.square_m = square_m;
+  int c = 0, r = 0;
+  char x = 0;
+  std::istringstream in(text.substr(std::min(text.size(), prefix.size())));
+  if (text.rfind(prefix, 0) != 0 || !(in >> c >> x >> r) || x != 'x' || !in.eof() || c < 2 || r < 2 || c > 100 ||
+      r > 100)
+    throw std::invalid_argument("pattern '" + text +
+                                "': expected chessboard:COLSxROWS, inner corners, each 2 to 100 (e.g. chessboard:9x6)");
+  if (!(square_m > 0.0)) throw std::invalid_argument("square size must be positive, found " + std::to_string(square_m));
+  p.columns = c;
+  p.rows = r;
+  return p;
+}
+
+CalibrationResult calibrate_chessboard(const std::filesystem::path& dir, const ChessboardPattern& pattern,
+                                       const CalibrationOptions& options) {
+  if (!std::filesystem::is_directory(dir)) throw std::runtime_error(dir.string() + ": not a directory");
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.is_regular_file() && is_pnm(e.path())) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+
+  std::vector<cv::Point3f> board;
+  for (int r = 0; r < pattern.rows; ++r)
+    for (int c = 0; c < pattern.columns; ++c)
+      board.emplace_back(static_cast<float>(c * pattern.square_m), static_cast<float>(r * pattern.square_m), 0.0f);
+
+  CalibrationResult result;
+  std::vector<std::vector<cv::Point3f>> object_points;
+  std::vector<std::vector<cv::Point2f>> image_points;
+  cv::Size size;
+  for (const auto& f : files) {
+    const GreyImage img = read_pnm(f);
+    const cv::Size s(img.width, img.height);
+    if (size.area() == 0) size = s;
+    if (s != size)
+      throw file_error(f, "image is " + std::to_string(s.width) + "x" + std::to_string(s.height) + ", the others " +
+                              std::to_string(size.width) + "x" + std::to_string(size.height));
+    const cv::Mat grey(s, CV_8UC1, const_cast<std::uint8_t*>(img.pixels.data()));
+    std::vector<cv::Point2f> corners;
+    const bool found = cv::findChessboardCorners(grey, cv::Size(pattern.columns, pattern.rows), corners,
+                                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    if (!found) {
+      result.skipped.push_back(f.filename().string());
+      continue;
+    }
+    cv::cornerSubPix(grey, corners, cv::Size(5, 5), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 50, 1e-4));
+    image_points.push_back(std::move(corners));
+    object_points.push_back(board);
+    result.used.push_back(f.filename().string());
+  }
+  if (image_points.size() < 3)
+    throw std::runtime_error(dir.string() + ": the chessboard (" + std::to_string(pattern.columns) + "x" +
+                             std::to_string(pattern.rows) + " inner corners) was found in " +
+                             std::to_string(image_points.size()) + " of " + std::to_string(files.size()) +
+                             " PGM/PPM images; at least 3 views are needed");
+
+  cv::Mat k, d;
+  std::vector<cv::Mat> rvecs, tvecs;
+  int flags = 0;
+  if (!options.estimate_k3) flags |= cv::CALIB_FIX_K3;
+  if (!options.estimate_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  result.rms_px = cv::calibrateCamera(object_points, image_points, size, k, d, rvecs, tvecs, flags);
+  auto& cam = result.camera;
+  cam.width = size.width;
+  cam.height = size.height;
+  cam.fx = k.at<double>(0, 0);
+  cam.fy = k.at<double>(1, 1);
+  cam.cx = k.at<double>(0, 2);
+  cam.cy = k.at<double>(1, 2);
+  const auto* dc = d.ptr<double>();
+  cam.k1 = dc[0];
+  cam.k2 = dc[1];
+  cam.p1 = dc[2];
+  cam.p2 = dc[3];
+  cam.k3 = d.total() > 4 ? dc[4] : 0.0;
+  return result;
+}
+
+std::string camera_toml(const CalibrationResult& r, const ChessboardPattern& p) {
+  char buf[1024];
+  const auto& c = r.camera;
+  std::snprintf(buf, sizeof buf,
+                "# Written by `touchline calibrate camera` from %zu views of a %dx%d chessboard (%.4f m squares).\n"
+                "# RMS reprojection error %.4f px. OpenCV's model: camera matrix and k1, k2, p1, p2, k3.\n"
+                "[camera]\n"
+                "width = %d\nheight = %d\n"
+                "fx = %.6f\nfy = %.6f\ncx = %.6f\ncy = %.6f\n"
+                "k1 = %.8f\nk2 = %.8f\np1 = %.8f\np2 = %.8f\nk3 = %.8f\n"
+                "rms_reprojection_px = %.6f\n",
+                r.used.size(), p.columns, p.rows, p.square_m, r.rms_px, c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1,
+                c.k2, c.p1, c.p2, c.k3, r.rms_px);
+  return buf;
+}
+
+}  // namespace touchline::vision
