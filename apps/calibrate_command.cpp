@@ -3,7 +3,13 @@
 #include <fstream>
 #include <iostream>
 
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <optional>
+
 #include "touchline/vision/camera_calibration.hpp"
+#include "touchline/vision/ibdms.hpp"
 
 namespace touchline::apps {
 
@@ -30,11 +36,89 @@ void add_calibrate_commands(CLI::App& app, CalibrateArgs& a, CalibrateCommands& 
   c.camera->add_option("--square", a.square_m, "Side of one square, metres")->capture_default_str();
   c.camera->add_option("--out", a.out, "The camera TOML to write")->capture_default_str();
   c.camera->add_flag("--k3", a.k3, "Also estimate k3 (by default fixed at 0: few views overfit it)");
+
+  c.ibdms = calibrate->add_subcommand(
+      "ibdms", "AVBSLS intrinsic parameters (view angles, D_OP; eqs 3-7, 21-23) from lengths at known distances");
+  c.ibdms->add_option("--samples", a.samples, "CSV: header distance_cm,f_h,f_v, a line per distance (pixels)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c.ibdms->add_option("--frame", a.frame, "The frame's size WxH: F_H(max) x F_V(max)")->capture_default_str();
+  c.ibdms->add_option("--width-cm", a.width_cm, "The object's width, D_SH (cm)")->capture_default_str();
+  c.ibdms->add_option("--height-cm", a.height_cm, "The object's height, D_SV (cm)")->capture_default_str();
+  c.ibdms->add_option("--out", a.ibdms_out, "Also write the parameters as TOML");
 }
 
-bool calibrate_command_chosen(const CalibrateCommands& c) { return c.camera != nullptr && c.camera->parsed(); }
+bool calibrate_command_chosen(const CalibrateCommands& c) {
+  return (c.camera != nullptr && c.camera->parsed()) || (c.ibdms != nullptr && c.ibdms->parsed());
+}
 
-int run_calibrate_command(const CalibrateArgs& a, const CalibrateCommands&) {
+namespace {
+int run_ibdms(const CalibrateArgs& a) {
+  int w = 0, h = 0;
+  char x = 0;
+  if (std::sscanf(a.frame.c_str(), "%d%c%d", &w, &x, &h) != 3 || x != 'x' || w <= 0 || h <= 0)
+    return fail("--frame '" + a.frame + "': expected WxH, e.g. 320x240", kUsage);
+  if (!(a.width_cm > 0.0) || !(a.height_cm > 0.0)) return fail("--width-cm and --height-cm must be positive", kUsage);
+  vision::IbdmsSamples samples;
+  try {
+    samples = vision::read_ibdms_samples(a.samples);
+  } catch (const std::exception& e) {
+    return fail(e.what(), kFailure);
+  }
+  struct Axis {
+    const char* name;
+    std::optional<vision::IbdmsAxis> paper, fit;
+  };
+  Axis axes[2] = {{"horizontal (F_H)", {}, {}}, {"vertical (F_V)", {}, {}}};
+  const std::vector<vision::IbdmsSample>* lists[2] = {&samples.horizontal, &samples.vertical};
+  const double frame[2] = {static_cast<double>(w), static_cast<double>(h)};
+  const double size[2] = {a.width_cm, a.height_cm};
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  for (int i = 0; i < 2; ++i) {
+    if (lists[i]->size() < 2) {
+      std::cout << axes[i].name << ": " << lists[i]->size() << " sample(s), two are needed: skipped\n";
+      continue;
+    }
+    try {
+      axes[i].paper = vision::ibdms_axis(*lists[i], frame[i], size[i]);
+      axes[i].fit = vision::ibdms_axis_fit(*lists[i], frame[i], size[i]);
+    } catch (const std::invalid_argument& e) {
+      return fail(a.samples + ": " + axes[i].name + ": " + e.what(), kFailure);
+    }
+    std::printf("%s, %zu samples:\n  eqs 21-23 (pair averages): cot(theta/2) %.4f, theta %.3f deg, D_OP %.2f cm\n"
+                "  least-squares line:        cot(theta/2) %.4f, theta %.3f deg, D_OP %.2f cm\n",
+                axes[i].name, lists[i]->size(), axes[i].paper->cot_half_angle, axes[i].paper->angle_rad * kDeg,
+                axes[i].paper->d_op_cm, axes[i].fit->cot_half_angle, axes[i].fit->angle_rad * kDeg, axes[i].fit->d_op_cm);
+  }
+  if (!axes[0].paper && !axes[1].paper) return fail(a.samples + ": no axis has two samples", kFailure);
+  double d_op = 0.0;
+  int n = 0;
+  for (const auto& ax : axes)
+    if (ax.paper) {
+      d_op += ax.paper->d_op_cm;
+      ++n;
+    }
+  d_op /= n;
+  std::printf("D_OP (eq 7, mean of the axes) %.2f cm\n", d_op);
+  if (!a.ibdms_out.empty()) {
+    std::ofstream out(a.ibdms_out);
+    out << "# Written by `touchline calibrate ibdms` from " << a.samples << " (AVBSLS eqs 3-7, 21-23).\n[ibdms]\n"
+        << "frame = [" << w << ", " << h << "]\nwidth_cm = " << a.width_cm << "\nheight_cm = " << a.height_cm << '\n';
+    if (axes[0].paper) out << "cot_half_theta_h = " << axes[0].paper->cot_half_angle << '\n';
+    if (axes[1].paper) out << "cot_half_theta_v = " << axes[1].paper->cot_half_angle << '\n';
+    out << "d_op_cm = " << d_op << '\n';
+    out << "# The least-squares line through all samples (less sensitive to each length's pixel error):\n";
+    if (axes[0].fit) out << "fit_cot_half_theta_h = " << axes[0].fit->cot_half_angle << "\nfit_d_op_h_cm = " << axes[0].fit->d_op_cm << '\n';
+    if (axes[1].fit) out << "fit_cot_half_theta_v = " << axes[1].fit->cot_half_angle << "\nfit_d_op_v_cm = " << axes[1].fit->d_op_cm << '\n';
+    if (!out) return fail(a.ibdms_out + ": cannot write", kFailure);
+    std::cout << "wrote " << a.ibdms_out << '\n';
+  }
+  return kOk;
+}
+}  // namespace
+
+int run_calibrate_command(const CalibrateArgs& a, const CalibrateCommands& commands) {
+  if (commands.ibdms != nullptr && commands.ibdms->parsed()) return run_ibdms(a);
   vision::ChessboardPattern pattern;
   try {
     pattern = vision::parse_pattern(a.pattern, a.square_m);

@@ -1,6 +1,8 @@
 #pragma once
 // `touchline calibrate camera`: the camera matrix and OpenCV's distortion coefficients
 // from PGM/PPM views of a chessboard (vision/camera_calibration), written as a camera TOML.
+// `touchline calibrate ibdms`: the AVBSLS view angles and D_OP from an object's lengths in
+// pixels at known distances (vision/ibdms).
 
 #include <CLI/CLI.hpp>
 #include <string>
@@ -13,16 +15,23 @@ struct CalibrateArgs {
   double square_m = 0.025;
   std::string out = "camera.toml";
   bool k3 = false;
+  // ibdms
+  std::string samples;
+  std::string frame = "320x240";
+  double width_cm = 20.0;   // D_SH: a kid-size pole's diameter
+  double height_cm = 60.0;  // D_SV: its three segments
+  std::string ibdms_out;
 };
 
 struct CalibrateCommands {
   CLI::App* camera = nullptr;
+  CLI::App* ibdms = nullptr;
 };
 
 void add_calibrate_commands(CLI::App& app, CalibrateArgs& args, CalibrateCommands& commands);
 bool calibrate_command_chosen(const CalibrateCommands& commands);
-// Exit status: 0 written, 1 the calibration failed (too few views, unreadable images),
-// 2 a usage error.
+// Exit status: 0 done, 1 the calibration failed (too few views or samples, unreadable
+// input), 2 a usage error.
 int run_calibrate_command(const CalibrateArgs& args, const CalibrateCommands& commands);
 
 }  // namespace touchline::apps

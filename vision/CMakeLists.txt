@@ -6,5 +6,6 @@ touchline_library(vision SOURCES
   src/beacon_detector.cpp
   src/undistort_table.cpp
   src/camera_calibration.cpp
+  src/ibdms.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv)

@@ -17,6 +17,7 @@
 #include <sys/wait.h>
 
 #include "touchline/vision/camera_calibration.hpp"
+#include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/undistort_table.hpp"
 
 namespace hal = touchline::hal;
@@ -176,4 +177,47 @@ TEST(CameraCalibration, BadInputGetsClearErrors) {
   std::ofstream(bad) << "P2\n10 10\n255\n0 0 0";
   EXPECT_THROW(vision::read_pnm(bad), std::runtime_error);
   fs::remove(bad);
+}
+
+// `touchline calibrate ibdms` on the AVBSLS paper's Tables 4 and 5 (turned into pixel
+// lengths by eqs 8 and 9), against the library's answer; and a bad line's error.
+TEST(IbdmsCommand, ThePapersTablesThroughTheCommand) {
+  const fs::path dir = fs::temp_directory_path() / ("touchline-ibdms-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::vector<double> dh{46, 58, 69, 81, 94, 105, 116, 128, 139, 151, 165, 173, 182, 193, 204, 217, 231};
+  const std::vector<double> dv{172, 180, 189, 195, 206, 218, 225, 232, 240, 248, 257,
+                               267, 277, 288, 300, 313, 320, 327, 335, 343, 351, 360};
+  {
+    std::ofstream csv(dir / "samples.csv");
+    csv << "distance_cm,f_h,f_v\n# AVBSLS Tables 4 and 5\n";
+    for (std::size_t i = 0; i < dh.size(); ++i) csv << 30 + 10 * i << ',' << 320.0 * 20.0 / dh[i] << ",\n";
+    for (std::size_t i = 0; i < dv.size(); ++i) csv << 190 + 10 * i << ",," << 240.0 * 60.0 / dv[i] << '\n';
+  }
+  const auto samples = vision::read_ibdms_samples(dir / "samples.csv");
+  ASSERT_EQ(samples.horizontal.size(), dh.size());
+  ASSERT_EQ(samples.vertical.size(), dv.size());
+  const auto h = vision::ibdms_axis(samples.horizontal, 320, 20);
+  const auto v = vision::ibdms_axis(samples.vertical, 240, 60);
+  const std::string run = std::string(TOUCHLINE_BINARY) + " calibrate ibdms --samples " + (dir / "samples.csv").string() +
+                          " --out " + (dir / "ibdms.toml").string() + " > " + (dir / "log").string() + " 2>&1";
+  ASSERT_EQ(std::system(run.c_str()), 0);
+  std::stringstream toml;
+  toml << std::ifstream(dir / "ibdms.toml").rdbuf();
+  auto value = [&](const std::string& key) {
+    const auto at = toml.str().find("\n" + key + " = ");
+    EXPECT_NE(at, std::string::npos) << key;
+    return at == std::string::npos ? 0.0 : std::stod(toml.str().substr(at + key.size() + 4));
+  };
+  EXPECT_NEAR(value("cot_half_theta_h"), h.cot_half_angle, 1e-4);
+  EXPECT_NEAR(value("cot_half_theta_v"), v.cot_half_angle, 1e-4);
+  EXPECT_NEAR(value("d_op_cm"), (h.d_op_cm + v.d_op_cm) / 2.0, 1e-3);  // eq 7
+
+  std::ofstream(dir / "bad.csv") << "distance_cm,f_h,f_v\n100,50,\n150,abc,\n";
+  const std::string bad = std::string(TOUCHLINE_BINARY) + " calibrate ibdms --samples " + (dir / "bad.csv").string() +
+                          " > " + (dir / "log").string() + " 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 1);
+  std::stringstream log;
+  log << std::ifstream(dir / "log").rdbuf();
+  EXPECT_NE(log.str().find("bad.csv:3: expected a positive number, found 'abc'"), std::string::npos) << log.str();
+  fs::remove_all(dir);
 }

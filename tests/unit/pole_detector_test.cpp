@@ -15,6 +15,7 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
+#include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/pole_detector.hpp"
 
 namespace hal = touchline::hal;
@@ -250,4 +251,114 @@ TEST(PoleDetector, RejectsBadSetUp) {
   p.id = "odd";
   p.segment_names = {"mauve"};
   EXPECT_THROW(vision::PoleDetector::segment_classes(p), std::invalid_argument);
+}
+
+// The AVBSLS intrinsic-parameter procedure (vision/ibdms.hpp), first on the paper's own
+// Tables 4 and 5, then on F_H and F_V the pole detector measures in rendered frames at
+// known distances, where the camera's view angles are known.
+
+TEST(Ibdms, ThePapersTablesGiveItsParameters) {
+  // Table 4 (near mode, D_H(max) in cm at 30..190 cm) and Table 5 (D_V(max), 190..400 cm),
+  // turned back into pixel lengths by eqs 8 and 9 (F = F_max D_S / D_max).
+  const std::vector<double> dh{46, 58, 69, 81, 94, 105, 116, 128, 139, 151, 165, 173, 182, 193, 204, 217, 231};
+  const std::vector<double> dv{172, 180, 189, 195, 206, 218, 225, 232, 240, 248, 257,
+                               267, 277, 288, 300, 313, 320, 327, 335, 343, 351, 360};
+  std::vector<vision::IbdmsSample> h, v;
+  for (std::size_t i = 0; i < dh.size(); ++i) h.push_back({30.0 + 10.0 * static_cast<double>(i), 320.0 * 20.0 / dh[i]});
+  for (std::size_t i = 0; i < dv.size(); ++i) v.push_back({190.0 + 10.0 * static_cast<double>(i), 240.0 * 60.0 / dv[i]});
+  const auto ah = vision::ibdms_axis(h, 320.0, 20.0);
+  const auto av = vision::ibdms_axis(v, 240.0, 60.0);
+  std::printf("paper's tables: cot(theta_H/2) %.3f (paper 1.709), cot(theta_V/2) %.3f (paper 2.29), D_OP %.2f cm and "
+              "%.2f cm, mean %.2f (paper 7.87)\n",
+              ah.cot_half_angle, av.cot_half_angle, ah.d_op_cm, av.d_op_cm, (ah.d_op_cm + av.d_op_cm) / 2.0);
+  EXPECT_EQ(ah.pairs, 16);
+  EXPECT_NEAR(ah.cot_half_angle, 1.709, 0.05 * 1.709);
+  EXPECT_NEAR(av.cot_half_angle, 2.29, 0.05 * 2.29);
+  // The distance back from a table entry, with that axis's D_OP: within a few cm.
+  EXPECT_NEAR(ah.distance_cm(320.0 * 20.0 / 128.0, ah.d_op_cm), 100.0, 5.0);
+  EXPECT_NEAR(av.distance_cm(240.0 * 60.0 / 267.0, av.d_op_cm), 300.0, 8.0);
+}
+
+TEST(Ibdms, RecoversTheRenderedCamerasViewAngles) {
+  const auto f = avbsls_field();
+  const auto& pole = left_pole(f);
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, 60.0 * kDeg);
+  mocks::SceneRenderer renderer(f, k);
+  vision::PoleDetector detector(vision::PoleDetector::segment_classes(pole), kW, kH);
+  // D_K: from the robot's centre to the pole's near surface, as one would tape it. The
+  // camera is 5 cm ahead of the centre and the pole's axis 10 cm behind its surface. The
+  // renderer has no anti-aliasing, so a centred pole's F_H is a whole (even) number of
+  // pixels; each length is the mean over seven views panned by up to 2 degrees, which puts
+  // the pole's edges at different sub-pixel phases (the width grows by 1/cos^2, 0.1 % at 2
+  // degrees).
+  struct Lengths {
+    double seen = 0.0;   // by the detector
+    double truth = 0.0;  // from the pole's geometry
+  };
+  auto measure = [&](double d_k_cm, bool vertical) {
+    const double axis_from_camera = (d_k_cm / 100.0) + pole.radius_m - kMount.forward_m;
+    Lengths out;
+    for (int i = -3; i <= 3; ++i) {
+      const auto r = look(renderer, pole, detector, {axis_from_camera, 2.0 * i / 3.0, 0.0});
+      EXPECT_TRUE(r.seen.complete) << d_k_cm << " cm";
+      out.seen += (vertical ? r.seen.f_v : r.seen.f_h) / 7.0;
+      out.truth += (vertical ? r.truth.f_v : r.truth.f_h) / 7.0;
+    }
+    return out;
+  };
+  std::vector<vision::IbdmsSample> h, v, h_true, v_true;
+  for (double d = 120.0; d <= 250.0; d += 20.0) {
+    const auto l = measure(d, false);
+    h.push_back({d, l.seen});
+    h_true.push_back({d, l.truth});
+  }
+  for (double d = 200.0; d <= 400.0; d += 25.0) {
+    const auto l = measure(d, true);
+    v.push_back({d, l.seen});
+    v_true.push_back({d, l.truth});
+  }
+  const double true_v = 2.0 * std::atan((kH / 2.0) / k.fy);
+
+  // The method itself, on the exact lengths: both the paper's averages (eqs 21-23) and the
+  // fitted line give the camera's angles, and D_OP is where the optical centre is. It is
+  // 5 cm nearer the pole than the robot's centre; F_V comes from the pole's near surface,
+  // so D_OP(V) is -5 cm; F_H from the silhouette's tangent points, about the axis 10 cm
+  // further, so D_OP(H) is +5 cm less r^2 / 2d (0.3 cm).
+  for (const auto& [ah, av] : {std::pair{vision::ibdms_axis(h_true, kW, 20.0), vision::ibdms_axis(v_true, kH, 60.0)},
+                               std::pair{vision::ibdms_axis_fit(h_true, kW, 20.0), vision::ibdms_axis_fit(v_true, kH, 60.0)}}) {
+    EXPECT_NEAR(ah.angle_rad / kDeg, 60.0, 0.1);
+    EXPECT_NEAR(av.angle_rad / kDeg, true_v / kDeg, 0.1);
+    EXPECT_NEAR(ah.d_op_cm, 4.7, 0.5);
+    EXPECT_NEAR(av.d_op_cm, -5.0, 0.5);
+  }
+
+  // On the detector's lengths, whole pixels in the vertical (the renderer has no
+  // anti-aliasing): the paper's pair averages are thrown off by each pair's quantisation,
+  // the fit much less.
+  const auto ph = vision::ibdms_axis(h, kW, 20.0);
+  const auto pv = vision::ibdms_axis(v, kH, 60.0);
+  const auto ah = vision::ibdms_axis_fit(h, kW, 20.0);
+  const auto av = vision::ibdms_axis_fit(v, kH, 60.0);
+  std::printf("rendered, eqs 21-23: theta_H %.2f deg (true 60.00), theta_V %.2f deg (true %.2f), D_OP(H) %.2f cm, "
+              "D_OP(V) %.2f cm\n",
+              ph.angle_rad / kDeg, pv.angle_rad / kDeg, true_v / kDeg, ph.d_op_cm, pv.d_op_cm);
+  std::printf("rendered, fitted:    theta_H %.2f deg, theta_V %.2f deg, D_OP(H) %.2f cm, D_OP(V) %.2f cm\n",
+              ah.angle_rad / kDeg, av.angle_rad / kDeg, ah.d_op_cm, av.d_op_cm);
+  EXPECT_NEAR(ph.angle_rad / kDeg, 60.0, 2.0);
+  EXPECT_NEAR(ah.angle_rad / kDeg, 60.0, 1.5);
+  EXPECT_NEAR(av.angle_rad / kDeg, true_v / kDeg, 1.5);
+  // Distances the calibration did not see, back from the detector's F_H and F_V: within 4 %.
+  for (double d : {135.0, 175.0, 225.0}) EXPECT_NEAR(ah.distance_cm(measure(d, false).seen, ah.d_op_cm), d, 0.04 * d);
+  for (double d : {215.0, 290.0, 365.0}) EXPECT_NEAR(av.distance_cm(measure(d, true).seen, av.d_op_cm), d, 0.04 * d);
+}
+
+TEST(Ibdms, BadSamplesAreRefused) {
+  const std::vector<vision::IbdmsSample> one{{100.0, 50.0}};
+  EXPECT_THROW(vision::ibdms_axis(one, 320, 20), std::invalid_argument);
+  const std::vector<vision::IbdmsSample> same{{100.0, 50.0}, {100.0, 40.0}};
+  EXPECT_THROW(vision::ibdms_axis(same, 320, 20), std::invalid_argument);
+  const std::vector<vision::IbdmsSample> growing{{100.0, 40.0}, {200.0, 50.0}};  // bigger when further
+  EXPECT_THROW(vision::ibdms_axis(growing, 320, 20), std::invalid_argument);
+  const std::vector<vision::IbdmsSample> zero{{100.0, 0.0}, {200.0, 50.0}};
+  EXPECT_THROW(vision::ibdms_axis(zero, 320, 20), std::invalid_argument);
 }
