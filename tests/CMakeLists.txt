@@ -86,7 +86,7 @@ touchline_executable(dxl_bench SOURCES benchmarks/dxl_bench.cpp
 touchline_executable(render_bench SOURCES benchmarks/render_bench.cpp
   DEPENDS touchline::mocks touchline::executive benchmark::benchmark)
 # The landmark pole (AVBSLS 3.2) on rendered frames of the AVBSLS field.
-touchline_test(pole_detector_test SOURCES unit/pole_detector_test.cpp DEPENDS touchline::vision touchline::mocks touchline::boards)
+touchline_test(pole_detector_test SOURCES unit/pole_detector_test.cpp support/heap_counter.cpp DEPENDS touchline::vision touchline::mocks touchline::boards)
 # The SAURO infrared beacons: drawn anti-aliased discs and the rendered SAURO room.
 touchline_test(beacon_detector_test SOURCES unit/beacon_detector_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)

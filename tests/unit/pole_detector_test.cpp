@@ -12,6 +12,7 @@
 #include <numbers>
 #include <vector>
 
+#include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
@@ -226,6 +227,13 @@ TEST(PoleDetector, EdgeMarginIsThePapers32Pixels) {
       for (int u = u0; u < u0 + 20; ++u) img.set(u, v, v < 120 || v >= 140 ? y : b);
     return detector.detect(img);
   };
+  vision::ClassImage img(kW, kH);
+  for (int v = 100; v < 160; ++v)
+    for (int u = 100; u < 120; ++u) img.set(u, v, v < 120 || v >= 140 ? y : b);
+  const auto before = touchline::testing::heap_allocations();
+  const auto seen = detector.detect(img);
+  EXPECT_EQ(touchline::testing::heap_allocations(), before);  // per frame, nothing allocated
+  EXPECT_TRUE(seen.complete);
   const auto inside = draw(32);
   ASSERT_TRUE(inside.found);
   EXPECT_TRUE(inside.complete);
