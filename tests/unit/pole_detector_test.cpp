@@ -98,7 +98,9 @@ Truth pole_truth(const field::Pole& pole, const mocks::CameraPose& cam, const ha
     const auto& a = side_top[s];
     return a[0] + (b[0] - a[0]) * (v - a[1]) / (b[1] - a[1]);
   };
-  const double lt = side_u(0, out.top), lb = side_u(0, out.bottom), rt = side_u(1, out.top), rb = side_u(1, out.bottom);
+  // The sides where they show: between the frame's top and bottom edges.
+  const double vt = std::max(out.top, -0.5), vb = std::min(out.bottom, kH - 0.5);
+  const double lt = side_u(0, vt), lb = side_u(0, vb), rt = side_u(1, vt), rb = side_u(1, vb);
   // Side 0 is on the camera's left, so the smaller u.
   out.left = std::min(lt, lb);
   out.right = std::max(rt, rb);
@@ -156,7 +158,7 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
   const auto classes = vision::PoleDetector::segment_classes(pole);
   vision::PoleDetector detector(classes, kW, kH);
 
-  int views = 0, found = 0, measured = 0, flagged = 0;
+  int views = 0, found = 0, measured = 0, measured_cut = 0, flagged = 0;
   double worst_h = 0, worst_v = 0;
   for (double d : {0.5, 0.7, 1.0, 1.3, 1.6, 1.9})
     for (double bearing : {-18.0, -9.0, 0.0, 7.0, 16.0})
@@ -175,10 +177,26 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
         const bool horizontally_cut = r.truth.left < 31 || r.truth.right > kW - 31;
         const bool vertically_clear = r.truth.top >= 2 && r.truth.bottom <= kH - 2;
         const bool vertically_cut = r.truth.top < -0.01 || r.truth.bottom > kH - 1 + 0.01;
-        if (horizontally_cut || vertically_cut) {
+        if (horizontally_cut) {
           EXPECT_FALSE(r.seen.complete);
+          EXPECT_FALSE(r.seen.f_h_measured);
           EXPECT_EQ(r.seen.f_h, 0.0);  // not measured
           if (!r.seen.complete) ++flagged;
+          continue;
+        }
+        if (vertically_cut) {  // the paper's near mode: F_V lost to the frame, F_H measured
+          EXPECT_FALSE(r.seen.complete);
+          EXPECT_FALSE(r.seen.f_v_measured);
+          EXPECT_EQ(r.seen.f_v, 0.0);
+          if (!r.seen.complete) ++flagged;
+          if (!horizontally_clear) continue;
+          EXPECT_TRUE(r.seen.f_h_measured);
+          // With the head level the sides are vertical, so the visible rows give the width.
+          if (tilt == 0.0) {
+            EXPECT_NEAR(r.seen.f_h, r.truth.f_h, 1.0);
+            ++measured_cut;
+            worst_h = std::max(worst_h, std::abs(r.seen.f_h - r.truth.f_h));
+          }
           continue;
         }
         if (!horizontally_clear || !vertically_clear) continue;  // within a pixel of a margin: either answer
@@ -194,11 +212,13 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
         worst_h = std::max(worst_h, std::abs(r.seen.f_h - r.truth.f_h));
         worst_v = std::max(worst_v, std::abs(r.seen.f_v - r.truth.f_v));
       }
-  std::printf("pole views %d, found %d, measured %d, flagged incomplete %d; worst |F_H error| %.3f px, |F_V error| %.3f px\n",
-              views, found, measured, flagged, worst_h, worst_v);
+  std::printf("pole views %d, found %d, measured %d, F_H only (cut at top or bottom, head level) %d, flagged incomplete "
+              "%d; worst |F_H error| %.3f px, |F_V error| %.3f px\n",
+              views, found, measured, measured_cut, flagged, worst_h, worst_v);
   EXPECT_EQ(found, views);       // every pole in view is found
   EXPECT_GE(measured, 25);       // and most are complete and measured
   EXPECT_GE(flagged, 10);        // the grid does cut poles at the edges
+  EXPECT_GE(measured_cut, 5);    // and near poles at the frame's bottom
 }
 
 TEST(PoleDetector, TheOtherPolesOrderIsNotThisPole) {

@@ -195,28 +195,29 @@ PoleObservation PoleDetector::detect(const ClassImage& image) {
   out.box_u0 = box_u0;
   out.box_u1 = box_u1;
 
-  out.complete = box_u0 >= config_.edge_margin_px && box_u1 <= width_ - 1 - config_.edge_margin_px &&
-                 v0 >= config_.vertical_margin_px && v1 <= height_ - 1 - config_.vertical_margin_px;
-  if (!out.complete) return out;
+  const bool horizontal = box_u0 >= config_.edge_margin_px && box_u1 <= width_ - 1 - config_.edge_margin_px;
+  const bool vertical = v0 >= config_.vertical_margin_px && v1 <= height_ - 1 - config_.vertical_margin_px;
+  if (!horizontal) return out;
 
   const int rows = v1 - v0 + 1;
   const int cap = static_cast<int>(config_.cap_fraction * rows);
   double la = 0, lb = 0, ra = 0, rb = 0;
-  if (!fit_line(left_, cap, rows - 1 - cap, v0, la, lb) || !fit_line(right_, cap, rows - 1 - cap, v0, ra, rb)) {
-    out.complete = false;
+  if (!fit_line(left_, cap, rows - 1 - cap, v0, la, lb) || !fit_line(right_, cap, rows - 1 - cap, v0, ra, rb))
     return out;
-  }
   const double top = v0 - 0.5, bottom = v1 + 0.5;
-  out.corners[0] = {la + lb * top, top};
-  out.corners[1] = {ra + rb * top, top};
-  out.corners[2] = {la + lb * bottom, bottom};
-  out.corners[3] = {ra + rb * bottom, bottom};
-  for (const auto& p : out.corners) {
+  std::array<FeaturePoint, 4> corners{FeaturePoint{la + lb * top, top}, FeaturePoint{ra + rb * top, top},
+                                      FeaturePoint{la + lb * bottom, bottom}, FeaturePoint{ra + rb * bottom, bottom}};
+  out.f_h_measured = true;
+  out.f_h = ((corners[1].x - corners[0].x) + (corners[3].x - corners[2].x)) / 2.0;
+  if (!vertical) return out;  // cut by the frame's top or bottom: those are not the pole's corners
+  out.complete = true;
+  out.f_v_measured = true;
+  out.corners = corners;
+  for (const auto& p : corners) {
     out.centre.x += p.x / 4.0;
     out.centre.y += p.y / 4.0;
   }
-  out.f_h = ((out.corners[1].x - out.corners[0].x) + (out.corners[3].x - out.corners[2].x)) / 2.0;
-  out.f_v = ((out.corners[2].y - out.corners[0].y) + (out.corners[3].y - out.corners[1].y)) / 2.0;
+  out.f_v = ((corners[2].y - corners[0].y) + (corners[3].y - corners[1].y)) / 2.0;
   return out;
 }
 

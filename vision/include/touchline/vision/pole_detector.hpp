@@ -53,13 +53,17 @@ struct FeaturePoint {
 
 struct PoleObservation {
   bool found = false;
-  // Found, but within the margins of the frame's edge: the feature points and lengths are
-  // not measured (all zero), only the box is reported.
+  // Clear of every margin: the five points, F_H and F_V are measured. A pole within the
+  // 32-pixel margin of the left or right edge is measured not at all (only its box is
+  // reported); one cut by the top or bottom of the frame only by F_H (the paper's near
+  // mode, where F_V is lost to the frame and F_H gives the distance), from its visible rows.
   bool complete = false;
+  bool f_h_measured = false;
+  bool f_v_measured = false;
   int box_u0 = 0, box_u1 = -1, box_v0 = 0, box_v1 = -1;  // pixels of the pole, inclusive
   std::array<FeaturePoint, 4> corners{};  // upper left, upper right, lower left, lower right
   FeaturePoint centre{};
-  double f_h = 0.0;  // pixels
+  double f_h = 0.0;  // pixels; 0 when not measured
   double f_v = 0.0;
 };
 
