@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "heap_counter.hpp"
@@ -18,6 +19,7 @@
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/pole_detector.hpp"
+#include "touchline/vision/yuyv.hpp"
 
 namespace hal = touchline::hal;
 namespace mocks = touchline::mocks;
@@ -123,8 +125,55 @@ struct Result {
 
 // The robot placed so the camera is `distance` from the left pole (0, 2.4), the pole at
 // `bearing` off its axis.
+// The sim camera's YUYV encoding (mocks/src/sim_camera.cpp: BT.601 studio range in
+// integers, two pixels sharing U and V), after Gaussian noise of `noise` levels per RGB
+// channel; then each pixel classified by the field colour nearest in YUV (the colours
+// encoded the same way), with the pair's chroma: the detector then sees what a colour
+// table on a real YUYV frame would give it.
+std::array<int, 3> yuv_of(int r, int g, int b) {
+  return {16 + ((66 * r + 129 * g + 25 * b + 128) >> 8), 128 + ((-38 * 2 * r - 74 * 2 * g + 112 * 2 * b + 256) >> 9),
+          128 + ((112 * 2 * r - 94 * 2 * g - 18 * 2 * b + 256) >> 9)};
+}
+
+void classify_noisy_yuyv(std::vector<std::uint8_t> rgb, double noise, std::uint64_t seed, vision::ClassImage& out) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, noise);
+  for (auto& c : rgb) c = static_cast<std::uint8_t>(std::clamp(std::lround(c + n(rng)), 0L, 255L));
+  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(kW) * kH * 2);
+  for (std::size_t i = 0; i + 1 < static_cast<std::size_t>(kW) * kH; i += 2) {
+    const int r0 = rgb[3 * i], g0 = rgb[3 * i + 1], b0 = rgb[3 * i + 2];
+    const int r1 = rgb[3 * i + 3], g1 = rgb[3 * i + 4], b1 = rgb[3 * i + 5];
+    const int r = r0 + r1, g = g0 + g1, b = b0 + b1;
+    yuyv[2 * i] = static_cast<std::uint8_t>(16 + ((66 * r0 + 129 * g0 + 25 * b0 + 128) >> 8));
+    yuyv[2 * i + 1] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 256) >> 9));
+    yuyv[2 * i + 2] = static_cast<std::uint8_t>(16 + ((66 * r1 + 129 * g1 + 25 * b1 + 128) >> 8));
+    yuyv[2 * i + 3] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 256) >> 9));
+  }
+  std::vector<std::array<int, 3>> colours;
+  for (const auto& name : field::color_names()) {
+    const auto c = *field::named_color(name);
+    colours.push_back(yuv_of(c.r, c.g, c.b));
+  }
+  const vision::YuyvView view(yuyv.data(), kW, kH, static_cast<std::size_t>(kW) * 2);
+  for (int v = 0; v < kH; ++v)
+    for (int u = 0; u < kW; ++u) {
+      const auto p = view.at(u, v);
+      int best = 0;
+      long best_d = std::numeric_limits<long>::max();
+      for (std::size_t i = 0; i < colours.size(); ++i) {
+        const long dy = p.y - colours[i][0], du = p.u - colours[i][1], dv = p.v - colours[i][2];
+        const long d = dy * dy + du * du + dv * dv;
+        if (d < best_d) {
+          best_d = d;
+          best = static_cast<int>(i);
+        }
+      }
+      out.set(u, v, static_cast<vision::ColourClass>(1 + best));
+    }
+}
+
 Result look(const mocks::SceneRenderer& renderer, const field::Pole& pole, vision::PoleDetector& detector,
-            const View& view) {
+            const View& view, double noise = -1.0) {
   const double heading = -std::numbers::pi / 2.0 - view.bearing_deg * kDeg;  // facing -y, toward the pole
   // Camera = robot + forward * heading; the pole at distance along (pole - camera) at bearing.
   const double to_pole = heading + view.bearing_deg * kDeg;
@@ -138,7 +187,10 @@ Result look(const mocks::SceneRenderer& renderer, const field::Pole& pole, visio
   ball.visible = false;
   renderer.render(cam, ball, rgb);
   vision::ClassImage classes(kW, kH);
-  classify_nearest(rgb, classes);
+  if (noise < 0.0)
+    classify_nearest(rgb, classes);
+  else
+    classify_noisy_yuyv(rgb, noise, static_cast<std::uint64_t>(view.distance_m * 1000 + view.bearing_deg * 10), classes);
   return {pole_truth(pole, cam, renderer.intrinsics()), detector.detect(classes)};
 }
 
@@ -219,6 +271,37 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
   EXPECT_GE(measured, 25);       // and most are complete and measured
   EXPECT_GE(flagged, 10);        // the grid does cut poles at the edges
   EXPECT_GE(measured_cut, 5);    // and near poles at the frame's bottom
+}
+
+TEST(PoleDetector, NoisyYuyvFramesFvWithinOnePixelFhWithinTwoAndAHalf) {
+  // The sim camera's noise (2 levels) and its YUYV chroma, shared by each pixel pair. A
+  // pair that straddles a side has a mixed colour, and a per-pixel colour classification
+  // (the test's, as a colour table's would) drops it: each side can move in by a pixel, so
+  // F_H is up to 2 px short (measured: 2.4 at worst). F_V, along the columns, is not
+  // affected and holds within 1 pixel. The 1-pixel F_H of the issue holds on full-colour
+  // frames (above); on YUYV it needs the edges from luma, which is not built.
+  const auto f = avbsls_field();
+  const auto& pole = left_pole(f);
+  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, 60.0 * kDeg);
+  mocks::SceneRenderer renderer(f, k);
+  vision::PoleDetector detector(vision::PoleDetector::segment_classes(pole), kW, kH);
+  int measured = 0;
+  double worst_h = 0, worst_v = 0;
+  for (double d : {1.3, 1.6, 1.9})
+    for (double bearing : {-9.0, 0.0, 7.0})
+      for (double tilt : {0.0, -15.0}) {
+        const auto r = look(renderer, pole, detector, {d, bearing, tilt}, 2.0);
+        SCOPED_TRACE(::testing::Message() << "d " << d << " bearing " << bearing << " tilt " << tilt);
+        ASSERT_TRUE(r.seen.found);
+        ASSERT_TRUE(r.seen.complete);
+        ++measured;
+        EXPECT_NEAR(r.seen.f_h, r.truth.f_h, 2.5);
+        EXPECT_LE(r.seen.f_h, r.truth.f_h + 1.0);  // short, never long
+        EXPECT_NEAR(r.seen.f_v, r.truth.f_v, 1.0);
+        worst_h = std::max(worst_h, std::abs(r.seen.f_h - r.truth.f_h));
+        worst_v = std::max(worst_v, std::abs(r.seen.f_v - r.truth.f_v));
+      }
+  std::printf("noisy YUYV: %d views, worst |F_H error| %.3f px, |F_V error| %.3f px\n", measured, worst_h, worst_v);
 }
 
 TEST(PoleDetector, TheOtherPolesOrderIsNotThisPole) {
