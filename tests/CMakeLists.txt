@@ -96,3 +96,6 @@ touchline_test(undistort_table_test SOURCES unit/undistort_table_test.cpp suppor
 # Chessboard calibration (library and `touchline calibrate camera`) on views the test renders.
 touchline_test(camera_calibration_test SOURCES unit/camera_calibration_test.cpp DEPENDS touchline::vision touchline::opencv)
 add_dependencies(camera_calibration_test touchline)
+# Coded landmarks (issue #8): the TL1 payload and QR codes read with zxing-cpp on rendered frames.
+touchline_test(qr_landmark_test SOURCES vision/qr_landmark_test.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)

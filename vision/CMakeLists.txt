@@ -1,5 +1,7 @@
 # vision: colour classification, features and coded landmarks in camera frames, camera
 # models and calibration (issue #8, docs/vision.md). On hal, field and OpenCV.
+# Coded landmarks: QR codes read with zxing-cpp (Debian's libzxing-dev, 1.4).
+find_package(ZXing 1.4 REQUIRED)
 touchline_library(vision SOURCES
   src/colour_class.cpp
   src/pole_detector.cpp
@@ -7,5 +9,7 @@ touchline_library(vision SOURCES
   src/undistort_table.cpp
   src/camera_calibration.cpp
   src/ibdms.cpp
+  src/landmark_payload.cpp
+  src/qr_landmark.cpp
   DEPENDS touchline::hal touchline::field
-  PRIVATE_DEPENDS touchline::opencv)
+  PRIVATE_DEPENDS touchline::opencv ZXing::ZXing)
