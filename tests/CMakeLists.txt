@@ -99,3 +99,6 @@ add_dependencies(camera_calibration_test touchline)
 # Coded landmarks (issue #8): the TL1 payload and QR codes read with zxing-cpp on rendered frames.
 touchline_test(qr_landmark_test SOURCES vision/qr_landmark_test.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# QR reading, zxing-cpp against OpenCV's QRCodeDetector on the same rendered frames.
+touchline_executable(qr_bench SOURCES benchmarks/qr_bench.cpp
+  DEPENDS touchline::vision touchline::mocks touchline::opencv benchmark::benchmark)

@@ -3,6 +3,7 @@
 // renderer through a known camera, turned into YUYV with seeded sensor noise (2 levels, as
 // the simulated camera's default), and the ground truth of each code's corners.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>

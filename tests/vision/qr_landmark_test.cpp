@@ -155,11 +155,12 @@ TEST(LandmarkPayload, TheSanbotFieldsCodesCarryTheirOwnPoses) {
 
 // ---- Reading rendered codes ------------------------------------------------------------
 
-// A 640 x 480 camera with a 45 degree field of view, 0.3 m up, looking along +x at a wall
-// `distance` away carrying one 0.165 m code (the SanBot size) at the camera's height.
+// A camera 0.3 m up looking along +x at a wall carrying 0.165 m codes (the SanBot size) at
+// the camera's height: 640 x 480 with a 45 degree field of view, or the SanBot front
+// camera's 1280 x 1024 (sec. 3; its field of view is not given: 60 degrees chosen).
 struct Scene {
   field::Field f;
-  hal::CameraIntrinsics k = hal::CameraIntrinsics::from_fov(640, 480, hal::deg_to_rad(45.0));
+  hal::CameraIntrinsics k;
   mocks::CameraPose pose;
   test::YuyvFrame frame;
 };
@@ -170,19 +171,24 @@ field::CodedLandmark code_at(int id, double x, double y, double facing_rad, cons
   return c;
 }
 
-Scene render(std::vector<field::CodedLandmark> codes, double wall_x, const hal::Pose2& robot, std::uint64_t seed) {
+const hal::CameraIntrinsics kVga = hal::CameraIntrinsics::from_fov(640, 480, hal::deg_to_rad(45.0));
+const hal::CameraIntrinsics kSanbotFront = hal::CameraIntrinsics::from_fov(1280, 1024, hal::deg_to_rad(60.0));
+
+Scene render(std::vector<field::CodedLandmark> codes, double wall_x, const hal::Pose2& robot, std::uint64_t seed,
+             const hal::CameraIntrinsics& k = kVga) {
   Scene s;
+  s.k = k;
   s.f.length_m = 20.0;
   s.f.width_m = 20.0;
   s.f.walls.push_back({{wall_x + 0.01, -5.0}, {wall_x + 0.01, 5.0}, 2.0, {200, 200, 200}});
   s.f.coded_landmarks = std::move(codes);
   mocks::SceneRenderer r(s.f, s.k);
-  std::vector<std::uint8_t> rgb(640 * 480 * 3);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(k.width) * k.height * 3);
   mocks::SceneBall no_ball;
   no_ball.visible = false;
   s.pose = mocks::camera_pose(robot, {0.0, 0.3}, 0.0, 0.0);
   r.render(s.pose, no_ball, rgb);
-  s.frame = test::to_yuyv(rgb, 640, 480, 2.0, seed);
+  s.frame = test::to_yuyv(rgb, k.width, k.height, 2.0, seed);
   return s;
 }
 
@@ -195,29 +201,48 @@ double max_corner_error(const vision::QrLandmark& l, const std::array<hal::Pixel
 }
 
 TEST(QrLandmarkReader, ReadsThePayloadFromOneToThreeMetres) {
-  // Head-on and with the robot turned 10 degrees (the code then 10 degrees off the axis and
-  // seen 10 degrees off its normal); every distance and view must read, corners within 2.5 px.
+  // Through the SanBot front camera's 1280 x 1024, a code whose payload is as long as the
+  // field's longest (45 bytes: QR version 4, 33 modules; at 3 m a module is 1.85 px), head-on
+  // and with the robot turned 10 degrees either way (the code then 10 degrees off the axis
+  // and seen 10 degrees off its normal). Every view must read, corners within 3 px (measured:
+  // at most 2.0 px, at 3 m).
   int read = 0, tried = 0;
   for (const double d : {1.0, 1.5, 2.0, 2.5, 3.0}) {
     for (const double turn_deg : {0.0, 10.0, -10.0}) {
       ++tried;
-      const auto code = code_at(7, d, 0.0, std::numbers::pi);
-      const Scene s = render({code}, d, {0.0, 0.0, hal::deg_to_rad(turn_deg)}, 11 + tried);
+      const auto code = code_at(222, d, -0.525, std::numbers::pi);
+      ASSERT_EQ(code.payload.size(), 45u) << code.payload;
+      const Scene s = render({code}, d, {0.0, -0.525, hal::deg_to_rad(turn_deg)}, 11 + tried, kSanbotFront);
       vision::QrLandmarkReader reader({});
       std::array<vision::QrLandmark, 4> out;
       const std::size_t n = reader.read(s.frame.view(), out);
       EXPECT_EQ(n, 1u) << "at " << d << " m, turned " << turn_deg << " deg";
       if (n != 1) continue;
       ++read;
-      EXPECT_EQ(out[0].payload.id, 7);
+      EXPECT_EQ(out[0].payload.id, 222);
       EXPECT_NEAR(out[0].payload.x_m, d, 1e-9);
+      EXPECT_NEAR(out[0].payload.y_m, -0.525, 1e-9);
       EXPECT_NEAR(out[0].payload.size_m, 0.165, 1e-9);
       const auto truth = test::projected_corners(code, s.pose, s.k);
-      EXPECT_LT(max_corner_error(out[0], truth), 2.5) << "at " << d << " m, turned " << turn_deg << " deg";
+      EXPECT_LT(max_corner_error(out[0], truth), 3.0) << "at " << d << " m, turned " << turn_deg << " deg";
       EXPECT_EQ(reader.stats().accepted, 1u);
     }
   }
   EXPECT_EQ(read, tried);
+}
+
+TEST(QrLandmarkReader, ReadsAShortPayloadAtThreeMetresInVga) {
+  // 640 x 480, 45 degrees: a 42-byte payload (version 3, 29 modules, 1.47 px each at 3 m)
+  // still reads; the corner error is measured against the renderer's truth.
+  for (const double d : {1.0, 2.0, 3.0}) {
+    const auto code = code_at(7, d, 0.0, std::numbers::pi);
+    ASSERT_EQ(code.payload.size(), 42u) << code.payload;
+    const Scene s = render({code}, d, {0.0, 0.0, 0.0}, 21);
+    vision::QrLandmarkReader reader({});
+    std::array<vision::QrLandmark, 4> out;
+    ASSERT_EQ(reader.read(s.frame.view(), out), 1u) << "at " << d << " m";
+    EXPECT_LT(max_corner_error(out[0], test::projected_corners(code, s.pose, s.k)), 2.5) << "at " << d << " m";
+  }
 }
 
 TEST(QrLandmarkReader, ReadsOnlyTheRegionABearingGives) {
