@@ -102,3 +102,6 @@ touchline_test(qr_landmark_test SOURCES vision/qr_landmark_test.cpp
 # QR reading, zxing-cpp against OpenCV's QRCodeDetector on the same rendered frames.
 touchline_executable(qr_bench SOURCES benchmarks/qr_bench.cpp
   DEPENDS touchline::vision touchline::mocks touchline::opencv benchmark::benchmark)
+# AprilTag landmarks (issue #8): tags the test draws, their ids, corners and poses.
+touchline_test(apriltag_landmark_test SOURCES vision/apriltag_landmark_test.cpp
+               DEPENDS touchline::vision PkgConfig::APRILTAG)

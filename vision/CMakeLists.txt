@@ -2,6 +2,8 @@
 # models and calibration (issue #8, docs/vision.md). On hal, field and OpenCV.
 # Coded landmarks: QR codes read with zxing-cpp (Debian's libzxing-dev, 1.4).
 find_package(ZXing 1.4 REQUIRED)
+# AprilTags (tag36h11) with Debian's libapriltag-dev (3.3).
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET GLOBAL apriltag>=3.1)  # GLOBAL: the tests draw tags with it
 touchline_library(vision SOURCES
   src/colour_class.cpp
   src/pole_detector.cpp
@@ -11,5 +13,6 @@ touchline_library(vision SOURCES
   src/ibdms.cpp
   src/landmark_payload.cpp
   src/qr_landmark.cpp
+  src/apriltag_landmark.cpp
   DEPENDS touchline::hal touchline::field
-  PRIVATE_DEPENDS touchline::opencv ZXing::ZXing)
+  PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG)
