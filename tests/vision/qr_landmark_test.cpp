@@ -204,8 +204,8 @@ TEST(QrLandmarkReader, ReadsThePayloadFromOneToThreeMetres) {
   // Through the SanBot front camera's 1280 x 1024, a code whose payload is as long as the
   // field's longest (45 bytes: QR version 4, 33 modules; at 3 m a module is 1.85 px), head-on
   // and with the robot turned 10 degrees either way (the code then 10 degrees off the axis
-  // and seen 10 degrees off its normal). Every view must read, corners within 3 px (measured:
-  // at most 2.0 px, at 3 m).
+  // and seen 10 degrees off its normal). Every view must read, corners within 2 px (measured
+  // over all of this file's reads: at most 1.3 px, mean under 0.15 px per axis).
   int read = 0, tried = 0;
   for (const double d : {1.0, 1.5, 2.0, 2.5, 3.0}) {
     for (const double turn_deg : {0.0, 10.0, -10.0}) {
@@ -224,7 +224,7 @@ TEST(QrLandmarkReader, ReadsThePayloadFromOneToThreeMetres) {
       EXPECT_NEAR(out[0].payload.y_m, -0.525, 1e-9);
       EXPECT_NEAR(out[0].payload.size_m, 0.165, 1e-9);
       const auto truth = test::projected_corners(code, s.pose, s.k);
-      EXPECT_LT(max_corner_error(out[0], truth), 3.0) << "at " << d << " m, turned " << turn_deg << " deg";
+      EXPECT_LT(max_corner_error(out[0], truth), 2.0) << "at " << d << " m, turned " << turn_deg << " deg";
       EXPECT_EQ(reader.stats().accepted, 1u);
     }
   }
@@ -233,7 +233,7 @@ TEST(QrLandmarkReader, ReadsThePayloadFromOneToThreeMetres) {
 
 TEST(QrLandmarkReader, ReadsAShortPayloadAtThreeMetresInVga) {
   // 640 x 480, 45 degrees: a 42-byte payload (version 3, 29 modules, 1.47 px each at 3 m)
-  // still reads; the corner error is measured against the renderer's truth.
+  // still reads, corners within 2 px of the renderer's truth.
   for (const double d : {1.0, 2.0, 3.0}) {
     const auto code = code_at(7, d, 0.0, std::numbers::pi);
     ASSERT_EQ(code.payload.size(), 42u) << code.payload;
@@ -241,7 +241,7 @@ TEST(QrLandmarkReader, ReadsAShortPayloadAtThreeMetresInVga) {
     vision::QrLandmarkReader reader({});
     std::array<vision::QrLandmark, 4> out;
     ASSERT_EQ(reader.read(s.frame.view(), out), 1u) << "at " << d << " m";
-    EXPECT_LT(max_corner_error(out[0], test::projected_corners(code, s.pose, s.k)), 2.5) << "at " << d << " m";
+    EXPECT_LT(max_corner_error(out[0], test::projected_corners(code, s.pose, s.k)), 2.0) << "at " << d << " m";
   }
 }
 
@@ -262,7 +262,7 @@ TEST(QrLandmarkReader, ReadsOnlyTheRegionABearingGives) {
   ASSERT_EQ(reader.read(s.frame.view(), out, region), 1u);
   EXPECT_EQ(out[0].payload.id, 2);
   // Corners in the whole frame's coordinates, not the region's.
-  EXPECT_LT(max_corner_error(out[0], test::projected_corners(right, s.pose, s.k)), 2.5);
+  EXPECT_LT(max_corner_error(out[0], test::projected_corners(right, s.pose, s.k)), 2.0);
 
   // Where there is no code, nothing.
   EXPECT_EQ(reader.read(s.frame.view(), out, vision::region_for_bearing(s.k, 0.0, hal::deg_to_rad(3.0))), 0u);

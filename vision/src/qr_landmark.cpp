@@ -69,9 +69,12 @@ std::size_t QrLandmarkReader::read_luma(const std::uint8_t* luma, int width, int
     if (n == out.size()) continue;  // counted, no room to report it
     QrLandmark& l = out[n++];
     l.payload = *parsed.payload;
+    // zxing-cpp's corners are whole pixels in a frame whose pixel (0, 0) spans [0, 1]:
+    // touchline puts that pixel's centre at (0, 0). Measured on rendered codes: without the
+    // half-pixel shift every corner is 0.5 px off along both axes.
     const auto& pos = result.position();  // top-left, top-right, bottom-right, bottom-left
     for (std::size_t i = 0; i < 4; ++i) {
-      l.corners[i] = {static_cast<double>(pos[i].x + left), static_cast<double>(pos[i].y + top)};
+      l.corners[i] = {pos[i].x + left - 0.5, pos[i].y + top - 0.5};
     }
     l.capture_time = {};
   }
