@@ -105,3 +105,6 @@ touchline_executable(qr_bench SOURCES benchmarks/qr_bench.cpp
 # AprilTag landmarks (issue #8): tags the test draws, their ids, corners and poses.
 touchline_test(apriltag_landmark_test SOURCES vision/apriltag_landmark_test.cpp
                DEPENDS touchline::vision PkgConfig::APRILTAG)
+# Omnidirectional landmark candidates (issue #8) on the sim-sanbot board's cone-mirror camera.
+touchline_test(omni_candidates_test SOURCES vision/omni_candidates_test.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)

@@ -14,5 +14,6 @@ touchline_library(vision SOURCES
   src/landmark_payload.cpp
   src/qr_landmark.cpp
   src/apriltag_landmark.cpp
+  src/omni_candidates.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG)
