@@ -108,3 +108,6 @@ touchline_test(apriltag_landmark_test SOURCES vision/apriltag_landmark_test.cpp
 # Omnidirectional landmark candidates (issue #8) on the sim-sanbot board's cone-mirror camera.
 touchline_test(omni_candidates_test SOURCES vision/omni_candidates_test.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# L-shaped line corners (issue #8) on rendered frames of the ERSOW field.
+touchline_test(l_corner_test SOURCES vision/l_corner_test.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)

@@ -15,5 +15,6 @@ touchline_library(vision SOURCES
   src/qr_landmark.cpp
   src/apriltag_landmark.cpp
   src/omni_candidates.cpp
+  src/l_corner.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG)
