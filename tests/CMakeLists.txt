@@ -111,3 +111,6 @@ touchline_test(omni_candidates_test SOURCES vision/omni_candidates_test.cpp
 # L-shaped line corners (issue #8) on rendered frames of the ERSOW field.
 touchline_test(l_corner_test SOURCES vision/l_corner_test.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# The hybrid system (issue #8): omnidirectional candidates guide the front camera's QR reading.
+touchline_test(hybrid_read_test SOURCES vision/hybrid_read_test.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)
