@@ -114,3 +114,5 @@ touchline_test(l_corner_test SOURCES vision/l_corner_test.cpp
 # The hybrid system (issue #8): omnidirectional candidates guide the front camera's QR reading.
 touchline_test(hybrid_read_test SOURCES vision/hybrid_read_test.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# The DNN path (issue #8): an SSD through cv::dnn, on a network the test writes.
+touchline_test(ssd_detector_test SOURCES vision/ssd_detector_test.cpp DEPENDS touchline::vision)

@@ -16,5 +16,6 @@ touchline_library(vision SOURCES
   src/apriltag_landmark.cpp
   src/omni_candidates.cpp
   src/l_corner.cpp
+  src/ssd_detector.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG)
