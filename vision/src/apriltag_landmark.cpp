@@ -64,7 +64,8 @@ std::size_t AprilTagReader::read(const hal::FrameView& frame, std::span<AprilTag
   zarray_t* detections = apriltag_detector_detect(detector_->detector, &image);
 
   const cv::Matx33d camera(k_.fx, 0.0, k_.cx, 0.0, k_.fy, k_.cy, 0.0, 0.0, 1.0);
-  const cv::Vec4d distortion(k_.k1, k_.k2, 0.0, 0.0);
+  // OpenCV's order: k1, k2, p1, p2, k3 (hal::CameraIntrinsics holds the same model).
+  const cv::Mat distortion = (cv::Mat_<double>(1, 5) << k_.k1, k_.k2, k_.p1, k_.p2, k_.k3);
   const double h = config_.tag_size_m / 2.0;
   // The order IPPE_SQUARE requires, in the tag's frame (x right, y up, z out of the face):
   // top-left, top-right, bottom-right, bottom-left.

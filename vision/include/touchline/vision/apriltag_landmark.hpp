@@ -1,7 +1,7 @@
 #pragma once
 // AprilTags (tag36h11, libapriltag 3.3) as a second kind of coded landmark: the tag's id
 // and its four corners from the detector, and its pose in the camera frame from those
-// corners through the camera's intrinsics (cv::solvePnP with IPPE_SQUARE, the solver made
+// corners through the camera's intrinsics and its k1, k2, p1, p2, k3 (cv::solvePnP with IPPE_SQUARE, the solver made
 // for a square of known size, then refined by Levenberg-Marquardt). Unlike a QR landmark a
 // tag carries only its id: its place in the world comes from a map (not part of this file).
 // The luma plane is copied once per frame into a buffer allocated at construction (the
