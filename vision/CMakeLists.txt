@@ -17,5 +17,8 @@ touchline_library(vision SOURCES
   src/omni_candidates.cpp
   src/l_corner.cpp
   src/ssd_detector.cpp
+  src/colour_space.cpp
+  src/colour_table.cpp
+  src/colour_compensation.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG)

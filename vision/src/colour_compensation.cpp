@@ -1,0 +1,88 @@
+#include "touchline/vision/colour_compensation.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "touchline/vision/colour_space.hpp"
+
+namespace touchline::vision {
+
+namespace {
+
+bool region_mean(const YuyvView& frame, const ImageRect& r, int step, std::array<double, 3>& mean) {
+  if (r.width <= 0 || r.height <= 0 || r.u < 0 || r.v < 0 || r.u + r.width > frame.width() ||
+      r.v + r.height > frame.height()) {
+    return false;
+  }
+  double sum[3] = {0.0, 0.0, 0.0};
+  int n = 0;
+  for (int v = r.v; v < r.v + r.height; v += step) {
+    for (int u = r.u; u < r.u + r.width; u += step) {
+      const Rgb8 c = yuv_to_rgb(frame.at(u, v));
+      sum[0] += c.r;
+      sum[1] += c.g;
+      sum[2] += c.b;
+      ++n;
+    }
+  }
+  for (int c = 0; c < 3; ++c) mean[static_cast<std::size_t>(c)] = sum[c] / n;
+  return true;
+}
+
+std::uint8_t corrected(double c, double black, double white, const CompensationConfig& k) {
+  const double out = k.black_level + (k.white_level - k.black_level) * (c - black) / (white - black);
+  return static_cast<std::uint8_t>(std::lround(std::clamp(out, 0.0, 255.0)));
+}
+
+}  // namespace
+
+double ReferenceReading::range() const {
+  return std::min({white[0] - black[0], white[1] - black[1], white[2] - black[2]});
+}
+
+ReferenceReading read_reference(const YuyvView& frame, const CompensationConfig& config) {
+  ReferenceReading r;
+  const int step = std::max(1, config.sample_step);
+  if (!region_mean(frame, config.black, step, r.black) || !region_mean(frame, config.white, step, r.white)) {
+    r.status = CompensationStatus::bad_region;
+    return r;
+  }
+  r.status = CompensationStatus::accepted;
+  for (int c = 0; c < 3; ++c) {
+    const auto i = static_cast<std::size_t>(c);
+    if (r.white[i] - r.black[i] < config.min_range) {
+      r.status = CompensationStatus::low_range;
+      r.low_channel = c;
+      break;
+    }
+  }
+  return r;
+}
+
+Yuv compensate(Yuv observed, const ReferenceReading& reading, const CompensationConfig& config) {
+  const Rgb8 c = yuv_to_rgb(observed);
+  return rgb_to_yuv({corrected(c.r, reading.black[0], reading.white[0], config),
+                     corrected(c.g, reading.black[1], reading.white[1], config),
+                     corrected(c.b, reading.black[2], reading.white[2], config)});
+}
+
+bool CompensatedTable::update(const YuyvView& frame) {
+  reading_ = read_reference(frame, config_);
+  if (reading_.status != CompensationStatus::accepted) return false;
+  bool moved = !built_;
+  for (std::size_t c = 0; c < 3 && !moved; ++c) {
+    moved = std::abs(reading_.black[c] - built_from_.black[c]) > config_.retable_tolerance ||
+            std::abs(reading_.white[c] - built_from_.white[c]) > config_.retable_tolerance;
+  }
+  if (moved) rebuild();
+  return true;
+}
+
+void CompensatedTable::rebuild() {
+  for (std::size_t i = 0; i < kTableCells; ++i) table_.set_cell(i, base_->classify(compensate(table_cell_centre(i), reading_, config_)));
+  built_from_ = reading_;
+  built_ = true;
+  ++rebuilds_;
+}
+
+}  // namespace touchline::vision
