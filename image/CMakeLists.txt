@@ -1,2 +1,3 @@
-# image: writing pictures for people (PNG, uncompressed). Standard library only.
-touchline_library(image SOURCES src/png.cpp)
+# image: writing pictures for people (PNG, uncompressed) and reading and writing PPM/PGM.
+# Standard library only.
+touchline_library(image SOURCES src/png.cpp src/ppm.cpp)

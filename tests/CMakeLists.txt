@@ -118,3 +118,4 @@ touchline_test(hybrid_read_test SOURCES vision/hybrid_read_test.cpp
 touchline_test(ssd_detector_test SOURCES vision/ssd_detector_test.cpp DEPENDS touchline::vision)
 touchline_test(colour_table_test SOURCES unit/colour_table_test.cpp support/heap_counter.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards)
+touchline_test(ppm_test SOURCES unit/ppm_test.cpp DEPENDS touchline::image)
