@@ -15,6 +15,7 @@
 #include "devices_command.hpp"
 #include "dxl_command.hpp"
 #include "pid_command.hpp"
+#include "vision_command.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
@@ -265,6 +266,9 @@ int main(int argc, char** argv) {
   touchline::apps::CalibrateArgs calibrate_args;
   touchline::apps::CalibrateCommands calibrate_commands;
   touchline::apps::add_calibrate_commands(app, calibrate_args, calibrate_commands);
+  touchline::apps::VisionArgs vision_args;
+  touchline::apps::VisionCommands vision_commands;
+  touchline::apps::add_vision_commands(app, vision_args, vision_commands);
   touchline::apps::DevicesArgs devices_args;
   auto* devices = touchline::apps::add_devices_command(app, devices_args);
 
@@ -290,6 +294,9 @@ int main(int argc, char** argv) {
     if (touchline::apps::calibrate_command_chosen(calibrate_commands))
       return touchline::apps::run_calibrate_command(calibrate_args, calibrate_commands);
     if (*devices) return touchline::apps::run_devices_command(devices_args);
+    if (touchline::apps::vision_command_chosen(vision_commands)) {
+      return touchline::apps::run_vision_command(vision_args, vision_commands);
+    }
     if (touchline::apps::camera_command_chosen(camera_commands)) {
       return touchline::apps::run_camera_command(camera_args, camera_commands);
     }

@@ -119,3 +119,6 @@ touchline_test(ssd_detector_test SOURCES vision/ssd_detector_test.cpp DEPENDS to
 touchline_test(colour_table_test SOURCES unit/colour_table_test.cpp support/heap_counter.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards)
 touchline_test(ppm_test SOURCES unit/ppm_test.cpp DEPENDS touchline::image)
+touchline_test(vision_train_test SOURCES cli/vision_train_test.cpp
+  DEPENDS touchline::vision touchline::mocks touchline::boards touchline::image)
+add_dependencies(vision_train_test touchline)

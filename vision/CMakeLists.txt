@@ -20,5 +20,6 @@ touchline_library(vision SOURCES
   src/colour_space.cpp
   src/colour_table.cpp
   src/colour_compensation.cpp
+  src/colour_training.cpp
   DEPENDS touchline::hal touchline::field
-  PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG)
+  PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)
