@@ -19,6 +19,7 @@
 #include "touchline/vision/class_image.hpp"
 #include "touchline/vision/colour_class.hpp"
 #include "touchline/vision/colour_space.hpp"
+#include "touchline/vision/colour_table.hpp"
 
 namespace touchline::testing {
 
@@ -137,6 +138,53 @@ inline void count(const TestFrame& f, const vision::ClassImage& got, Confusion& 
   for (int v = 0; v < f.height; ++v)
     for (int u = 0; u < f.width; ++u)
       if (f.interior(u, v)) ++out.n[f.truth_at(u, v)][got.at(u, v)];
+}
+
+inline double deg(double d) { return d * 3.14159265358979323846 / 180.0; }
+
+inline mocks::SceneRenderer renderer(int w = 320, int h = 240) {
+  return mocks::SceneRenderer(ballblaster_field(), hal::CameraIntrinsics::from_fov(w, h, 60.0 * 3.14159265358979323846 / 180.0));
+}
+
+// Views of both goals, walls, lines and the ball at several distances.
+inline std::vector<Shot> training_shots() {
+  std::vector<Shot> s;
+  s.push_back({{0.0, 0.0, 0.0}, 0.0, -0.3, {0.35, 0.05}});
+  s.push_back({{0.0, 0.0, deg(180.0)}, 0.0, -0.25, {-0.5, -0.1}});
+  s.push_back({{-0.3, 0.2, deg(-30.0)}, 0.0, -0.35, {0.0, 0.0}});
+  s.push_back({{0.3, -0.2, deg(150.0)}, 0.0, -0.2, {-0.1, 0.1}});
+  return s;
+}
+
+inline std::vector<vision::LabelledPixel> labelled(const std::vector<TestFrame>& frames) {
+  std::vector<vision::LabelledPixel> out;
+  for (const auto& f : frames) {
+    const vision::YuyvView view(f.yuyv.data(), f.width, f.height, static_cast<std::size_t>(f.width) * 2);
+    for (int v = 0; v < f.height; v += 1)
+      for (int u = 0; u < f.width; u += 1)
+        if (f.interior(u, v) && f.truth_at(u, v) != vision::kUnknown) out.push_back({view.at(u, v), f.truth_at(u, v)});
+  }
+  return out;
+}
+
+inline std::vector<TestFrame> frames_of(const std::vector<Shot>& shots, std::uint64_t seed) {
+  const auto r = renderer();
+  std::vector<TestFrame> out;
+  for (const auto& s : shots) {
+    out.push_back(render_frame(r, s, 2.0, seed++));
+    out.back().encode();
+  }
+  return out;
+}
+
+inline Confusion judge(const vision::ColourTable& table, const std::vector<TestFrame>& frames) {
+  Confusion c;
+  for (const auto& f : frames) {
+    vision::ClassImage img(f.width, f.height);
+    table.classify(vision::YuyvView(f.yuyv.data(), f.width, f.height, static_cast<std::size_t>(f.width) * 2), img);
+    count(f, img, c);
+  }
+  return c;
 }
 
 }  // namespace touchline::testing

@@ -23,51 +23,10 @@ using ::testing::HasSubstr;
 namespace {
 
 vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
-
-mocks::SceneRenderer renderer(int w = 320, int h = 240) {
-  return mocks::SceneRenderer(tt::ballblaster_field(), hal::CameraIntrinsics::from_fov(w, h, hal::deg_to_rad(60.0)));
-}
-
-// Views of both goals, walls, lines and the ball at several distances.
-std::vector<tt::Shot> training_shots() {
-  std::vector<tt::Shot> s;
-  s.push_back({{0.0, 0.0, 0.0}, 0.0, -0.3, {0.35, 0.05}});
-  s.push_back({{0.0, 0.0, hal::deg_to_rad(180.0)}, 0.0, -0.25, {-0.5, -0.1}});
-  s.push_back({{-0.3, 0.2, hal::deg_to_rad(-30.0)}, 0.0, -0.35, {0.0, 0.0}});
-  s.push_back({{0.3, -0.2, hal::deg_to_rad(150.0)}, 0.0, -0.2, {-0.1, 0.1}});
-  return s;
-}
-
-std::vector<vision::LabelledPixel> labelled(const std::vector<tt::TestFrame>& frames) {
-  std::vector<vision::LabelledPixel> out;
-  for (const auto& f : frames) {
-    const vision::YuyvView view(f.yuyv.data(), f.width, f.height, static_cast<std::size_t>(f.width) * 2);
-    for (int v = 0; v < f.height; v += 1)
-      for (int u = 0; u < f.width; u += 1)
-        if (f.interior(u, v) && f.truth_at(u, v) != vision::kUnknown) out.push_back({view.at(u, v), f.truth_at(u, v)});
-  }
-  return out;
-}
-
-std::vector<tt::TestFrame> frames_of(const std::vector<tt::Shot>& shots, std::uint64_t seed) {
-  const auto r = renderer();
-  std::vector<tt::TestFrame> out;
-  for (const auto& s : shots) {
-    out.push_back(tt::render_frame(r, s, 2.0, seed++));
-    out.back().encode();
-  }
-  return out;
-}
-
-tt::Confusion judge(const vision::ColourTable& table, const std::vector<tt::TestFrame>& frames) {
-  tt::Confusion c;
-  for (const auto& f : frames) {
-    vision::ClassImage img(f.width, f.height);
-    table.classify(vision::YuyvView(f.yuyv.data(), f.width, f.height, static_cast<std::size_t>(f.width) * 2), img);
-    tt::count(f, img, c);
-  }
-  return c;
-}
+using tt::frames_of;
+using tt::judge;
+using tt::labelled;
+using tt::training_shots;
 
 const std::vector<tt::Shot> kTestShots = {
     {{0.1, 0.1, hal::deg_to_rad(10.0)}, 0.0, -0.3, {0.6, 0.0}},

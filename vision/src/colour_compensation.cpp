@@ -78,8 +78,24 @@ bool CompensatedTable::update(const YuyvView& frame) {
   return true;
 }
 
+// An observed cell spans 8 levels per axis; where the correction stretches a channel (a dim
+// one: the report's blue), its image spans several cells of the base table, and its centre
+// alone may land in an unknown cell between known ones. So the cell takes the class most
+// of eight points inside it (at the centres of its octants) map to, unknown only when all
+// of them are.
 void CompensatedTable::rebuild() {
-  for (std::size_t i = 0; i < kTableCells; ++i) table_.set_cell(i, base_->classify(compensate(table_cell_centre(i), reading_, config_)));
+  for (std::size_t i = 0; i < kTableCells; ++i) {
+    const Yuv c = table_cell_centre(i);
+    std::array<std::uint8_t, kMaxClasses> votes{};
+    for (int k = 0; k < 8; ++k) {
+      const Yuv p{static_cast<std::uint8_t>(c.y + ((k & 1) ? 2 : -2)), static_cast<std::uint8_t>(c.u + ((k & 2) ? 2 : -2)),
+                  static_cast<std::uint8_t>(c.v + ((k & 4) ? 2 : -2))};
+      ++votes[base_->classify(compensate(p, reading_, config_))];
+    }
+    votes[kUnknown] = 0;
+    const auto best = std::max_element(votes.begin(), votes.end());
+    table_.set_cell(i, *best == 0 ? kUnknown : static_cast<ColourClass>(best - votes.begin()));
+  }
   built_from_ = reading_;
   built_ = true;
   ++rebuilds_;
