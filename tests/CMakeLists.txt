@@ -116,7 +116,8 @@ touchline_test(hybrid_read_test SOURCES vision/hybrid_read_test.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
 # The DNN path (issue #8): an SSD through cv::dnn, on a network the test writes.
 touchline_test(ssd_detector_test SOURCES vision/ssd_detector_test.cpp DEPENDS touchline::vision)
-touchline_test(colour_table_test SOURCES unit/colour_table_test.cpp unit/colour_compensation_test.cpp support/heap_counter.cpp
+touchline_test(colour_table_test SOURCES unit/colour_table_test.cpp unit/colour_compensation_test.cpp
+  unit/colour_pipeline_test.cpp support/heap_counter.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards)
 touchline_test(ppm_test SOURCES unit/ppm_test.cpp DEPENDS touchline::image)
 touchline_test(vision_train_test SOURCES cli/vision_train_test.cpp

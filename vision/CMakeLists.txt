@@ -21,5 +21,8 @@ touchline_library(vision SOURCES
   src/colour_table.cpp
   src/colour_compensation.cpp
   src/colour_training.cpp
+  src/adaptive_sampling.cpp
+  src/class_filter.cpp
+  src/ball_detector.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)
