@@ -116,6 +116,9 @@ touchline_test(hybrid_read_test SOURCES vision/hybrid_read_test.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
 # The DNN path (issue #8): an SSD through cv::dnn, on a network the test writes.
 touchline_test(ssd_detector_test SOURCES vision/ssd_detector_test.cpp DEPENDS touchline::vision)
+touchline_executable(vision_bench SOURCES benchmarks/vision_bench.cpp
+  DEPENDS touchline::vision touchline::mocks touchline::boards touchline::opencv benchmark::benchmark)
+target_compile_definitions(vision_bench PRIVATE TOUCHLINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 touchline_test(colour_table_test SOURCES unit/colour_table_test.cpp unit/colour_compensation_test.cpp
   unit/colour_pipeline_test.cpp support/heap_counter.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards)

@@ -182,10 +182,20 @@ TEST(BallDetector, FindsTheBallAtSeveralDistancesAndBearings) {
         ++shots;
         const auto before = tt::heap_allocations();
         sampler.run(table(), view_of(f), sampled);
-        vision::filter_same_class(sampled, clean, config.interesting, 4);
-        vision::reject_above_horizon(clean, cls("orange"), vision::horizon_row(k, shot.tilt));
-        const auto ball = detector.detect(clean, k, shot.pan, shot.tilt);
+        const auto where = sampler.whole_blocks();
+        vision::filter_same_class(sampled, clean, config.interesting, 4, where);
+        vision::reject_above_horizon(clean, cls("orange"), vision::horizon_row(k, shot.tilt), where);
+        const auto ball = detector.detect(clean, k, shot.pan, shot.tilt, where);
         EXPECT_EQ(tt::heap_allocations(), before);
+        // Visiting only the sampled blocks gives what visiting the whole image gives.
+        vision::ClassImage everywhere(k.width, k.height);
+        vision::filter_same_class(sampled, everywhere, config.interesting, 4);
+        vision::reject_above_horizon(everywhere, cls("orange"), vision::horizon_row(k, shot.tilt));
+        for (int v = 0; v < k.height; v += 3)
+          for (int u = 0; u < k.width; ++u) ASSERT_EQ(everywhere.at(u, v), clean.at(u, v)) << u << " " << v;
+        const auto ball_everywhere = detector.detect(everywhere, k, shot.pan, shot.tilt);
+        EXPECT_EQ(ball_everywhere.pixels, ball.pixels);
+        EXPECT_EQ(ball_everywhere.u, ball.u);
         if (!ball.found) {
           ADD_FAILURE() << "no ball at d " << d << " b " << b << " pan " << pan;
           continue;

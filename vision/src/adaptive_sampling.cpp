@@ -45,6 +45,7 @@ std::size_t AdaptiveSampler::run(const ColourTable& table, const YuyvView& frame
   out.clear();
   std::fill(done_.begin(), done_.end(), 0);
   classified_ = 0;
+  whole_ = 0;
   std::size_t head = 0, tail = 0;
   const int s = config_.step;
   // The sparse grid.
@@ -81,6 +82,7 @@ std::size_t AdaptiveSampler::run(const ColourTable& table, const YuyvView& frame
         queue_[tail++] = static_cast<std::int32_t>(n);
       }
   }
+  whole_ = tail;
   return classified_;
 }
 

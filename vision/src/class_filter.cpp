@@ -6,22 +6,24 @@
 
 namespace touchline::vision {
 
-std::size_t filter_same_class(const ClassImage& in, ClassImage& out, const ClassMask& classes, int min_same) {
+namespace {
+
+// Eq 17 for the pixels of [u0, u1) x [v0, v1); `out` already holds a copy of `in`.
+std::size_t filter_rect(const ClassImage& in, ClassImage& out, const ClassMask& classes, int min_same, int u0, int v0,
+                        int u1, int v1) {
   const int w = in.width(), h = in.height();
-  if (out.width() != w || out.height() != h) throw std::invalid_argument("filter_same_class: images of different sizes");
   std::size_t removed = 0;
-  for (int v = 0; v < h; ++v) {
+  for (int v = v0; v < v1; ++v) {
     const ColourClass* above = v > 0 ? in.row(v - 1) : nullptr;
     const ColourClass* row = in.row(v);
     const ColourClass* below = v + 1 < h ? in.row(v + 1) : nullptr;
     ColourClass* o = out.row(v);
-    std::copy(row, row + w, o);
-    for (int u = 0; u < w; ++u) {
+    for (int u = u0; u < u1; ++u) {
       const ColourClass c = row[u];
       if (!classes[c]) continue;
-      const int u0 = std::max(0, u - 1), u1 = std::min(w - 1, u + 1);
+      const int a = u > 0 ? u - 1 : 0, b = u + 1 < w ? u + 1 : w - 1;
       int same = 0;
-      for (int x = u0; x <= u1; ++x) {
+      for (int x = a; x <= b; ++x) {
         same += row[x] == c;
         if (above) same += above[x] == c;
         if (below) same += below[x] == c;
@@ -35,6 +37,50 @@ std::size_t filter_same_class(const ClassImage& in, ClassImage& out, const Class
   return removed;
 }
 
+void copy_checked(const ClassImage& in, ClassImage& out) {
+  if (out.width() != in.width() || out.height() != in.height()) {
+    throw std::invalid_argument("filter_same_class: images of different sizes");
+  }
+  if (in.height() > 0) std::copy(in.row(0), in.row(0) + static_cast<std::size_t>(in.width()) * in.height(), out.row(0));
+}
+
+std::size_t reject_rect(ClassImage& img, ColourClass cls, int u0, int v0, int u1, int v1) {
+  std::size_t n = 0;
+  for (int v = v0; v < v1; ++v) {
+    ColourClass* r = img.row(v);
+    for (int u = u0; u < u1; ++u) {
+      if (r[u] == cls) {
+        r[u] = kUnknown;
+        ++n;
+      }
+    }
+  }
+  return n;
+}
+
+int first_row_below(double horizon, int height) {
+  return std::clamp(static_cast<int>(std::ceil(horizon)), 0, height);
+}
+
+}  // namespace
+
+std::size_t filter_same_class(const ClassImage& in, ClassImage& out, const ClassMask& classes, int min_same) {
+  copy_checked(in, out);
+  return filter_rect(in, out, classes, min_same, 0, 0, in.width(), in.height());
+}
+
+std::size_t filter_same_class(const ClassImage& in, ClassImage& out, const ClassMask& classes, int min_same,
+                              const SampledBlocks& where) {
+  copy_checked(in, out);
+  std::size_t removed = 0;
+  for (const std::int32_t b : where.blocks) {
+    int u0, v0, u1, v1;
+    where.bounds(b, u0, v0, u1, v1);
+    removed += filter_rect(in, out, classes, min_same, u0, v0, u1, v1);
+  }
+  return removed;
+}
+
 double horizon_row(const hal::CameraIntrinsics& k, double tilt_rad) {
   // A ray at angle b above the optical axis leaves the camera level when b = -tilt; its row
   // is cy - fy tan(b).
@@ -42,16 +88,16 @@ double horizon_row(const hal::CameraIntrinsics& k, double tilt_rad) {
 }
 
 std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double row) {
-  const int last = std::min(img.height(), static_cast<int>(std::ceil(row)));
+  return reject_rect(img, cls, 0, 0, img.width(), first_row_below(row, img.height()));
+}
+
+std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double row, const SampledBlocks& where) {
+  const int last = first_row_below(row, img.height());
   std::size_t n = 0;
-  for (int v = 0; v < last; ++v) {
-    ColourClass* r = img.row(v);
-    for (int u = 0; u < img.width(); ++u) {
-      if (r[u] == cls) {
-        r[u] = kUnknown;
-        ++n;
-      }
-    }
+  for (const std::int32_t b : where.blocks) {
+    int u0, v0, u1, v1;
+    where.bounds(b, u0, v0, u1, v1);
+    if (v0 < last) n += reject_rect(img, cls, u0, v0, u1, std::min(v1, last));
   }
   return n;
 }

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "touchline/vision/class_image.hpp"
@@ -21,6 +22,22 @@
 namespace touchline::vision {
 
 using ClassMask = std::array<bool, kMaxClasses>;
+
+// The blocks a sampler classified whole: every pixel of interest lies in one of them, so
+// the stages after sampling (filter, horizon, blobs) visit only these.
+struct SampledBlocks {
+  std::span<const std::int32_t> blocks;  // index by * blocks_across + bx
+  int step = 1;
+  int blocks_across = 1;
+  int width = 0, height = 0;
+  // The pixel rectangle of one block, clipped to the image: [u0, u1) x [v0, v1).
+  void bounds(std::int32_t b, int& u0, int& v0, int& u1, int& v1) const {
+    u0 = (b % blocks_across) * step;
+    v0 = (b / blocks_across) * step;
+    u1 = u0 + step < width ? u0 + step : width;
+    v1 = v0 + step < height ? v0 + step : height;
+  }
+};
 
 struct SamplingConfig {
   int step = 4;          // grid spacing in pixels, 1..16 (1: classify everything)
@@ -36,6 +53,8 @@ class AdaptiveSampler {
   // pixels were classified.
   std::size_t run(const ColourTable& table, const YuyvView& frame, ClassImage& out);
 
+  // After run(): the blocks classified whole.
+  SampledBlocks whole_blocks() const { return {{queue_.data(), whole_}, config_.step, bw_, width_, height_}; }
   int blocks_across() const { return bw_; }
   int blocks_down() const { return bh_; }
 
@@ -47,6 +66,7 @@ class AdaptiveSampler {
   std::vector<std::uint8_t> done_;   // per block: classified whole
   std::vector<std::int32_t> queue_;  // blocks to classify whole
   std::size_t classified_ = 0;
+  std::size_t whole_ = 0;
 };
 
 }  // namespace touchline::vision

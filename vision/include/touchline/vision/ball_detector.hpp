@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "touchline/hal/camera_model.hpp"
+#include "touchline/vision/adaptive_sampling.hpp"
 #include "touchline/vision/class_image.hpp"
 #include "touchline/vision/colour_class.hpp"
 
@@ -42,11 +43,18 @@ class BallDetector {
  public:
   BallDetector(int width, int height, BallDetectorConfig config);
   BallPercept detect(const ClassImage& img, const hal::CameraIntrinsics& k, double pan_rad, double tilt_rad);
+  // The same on a sampled image, looking for blobs only in the blocks sampled whole.
+  BallPercept detect(const ClassImage& img, const hal::CameraIntrinsics& k, double pan_rad, double tilt_rad,
+                     const SampledBlocks& where);
 
  private:
+  void check(const ClassImage& img);
+  void blob_at(const ClassImage& img, int u0, int v0, BallPercept& best);
+  void locate(const hal::CameraIntrinsics& k, double pan_rad, double tilt_rad, BallPercept& best) const;
   int width_, height_;
   BallDetectorConfig config_;
-  std::vector<std::uint8_t> visited_;
+  std::vector<std::uint16_t> visited_;  // == stamp_: seen in this call (no clearing per frame)
+  std::uint16_t stamp_ = 0;
   std::vector<std::int32_t> stack_;
 };
 

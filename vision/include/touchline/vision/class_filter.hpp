@@ -21,6 +21,10 @@ namespace touchline::vision {
 // `out` must have the size of `in` (else std::invalid_argument); allocates nothing.
 // Returns how many pixels were removed.
 std::size_t filter_same_class(const ClassImage& in, ClassImage& out, const ClassMask& classes, int min_same);
+// The same, judging only the pixels of the sampled blocks (the rest are copied): the same
+// answer on a sampled image, whose pixels of interest all lie in those blocks.
+std::size_t filter_same_class(const ClassImage& in, ClassImage& out, const ClassMask& classes, int min_same,
+                              const SampledBlocks& where);
 
 // The row of the horizon in the image of a camera tilted by `tilt_rad` (up positive) with
 // no roll, from the principal point and focal length (lens distortion ignored: the horizon
@@ -30,5 +34,6 @@ double horizon_row(const hal::CameraIntrinsics& k, double tilt_rad);
 // Sets pixels of `cls` above `horizon_row` (rows v < horizon_row) to unknown; returns how
 // many.
 std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double horizon_row);
+std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double horizon_row, const SampledBlocks& where);
 
 }  // namespace touchline::vision
