@@ -84,13 +84,17 @@ bool CompensatedTable::update(const YuyvView& frame) {
 // of eight points inside it (at the centres of its octants) map to, unknown only when all
 // of them are.
 void CompensatedTable::rebuild() {
+  // Eqs 1-3 per channel as three 256-entry curves: the cells then cost integer arithmetic.
+  for (std::size_t ch = 0; ch < 3; ++ch)
+    for (int x = 0; x < 256; ++x) curve_[ch][static_cast<std::size_t>(x)] = corrected(x, reading_.black[ch], reading_.white[ch], config_);
   for (std::size_t i = 0; i < kTableCells; ++i) {
     const Yuv c = table_cell_centre(i);
     std::array<std::uint8_t, kMaxClasses> votes{};
     for (int k = 0; k < 8; ++k) {
       const Yuv p{static_cast<std::uint8_t>(c.y + ((k & 1) ? 2 : -2)), static_cast<std::uint8_t>(c.u + ((k & 2) ? 2 : -2)),
                   static_cast<std::uint8_t>(c.v + ((k & 4) ? 2 : -2))};
-      ++votes[base_->classify(compensate(p, reading_, config_))];
+      const Rgb8 o = yuv_to_rgb(p);
+      ++votes[base_->classify(rgb_to_yuv({curve_[0][o.r], curve_[1][o.g], curve_[2][o.b]}))];
     }
     votes[kUnknown] = 0;
     const auto best = std::max_element(votes.begin(), votes.end());

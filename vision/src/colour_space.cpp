@@ -10,20 +10,6 @@ namespace {
 std::uint8_t clamp8(int v) { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
 }  // namespace
 
-// The coefficients are BT.601's, times 256, as in mocks/src/sim_camera.cpp's encoder.
-Yuv rgb_to_yuv(Rgb8 c) {
-  const int r = c.r, g = c.g, b = c.b;
-  return {clamp8(16 + ((66 * r + 129 * g + 25 * b + 128) >> 8)),
-          clamp8(128 + ((-38 * r - 74 * g + 112 * b + 128) >> 8)),
-          clamp8(128 + ((112 * r - 94 * g - 18 * b + 128) >> 8))};
-}
-
-Rgb8 yuv_to_rgb(Yuv c) {
-  const int y = 298 * (c.y - 16), d = c.u - 128, e = c.v - 128;
-  return {clamp8((y + 409 * e + 128) >> 8), clamp8((y - 100 * d - 208 * e + 128) >> 8),
-          clamp8((y + 516 * d + 128) >> 8)};
-}
-
 Hsi rgb_to_hsi(Rgb8 c) {
   const double r = c.r, g = c.g, b = c.b;
   const double sum = r + g + b;

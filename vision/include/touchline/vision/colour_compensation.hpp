@@ -14,8 +14,9 @@
 // The frame is not rewritten: the correction is folded into the lookup table. compensate()
 // fills a table whose cell for an observed colour holds the base table's class of that
 // colour corrected, so classifying the raw frame through it gives the corrected answer.
-// It costs one pass over the 32768 cells (well under a millisecond), done only when the
-// reference moved by more than `retable_tolerance` levels since the last table.
+// It costs a pass over the 32768 cells, eight colours each (about 6 ms here, see
+// docs/vision.md), done only when the reference moved by more than `retable_tolerance`
+// levels since the last table; between rebuilds a frame costs the reading of the reference.
 
 #include <array>
 #include <cstdint>
@@ -72,6 +73,7 @@ class CompensatedTable {
   const ColourTable* base_;
   CompensationConfig config_;
   ColourTable table_;
+  std::array<std::array<std::uint8_t, 256>, 3> curve_{};  // eqs 1-3 for r, g, b
   ReferenceReading reading_;
   ReferenceReading built_from_;
   bool built_ = false;
