@@ -24,5 +24,6 @@ touchline_library(vision SOURCES
   src/adaptive_sampling.cpp
   src/class_filter.cpp
   src/ball_detector.cpp
+  src/goal_corners.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)

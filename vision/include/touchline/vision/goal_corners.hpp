@@ -1,0 +1,42 @@
+#pragma once
+// The goal's corner features (Ball Blaster 4.5): where a goal's post meets the wall and
+// the floor, left and right. When enough pixels of the goal's colour are in view, search
+// from their mean along its row outwards until a wall pixel: the corner's u is the mean of
+// the last goal pixel's and the first wall pixel's. From that wall pixel, search down
+// until a grass pixel: the corner's v is the mean of the last wall pixel's and the first
+// grass pixel's. A corner above the horizon is discarded (it lies on the floor: the
+// report's angle rule of 4.4.2).
+//
+// The searches read the class image and classify, through the table, any pixel sampling
+// left unknown, so they work on a sampled image. A class run must last `run` pixels to
+// count, so a speck of noise does not end a search. Allocates nothing.
+
+#include "touchline/vision/class_image.hpp"
+#include "touchline/vision/colour_table.hpp"
+#include "touchline/vision/yuyv.hpp"
+
+namespace touchline::vision {
+
+struct GoalCornerConfig {
+  ColourClass goal = kUnknown;
+  ColourClass wall = kUnknown;
+  ColourClass grass = kUnknown;
+  int min_goal_pixels = 60;
+  int run = 2;
+};
+
+struct GoalCorner {
+  bool found = false;
+  double u = 0.0, v = 0.0;
+};
+
+struct GoalCorners {
+  int goal_pixels = 0;
+  double mid_u = 0.0, mid_v = 0.0;
+  GoalCorner left, right;
+};
+
+GoalCorners find_goal_corners(const ClassImage& img, const ColourTable& table, const YuyvView& frame,
+                              const GoalCornerConfig& config, double horizon_row);
+
+}  // namespace touchline::vision
