@@ -158,6 +158,7 @@ TEST(Horizon, MatchesWhereFarLevelPointsAppearAndRejectsTheBallAboveIt) {
 // bearing, its centre within 1.5 pixels of where the camera model puts the ball's centre,
 // its bearing within 1 degree and its distance within 5 %.
 TEST(BallDetector, FindsTheBallAtSeveralDistancesAndBearings) {
+  (void)table();  // trained once, before the allocation counts
   const auto r = tt::renderer();
   const auto& k = r.intrinsics();
   vision::SamplingConfig config;
