@@ -225,3 +225,59 @@ TEST(BallDetector, FindsTheBallAtSeveralDistancesAndBearings) {
   vision::filter_same_class(sampled, clean, config.interesting, 4);
   EXPECT_FALSE(detector.detect(clean, k, 0.0, -0.2).found);
 }
+
+// The report's other two rules (4.4.2) on a hand-made column layout, and on a rendered
+// frame of a goal, whose goal and carpet they leave alone.
+TEST(FloorRules, NoGrassAboveAGoalAndNoGoalBelowTheGrassLine) {
+  const auto green = cls("green"), blue = cls("blue"), white = cls("white");
+  vision::ClassImage img(3, 20);
+  for (int v = 0; v < 20; ++v) img.set(0, v, v < 4 ? white : v < 6 ? green : v < 10 ? blue : green);
+  img.set(0, 15, blue);   // a highlight taken for the goal, on the carpet
+  img.set(1, 2, green);   // a green speck high up, alone: no grass line there
+  for (int v = 8; v < 20; ++v) img.set(1, v, green);
+  img.set(1, 12, blue);   // below column 1's grass line (row 8)
+  img.set(2, 1, blue);    // column 2: goal pixels and nothing else
+  img.set(2, 2, blue);
+  vision::ClassMask goals{};
+  goals[blue] = true;
+  vision::FloorRules rules(3, green, goals);
+  const auto before = tt::heap_allocations();
+  const auto removed = rules.apply(img);
+  EXPECT_EQ(tt::heap_allocations(), before);
+  EXPECT_EQ(removed.grass, 2U);  // column 0, rows 4 and 5
+  EXPECT_EQ(img.at(0, 4), vision::kUnknown);
+  EXPECT_EQ(img.at(0, 3), white);
+  EXPECT_EQ(img.at(0, 7), blue);
+  EXPECT_EQ(img.at(0, 12), green);
+  EXPECT_EQ(removed.goal, 2U);   // (0, 15) and (1, 12)
+  EXPECT_EQ(img.at(0, 15), vision::kUnknown);
+  EXPECT_EQ(img.at(1, 12), vision::kUnknown);
+  EXPECT_EQ(img.at(1, 2), green);
+  EXPECT_EQ(img.at(2, 1), blue);
+
+  // A rendered goal: a green line along its top edge goes, the goal itself stays.
+  tt::Shot shot;
+  shot.robot = {0.0, 0.0, tt::deg(180.0)};
+  shot.tilt = -0.1;
+  shot.ball_visible = false;
+  auto f = tt::render_frame(tt::renderer(), shot, 2.0, 5);
+  int top = -1;
+  for (int v = 0; v < f.height && top < 0; ++v)
+    if (f.truth_at(160, v) == blue) top = v;
+  ASSERT_GT(top, 2);
+  for (int u = 150; u < 170; ++u) tt::paint(f, u, top - 1, 1, 1, *touchline::field::named_color("green"));
+  f.encode();
+  vision::ClassImage full(f.width, f.height);
+  table().classify(view_of(f), full);
+  std::size_t goal_before = 0, goal_after = 0;
+  for (int v = 0; v < f.height; ++v)
+    for (int u = 0; u < f.width; ++u) goal_before += full.at(u, v) == blue;
+  vision::FloorRules frame_rules(f.width, green, goals);
+  const auto r = frame_rules.apply(full);
+  for (int v = 0; v < f.height; ++v)
+    for (int u = 0; u < f.width; ++u) goal_after += full.at(u, v) == blue;
+  EXPECT_GE(r.grass, 18U);
+  for (int u = 152; u < 168; ++u) EXPECT_NE(full.at(u, top - 1), green) << u;
+  EXPECT_GT(goal_before, 1000U);
+  EXPECT_GE(goal_after, goal_before * 99 / 100);
+}

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace touchline::vision {
 
@@ -100,6 +101,68 @@ std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double row, c
     if (v0 < last) n += reject_rect(img, cls, u0, v0, u1, std::min(v1, last));
   }
   return n;
+}
+
+FloorRules::FloorRules(int width, ColourClass grass, ClassMask goals, int run)
+    : grass_(grass), goals_(goals), run_(std::max(1, run)), top_goal_(static_cast<std::size_t>(width), -1),
+      grass_line_(static_cast<std::size_t>(width), 0) {}
+
+FloorRules::Removed FloorRules::apply(ClassImage& img) {
+  if (static_cast<std::size_t>(img.width()) != top_goal_.size()) {
+    throw std::invalid_argument("FloorRules: set up for " + std::to_string(top_goal_.size()) + " columns, given " +
+                                std::to_string(img.width()));
+  }
+  const int w = img.width(), h = img.height();
+  Removed removed;
+  // Rule 2: no grass above a goal. Find each column's topmost run of goal pixels (a lone
+  // goal-coloured speck on the carpet must not clear the grass above it; rule 3 removes
+  // it)...
+  std::fill(top_goal_.begin(), top_goal_.end(), -1);
+  std::fill(grass_line_.begin(), grass_line_.end(), 0);  // here: each column's goal streak
+  int columns_left = w;
+  for (int v = 0; v < h && columns_left > 0; ++v) {
+    const ColourClass* row = img.row(v);
+    for (int u = 0; u < w; ++u) {
+      const auto i = static_cast<std::size_t>(u);
+      if (top_goal_[i] >= 0) continue;
+      grass_line_[i] = goals_[row[u]] ? grass_line_[i] + 1 : 0;
+      if (grass_line_[i] == run_) {
+        top_goal_[i] = v - run_ + 1;
+        --columns_left;
+      }
+    }
+  }
+  // ... and clear the grass above it.
+  for (int u = 0; u < w; ++u) {
+    const int top = top_goal_[static_cast<std::size_t>(u)];
+    for (int v = 0; v < top; ++v) {
+      ColourClass& c = img.row(v)[u];
+      if (c == grass_) {
+        c = kUnknown;
+        ++removed.grass;
+      }
+    }
+  }
+  // Rule 3: no goal below the grass line.
+  std::fill(grass_line_.begin(), grass_line_.end(), h);
+  for (int u = 0; u < w; ++u) {
+    int streak = 0;
+    for (int v = 0; v < h; ++v) {
+      streak = img.row(v)[u] == grass_ ? streak + 1 : 0;
+      if (streak == run_) {
+        grass_line_[static_cast<std::size_t>(u)] = v - run_ + 1;
+        break;
+      }
+    }
+    for (int v = grass_line_[static_cast<std::size_t>(u)] + 1; v < h; ++v) {
+      ColourClass& c = img.row(v)[u];
+      if (goals_[c]) {
+        c = kUnknown;
+        ++removed.goal;
+      }
+    }
+  }
+  return removed;
 }
 
 }  // namespace touchline::vision

@@ -12,6 +12,8 @@
 // since the camera is higher than the ball is big; the horizon's row comes from the head's
 // tilt through the pinhole model.
 
+#include <vector>
+
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/vision/adaptive_sampling.hpp"
 #include "touchline/vision/class_image.hpp"
@@ -35,5 +37,32 @@ double horizon_row(const hal::CameraIntrinsics& k, double tilt_rad);
 // many.
 std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double horizon_row);
 std::size_t reject_above_horizon(ClassImage& img, ColourClass cls, double horizon_row, const SampledBlocks& where);
+
+// The report's other two rejection rules (4.4.2), in its order, after the 3x3 filter:
+//  - grass pixels above a goal in the same column are rejected (no floor above the
+//    floor's edge; the Bayer mask's bright green line on a goal's top edge); the goal's
+//    top is the first run of `run` goal pixels, so that a goal-coloured speck on the
+//    carpet does not clear the grass above it (rule 3 then removes the speck);
+//  - goal pixels below the grass line are rejected (the ball's specular highlight taken
+//    for the blue goal). The grass line of a column is the first run of `run` grass pixels
+//    from the top, so that a speck of green higher up does not move it.
+// As the report says, the second rule fails when a goal is right behind the ball against
+// a wall; it is for the goals standing on the floor's edge. Set-up allocates a row of
+// column marks; apply() allocates nothing.
+class FloorRules {
+ public:
+  FloorRules(int width, ColourClass grass, ClassMask goals, int run = 2);
+  struct Removed {
+    std::size_t grass = 0, goal = 0;
+  };
+  Removed apply(ClassImage& img);
+
+ private:
+  ColourClass grass_;
+  ClassMask goals_;
+  int run_;
+  std::vector<int> top_goal_;    // per column: the goal's top row, or -1
+  std::vector<int> grass_line_;  // per column: the grass line's row, or the height (first: goal streaks)
+};
 
 }  // namespace touchline::vision
