@@ -9,6 +9,9 @@
 #include <fstream>
 
 #include "heap_counter.hpp"
+#include "sim_fixtures.hpp"
+#include "touchline/executive/virtual_clock.hpp"
+#include "touchline/mocks/sim_camera.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/vision/colour_space.hpp"
 #include "touchline/vision/colour_table.hpp"
@@ -60,6 +63,46 @@ TEST(ColourSpace, YuyvPairsShareTheirMeanChroma) {
   EXPECT_NEAR(yuyv[1], orange.u, 1);
   EXPECT_NEAR(yuyv[3], orange.v, 1);
   EXPECT_EQ(yuyv[6], vision::rgb_to_yuv({30, 80, 200}).y);
+}
+
+// The tests' frames are encoded as the simulated camera encodes its own: byte for byte the
+// same YUYV, so what holds for them holds for SimCamera frames.
+TEST(ColourSpace, EncodeYuyvIsTheSimulatedCamerasEncoding) {
+  using namespace std::chrono_literals;
+  touchline::executive::VirtualClock clock;
+  auto wc = tt::quiet_world(1.83, 1.22, true);
+  wc.robot.start = {-0.3, 0.1, 0.2};
+  wc.ball.start_m = {0.1, 0.1};
+  mocks::SimWorld world(wc);
+  mocks::SimCameraConfig c;
+  c.format = {320, 240, hal::PixelFormat::yuyv, 15.0};
+  c.intrinsics = hal::CameraIntrinsics::from_fov(320, 240, hal::deg_to_rad(60.0));
+  c.mount = {0.0, 0.12};
+  c.on_head = false;
+  c.fixed_tilt_rad = -0.3;
+  c.noise_std = 0.0;
+  c.motion_blur = false;
+  mocks::SimCamera camera("head_camera", world, clock, tt::ballblaster_field(), c);
+  ASSERT_TRUE(camera.configure().ok());
+  ASSERT_TRUE(camera.start().ok());
+  auto frame = camera.acquire(100ms);
+  ASSERT_TRUE(frame.ok());
+  std::vector<std::uint8_t> rgb;
+  camera.render_clean(world.robot_pose(), 0.0, -0.3, rgb);
+  std::vector<std::uint8_t> yuyv(320 * 240 * 2);
+  vision::encode_yuyv(rgb, 320, 240, yuyv);
+  ASSERT_EQ(frame->stride_bytes, 640U);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < yuyv.size(); ++i) differ += std::to_integer<std::uint8_t>(frame->data[i]) != yuyv[i];
+  EXPECT_EQ(differ, 0U);
+  // And the table reads the camera's frame in place.
+  vision::ColourTable table;
+  for (std::size_t i = 0; i < vision::kTableCells; ++i) table.set_cell(i, static_cast<vision::ColourClass>(i % 9));
+  vision::ClassImage img(320, 240);
+  const vision::YuyvView view(*frame);
+  table.classify(view, img);
+  EXPECT_EQ(img.at(101, 200), table.classify(vision::YuyvView(yuyv.data(), 320, 240, 640).at(101, 200)));
+  camera.release(*frame);
 }
 
 TEST(ColourTable, IndexesByTheTopFiveBitsOfYuv) {
