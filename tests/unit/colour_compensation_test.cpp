@@ -160,3 +160,34 @@ TEST(ColourCompensation, TheTableIsRebuiltOnlyWhenTheReferenceMovesAndWithoutAll
   EXPECT_EQ(comp.rebuilds(), 2U);
   EXPECT_EQ(tt::heap_allocations(), before);
 }
+
+// The rebuild skips cells far from every class; the table is the one the plain rule (the
+// majority of eight colours per cell, unknown only when all are) gives, cell for cell.
+TEST(ColourCompensation, TheRebuiltTableIsTheMajorityOfEightColoursPerCell) {
+  const auto& base = trained_table();
+  for (const auto& [gain, offset] : std::vector<std::pair<std::array<double, 3>, std::array<double, 3>>>{
+           {{0.6, 0.75, 0.5}, {15.0, 10.0, 20.0}}, {{1.0, 1.0, 1.0}, {0.0, 0.0, 0.0}}, {{0.3, 0.35, 0.3}, {5.0, 5.0, 5.0}}}) {
+    const auto f = cast_frame(kShot, gain, offset, 21);
+    vision::CompensatedTable comp(base, config());
+    ASSERT_TRUE(comp.update(view_of(f)));
+    const auto& reading = comp.last_reading();
+    std::size_t differ = 0, named = 0;
+    for (std::size_t i = 0; i < vision::kTableCells; ++i) {
+      const auto c = vision::table_cell_centre(i);
+      std::array<int, vision::kMaxClasses> votes{};
+      for (int k = 0; k < 8; ++k) {
+        const vision::Yuv p{static_cast<std::uint8_t>(c.y + ((k & 1) ? 2 : -2)),
+                            static_cast<std::uint8_t>(c.u + ((k & 2) ? 2 : -2)),
+                            static_cast<std::uint8_t>(c.v + ((k & 4) ? 2 : -2))};
+        ++votes[base.classify(vision::compensate(p, reading, config()))];
+      }
+      votes[vision::kUnknown] = 0;
+      const auto best = std::max_element(votes.begin(), votes.end());
+      const auto expected = *best == 0 ? vision::kUnknown : static_cast<vision::ColourClass>(best - votes.begin());
+      differ += comp.table().cell(i) != expected;
+      named += expected != vision::kUnknown;
+    }
+    EXPECT_EQ(differ, 0U) << "gain " << gain[0];
+    EXPECT_GT(named, 50U);
+  }
+}

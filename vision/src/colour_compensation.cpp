@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "touchline/vision/colour_space.hpp"
 
@@ -66,6 +67,36 @@ Yuv compensate(Yuv observed, const ReferenceReading& reading, const Compensation
                      corrected(c.b, reading.black[2], reading.white[2], config)});
 }
 
+CompensatedTable::CompensatedTable(const ColourTable& base, CompensationConfig config)
+    : base_(&base), config_(config) {
+  // Breadth-first from every named cell over the 26 neighbours: the Chebyshev distance.
+  reach_.fill(255);
+  std::vector<std::int32_t> queue;
+  queue.reserve(kTableCells);
+  for (std::size_t i = 0; i < kTableCells; ++i) {
+    if (base.cell(i) != kUnknown) {
+      reach_[i] = 0;
+      queue.push_back(static_cast<std::int32_t>(i));
+    }
+  }
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const int i = queue[head];
+    const int y = i >> 10, u = (i >> 5) & 31, v = i & 31;
+    const int next = reach_[static_cast<std::size_t>(i)] + 1;
+    if (next >= 255) continue;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int du = -1; du <= 1; ++du)
+        for (int dv = -1; dv <= 1; ++dv) {
+          const int ny = y + dy, nu = u + du, nv = v + dv;
+          if (ny < 0 || nu < 0 || nv < 0 || ny > 31 || nu > 31 || nv > 31) continue;
+          const auto n = static_cast<std::size_t>((ny << 10) | (nu << 5) | nv);
+          if (reach_[n] <= next) continue;
+          reach_[n] = static_cast<std::uint8_t>(next);
+          queue.push_back(static_cast<std::int32_t>(n));
+        }
+  }
+}
+
 bool CompensatedTable::update(const YuyvView& frame) {
   reading_ = read_reference(frame, config_);
   if (reading_.status != CompensationStatus::accepted) return false;
@@ -87,8 +118,25 @@ void CompensatedTable::rebuild() {
   // Eqs 1-3 per channel as three 256-entry curves: the cells then cost integer arithmetic.
   for (std::size_t ch = 0; ch < 3; ++ch)
     for (int x = 0; x < 256; ++x) curve_[ch][static_cast<std::size_t>(x)] = corrected(x, reading_.black[ch], reading_.white[ch], config_);
+  // How far the eight colours of a cell (+-2 levels on each axis) can land from where its
+  // centre lands, in levels of Y, U or V: +-2 in YUV is at most 7.4 levels in R, G or B
+  // (with rounding), stretched by the largest gain of eqs 1-3 (plus rounding), and back to
+  // YUV at most 0.875 of that (plus rounding); clamping only brings colours closer.
+  double gain = 0.0;
+  for (std::size_t ch = 0; ch < 3; ++ch) {
+    const double range = reading_.white[ch] - reading_.black[ch];
+    gain = range > 0.0 ? std::max(gain, std::abs(config_.white_level - config_.black_level) / range) : 1e9;
+  }
+  const double spread = 0.875 * (7.4 * gain + 1.0) + 1.0;
+  const double radius = std::floor(spread / 8.0) + 1.0;  // in cells, per axis
   for (std::size_t i = 0; i < kTableCells; ++i) {
     const Yuv c = table_cell_centre(i);
+    const Rgb8 oc = yuv_to_rgb(c);
+    const Yuv centre = rgb_to_yuv({curve_[0][oc.r], curve_[1][oc.g], curve_[2][oc.b]});
+    if (reach_[table_index(centre.y, centre.u, centre.v)] > radius) {
+      table_.set_cell(i, kUnknown);  // no class within reach of any of its eight colours
+      continue;
+    }
     std::array<std::uint8_t, kMaxClasses> votes{};
     for (int k = 0; k < 8; ++k) {
       const Yuv p{static_cast<std::uint8_t>(c.y + ((k & 1) ? 2 : -2)), static_cast<std::uint8_t>(c.u + ((k & 2) ? 2 : -2)),

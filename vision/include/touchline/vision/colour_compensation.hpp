@@ -14,9 +14,10 @@
 // The frame is not rewritten: the correction is folded into the lookup table. compensate()
 // fills a table whose cell for an observed colour holds the base table's class of that
 // colour corrected, so classifying the raw frame through it gives the corrected answer.
-// It costs a pass over the 32768 cells, eight colours each (about 6 ms here, see
-// docs/vision.md), done only when the reference moved by more than `retable_tolerance`
-// levels since the last table; between rebuilds a frame costs the reading of the reference.
+// A rebuild visits the 32768 cells, eight colours each where a class is near enough to
+// matter (see docs/vision.md for its cost), and is done only when the reference moved by
+// more than `retable_tolerance` levels since the last table; between rebuilds a frame
+// costs the reading of the reference.
 
 #include <array>
 #include <cstdint>
@@ -61,7 +62,8 @@ Yuv compensate(Yuv observed, const ReferenceReading& reading, const Compensation
 // rejected frame (the table stays as it was). Allocates nothing.
 class CompensatedTable {
  public:
-  CompensatedTable(const ColourTable& base, CompensationConfig config) : base_(&base), config_(config) {}
+  // Set-up: measures how far each cell of `base` is from its nearest named cell.
+  CompensatedTable(const ColourTable& base, CompensationConfig config);
   bool update(const YuyvView& frame);
   const ColourTable& table() const { return table_; }
   const ReferenceReading& last_reading() const { return reading_; }
@@ -74,6 +76,10 @@ class CompensatedTable {
   CompensationConfig config_;
   ColourTable table_;
   std::array<std::array<std::uint8_t, 256>, 3> curve_{};  // eqs 1-3 for r, g, b
+  // Per base cell, its distance in cells (the largest of the three axes) to the nearest
+  // cell that names a class, at most 255: a rebuild skips the eight colours of a cell
+  // whose centre lands farther from any class than the correction can spread them.
+  std::array<std::uint8_t, kTableCells> reach_{};
   ReferenceReading reading_;
   ReferenceReading built_from_;
   bool built_ = false;
