@@ -30,6 +30,8 @@ long header_number(std::istream& in) {
   return v;
 }
 
+constexpr long kMaxSide = 20000;
+
 [[noreturn]] void bad(const std::filesystem::path& path, const std::string& what) {
   throw std::runtime_error(path.string() + ": " + what);
 }
@@ -45,6 +47,11 @@ RgbImage read_ppm(const std::filesystem::path& path) {
   if (!(magic[0] == 'P' && (magic[1] == '6' || grey))) bad(path, "not a binary PPM or PGM (expected P6 or P5)");
   const long w = header_number(in), h = header_number(in), maxval = header_number(in);
   if (w <= 0 || h <= 0) bad(path, "a bad header: expected a width and a height above 0");
+  // A header is outside input: it must not make the reader allocate gigabytes.
+  if (w > kMaxSide || h > kMaxSide) {
+    bad(path, std::to_string(w) + "x" + std::to_string(h) + " is larger than " + std::to_string(kMaxSide) +
+                  " pixels a side");
+  }
   if (maxval != 255) bad(path, "maxval " + std::to_string(maxval) + ", only 8-bit images (255) are read");
   RgbImage img;
   img.width = static_cast<std::uint32_t>(w);

@@ -171,7 +171,7 @@ TEST(CameraCalibration, BadInputGetsClearErrors) {
     vision::read_pnm(bad);
     ADD_FAILURE() << "a short file was read";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("cut short"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
   }
   std::ofstream(bad) << "P2\n10 10\n255\n0 0 0";

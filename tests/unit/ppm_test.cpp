@@ -54,6 +54,9 @@ TEST(Ppm, BadFilesAreErrorsNamingThem) {
   EXPECT_THAT(error_of(p), HasSubstr("not a binary PPM"));
   std::ofstream(p, std::ios::binary | std::ios::trunc) << "P6\nx 4\n255\n";
   EXPECT_THAT(error_of(p), HasSubstr("bad header"));
+  // A header asking for 3 TB is refused before anything is allocated.
+  std::ofstream(p, std::ios::binary | std::ios::trunc) << "P6\n1000000 1000000\n255\n";
+  EXPECT_THAT(error_of(p), HasSubstr("1000000x1000000 is larger than 20000 pixels a side"));
   std::filesystem::remove(p);
   EXPECT_THAT(error_of(p), HasSubstr("cannot be read"));
   EXPECT_THAT(image::write_ppm(p, {1, 2}, 3, 2), HasSubstr("not width * height * 3"));

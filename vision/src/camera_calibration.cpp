@@ -6,6 +6,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+
+#include "touchline/image/ppm.hpp"
 #include <stdexcept>
 
 namespace touchline::vision {
@@ -13,37 +15,6 @@ namespace touchline::vision {
 namespace {
 std::runtime_error file_error(const std::filesystem::path& path, const std::string& what) {
   return std::runtime_error(path.string() + ": " + what);
-}
-
-// The next header token, skipping whitespace and # comments.
-std::string token(std::istream& in) {
-  std::string out;
-  int c = in.get();
-  while (c != EOF) {
-    if (c == '#') {
-      while (c != EOF && c != '\n') c = in.get();
-    } else if (!std::isspace(c)) {
-      break;
-    }
-    c = in.get();
-  }
-  while (c != EOF && !std::isspace(c) && c != '#') {
-    out.push_back(static_cast<char>(c));
-    c = in.get();
-  }
-  return out;  // the single whitespace after the last header token is consumed here
-}
-
-int header_number(std::istream& in, const std::filesystem::path& path, const char* what) {
-  const std::string t = token(in);
-  try {
-    std::size_t used = 0;
-    const int n = std::stoi(t, &used);
-    if (used != t.size() || n <= 0) throw std::invalid_argument(t);
-    return n;
-  } catch (const std::exception&) {
-    throw file_error(path, std::string("expected a positive ") + what + " in the header, found '" + t + "'");
-  }
 }
 
 bool is_pnm(const std::filesystem::path& p) {
@@ -54,31 +25,15 @@ bool is_pnm(const std::filesystem::path& p) {
 }  // namespace
 
 GreyImage read_pnm(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw file_error(path, "cannot open");
-  const std::string magic = token(in);
-  if (magic != "P5" && magic != "P6")
-    throw file_error(path, "expected a binary PGM (P5) or PPM (P6), found '" + magic.substr(0, 8) + "'");
+  const image::RgbImage rgb = image::read_ppm(path);  // throws, naming the file and the fault
   GreyImage img;
-  img.width = header_number(in, path, "width");
-  img.height = header_number(in, path, "height");
-  const int maxval = header_number(in, path, "maxval");
-  if (maxval != 255) throw file_error(path, "expected maxval 255 (8 bits per sample), found " + std::to_string(maxval));
-  if (img.width > 20000 || img.height > 20000)
-    throw file_error(path, "image of " + std::to_string(img.width) + "x" + std::to_string(img.height) + " is too large");
-  const int channels = magic == "P6" ? 3 : 1;
-  const std::size_t n = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
-  std::vector<std::uint8_t> raw(n * channels);
-  in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()));
-  if (static_cast<std::size_t>(in.gcount()) != raw.size())
-    throw file_error(path, "pixel data cut short: expected " + std::to_string(raw.size()) + " bytes, found " +
-                               std::to_string(in.gcount()));
-  if (channels == 1) {
-    img.pixels = std::move(raw);
-  } else {
-    img.pixels.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      img.pixels[i] = static_cast<std::uint8_t>((299 * raw[3 * i] + 587 * raw[3 * i + 1] + 114 * raw[3 * i + 2] + 500) / 1000);
+  img.width = static_cast<int>(rgb.width);
+  img.height = static_cast<int>(rgb.height);
+  const std::size_t n = static_cast<std::size_t>(rgb.width) * rgb.height;
+  img.pixels.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {  // BT.601 luma (a grey file's three equal samples stay as they are)
+    img.pixels[i] = static_cast<std::uint8_t>(
+        (299 * rgb.rgb[3 * i] + 587 * rgb.rgb[3 * i + 1] + 114 * rgb.rgb[3 * i + 2] + 500) / 1000);
   }
   return img;
 }

@@ -17,7 +17,7 @@ struct RgbImage {
 };
 
 // Reads a P6 file, or a P5 file as grey RGB. Throws std::runtime_error naming the file and
-// what is wrong (not a PPM, maxval, truncated pixels).
+// what is wrong (not a PPM, maxval, larger than 20000 pixels a side, truncated pixels).
 RgbImage read_ppm(const std::filesystem::path& path);
 
 // Writes a P6 file; returns an empty string on success, else what went wrong.
