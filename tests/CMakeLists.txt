@@ -65,6 +65,7 @@ touchline_test(sysfs_pwm_test SOURCES drivers/sysfs_pwm_test.cpp support/heap_co
 touchline_test(hbridge_motor_test SOURCES drivers/hbridge_motor_test.cpp DEPENDS touchline::drivers)
 touchline_test(quadrature_test SOURCES unit/quadrature_test.cpp DEPENDS touchline::drivers)
 touchline_test(vision_basics_test SOURCES unit/vision_basics_test.cpp DEPENDS touchline::vision)
+touchline_test(head_history_test SOURCES unit/head_history_test.cpp support/heap_counter.cpp DEPENDS touchline::vision)
 # The HID report layouts and descriptor parser, and the HID compass backend at its seam.
 touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_compass_test.cpp
                support/heap_counter.cpp DEPENDS touchline::drivers)

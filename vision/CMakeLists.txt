@@ -6,6 +6,7 @@ find_package(ZXing 1.4 REQUIRED)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET GLOBAL apriltag>=3.1)  # GLOBAL: the tests draw tags with it
 touchline_library(vision SOURCES
   src/colour_class.cpp
+  src/head_history.cpp
   src/pole_detector.cpp
   src/beacon_detector.cpp
   src/undistort_table.cpp

@@ -1,0 +1,41 @@
+#include "touchline/vision/head_history.hpp"
+
+namespace touchline::vision {
+
+void HeadHistory::record(const hal::PanTiltState& state) {
+  if (size_ > 0 && state.stamp <= nth(size_ - 1).stamp) {
+    ++out_of_order_;
+    return;
+  }
+  ring_[head_] = {state.stamp, {state.pan_rad, state.tilt_rad}};
+  head_ = (head_ + 1) % kCapacity;
+  if (size_ < kCapacity) ++size_;
+}
+
+HeadAnglesAt HeadHistory::at(hal::Timestamp t) const {
+  if (size_ == 0) return {HeadLookup::empty, {}};
+  if (t < nth(0).stamp) return {HeadLookup::too_old, {}};
+  const Sample& newest = nth(size_ - 1);
+  if (t >= newest.stamp) {
+    if (t - newest.stamp > max_extrapolation_) return {HeadLookup::too_new, {}};
+    return {HeadLookup::ok, newest.angles};
+  }
+  // Binary search for the last sample at or before t (the ring is in time order).
+  std::size_t lo = 0, hi = size_ - 1;  // nth(lo).stamp <= t < nth(hi).stamp
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (nth(mid).stamp <= t) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  const Sample& a = nth(lo);
+  const Sample& b = nth(hi);
+  const double f = static_cast<double>((t - a.stamp).count()) / static_cast<double>((b.stamp - a.stamp).count());
+  return {HeadLookup::ok,
+          {a.angles.pan_rad + f * (b.angles.pan_rad - a.angles.pan_rad),
+           a.angles.tilt_rad + f * (b.angles.tilt_rad - a.angles.tilt_rad)}};
+}
+
+}  // namespace touchline::vision
