@@ -1,5 +1,7 @@
 #include "calibrate_command.hpp"
 
+#include "exit_status.hpp"
+
 #include <fstream>
 #include <iostream>
 
@@ -12,17 +14,6 @@
 #include "touchline/vision/ibdms.hpp"
 
 namespace touchline::apps {
-
-namespace {
-constexpr int kOk = 0;
-constexpr int kFailure = 1;
-constexpr int kUsage = 2;
-
-int fail(const std::string& message, int code) {
-  std::cerr << "touchline: " << message << '\n';
-  return code;
-}
-}  // namespace
 
 void add_calibrate_commands(CLI::App& app, CalibrateArgs& a, CalibrateCommands& c) {
   auto* calibrate = app.add_subcommand("calibrate", "Calibrate a camera");

@@ -2,6 +2,8 @@
 
 #include "camera_command.hpp"
 
+#include "exit_status.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -16,9 +18,6 @@ namespace touchline::apps {
 namespace drivers = touchline::drivers;
 
 namespace {
-constexpr int kOk = 0;
-constexpr int kFailure = 1;
-constexpr int kUsage = 2;
 
 int list() {
   const auto devices = drivers::list_video_devices();

@@ -2,6 +2,8 @@
 
 #include "devices_command.hpp"
 
+#include "exit_status.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -18,8 +20,6 @@ namespace drivers = touchline::drivers;
 namespace fs = std::filesystem;
 
 namespace {
-constexpr int kOk = 0;
-constexpr int kFailure = 1;
 
 // One board key that names a device: `port = "usb:0403:6014"`, `device = "/dev/video0"`.
 struct Requirement {

@@ -2,6 +2,8 @@
 
 #include "dxl_command.hpp"
 
+#include "exit_status.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -23,9 +25,6 @@ namespace touchline::apps {
 namespace dxl = dynamixel;
 
 namespace {
-constexpr int kOk = 0;
-constexpr int kFailure = 1;
-constexpr int kUsage = 2;
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }

@@ -1,5 +1,7 @@
 #include "pid_command.hpp"
 
+#include "exit_status.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,18 +23,11 @@
 namespace touchline::apps {
 
 namespace {
-constexpr int kOk = 0;
-constexpr int kFailure = 1;
-constexpr int kUsage = 2;
 
 // The goals of issue #7 for a tuned loop; printed next to the measurement.
 constexpr double kOvershootGoal = 0.10;
 constexpr double kSteadyErrorGoal = 0.02;
 
-int fail(const std::string& message, int code) {
-  std::cerr << "touchline: " << message << '\n';
-  return code;
-}
 
 }  // namespace
 

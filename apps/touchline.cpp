@@ -14,6 +14,7 @@
 #include "camera_command.hpp"
 #include "devices_command.hpp"
 #include "dxl_command.hpp"
+#include "exit_status.hpp"
 #include "pid_command.hpp"
 #include "vision_command.hpp"
 #include "touchline/boards/board.hpp"
@@ -26,9 +27,9 @@
 
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitRunFailure = 1;
-constexpr int kExitUsage = 2;
+using touchline::apps::kOk;
+using touchline::apps::kFailure;
+using touchline::apps::kUsage;
 
 using touchline::boards::BoardError;
 
@@ -87,16 +88,16 @@ int run_command(const RunArgs& a) {
     out.close();
     if (!out) {
       std::cerr << "touchline: cannot write the summary to " << summary_file << '\n';
-      return kExitRunFailure;
+      return kFailure;
     }
     if (!quiet) std::cout << "summary written to " << summary_file << '\n';
   }
   for (const auto& w : summary.realtime_warnings) std::cerr << "touchline: warning: " << w << '\n';
   if (summary.stopped_by_overrun) {
     std::cerr << "touchline: stopped: task '" << summary.stopped_task << "' overran its deadline (policy stop)\n";
-    return kExitRunFailure;
+    return kFailure;
   }
-  return kExitOk;
+  return kOk;
 }
 
 // An empty task at `rate_hz` on the real clock: how late does the tick thread wake?
@@ -123,20 +124,20 @@ int latency_command(double rate_hz, double seconds, const touchline::executive::
                 rt.priority > 0 ? (" at SCHED_FIFO " + std::to_string(rt.priority)).c_str() : "",
                 h.percentile_us(0.5), h.percentile_us(0.99), h.max_us(), static_cast<unsigned long long>(exec.slips()));
   }
-  return kExitOk;
+  return kOk;
 }
 
 int check_board_command(const std::string& board_file, const std::vector<std::string>& sim) {
   const auto board = touchline::boards::load_board(board_file, {sim});
   std::cout << touchline::boards::describe_board(board);
   std::cout << "# " << board_file << ": ok\n";
-  return kExitOk;
+  return kOk;
 }
 
 int check_field_command(const std::string& file) {
   const auto f = touchline::boards::load_field(file);
   std::cout << touchline::boards::describe_field(f) << "# " << file << ": ok\n";
-  return kExitOk;
+  return kOk;
 }
 
 int render_command(const std::string& board_file, const std::string& at, double pan_deg, double tilt_deg,
@@ -145,7 +146,7 @@ int render_command(const std::string& board_file, const std::string& at, double 
   char tail = 0;
   if (std::sscanf(at.c_str(), "%lf,%lf,%lf%c", &x, &y, &theta, &tail) != 3) {
     std::cerr << "touchline: --at must be x,y,theta_deg (metres and degrees), found '" << at << "'\n";
-    return kExitUsage;
+    return kUsage;
   }
   const auto board = touchline::boards::load_board(board_file, {{camera}});
   touchline::boards::Robot robot(board, {});
@@ -154,11 +155,11 @@ int render_command(const std::string& board_file, const std::string& at, double 
                                       touchline::hal::deg_to_rad(pan_deg), touchline::hal::deg_to_rad(tilt_deg), rgb);
   if (const auto err = touchline::image::write_png_rgb(out, rgb, size[0], size[1]); !err.empty()) {
     std::cerr << "touchline: " << err << '\n';
-    return kExitRunFailure;
+    return kFailure;
   }
   std::cout << "wrote " << out << ": " << size[0] << " x " << size[1] << ", what " << camera << " sees from (" << x
             << ", " << y << ") facing " << theta << " deg, head at pan " << pan_deg << ", tilt " << tilt_deg << " deg\n";
-  return kExitOk;
+  return kOk;
 }
 
 int backends_command() {
@@ -186,7 +187,7 @@ int backends_command() {
       print_params(b->params);
     }
   }
-  return kExitOk;
+  return kOk;
 }
 
 }  // namespace
@@ -276,7 +277,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints help, version or the error
-    return code == 0 ? kExitOk : kExitUsage;
+    return code == 0 ? kOk : kUsage;
   }
 
   try {
@@ -302,13 +303,13 @@ int main(int argc, char** argv) {
     }
   } catch (const BoardError& e) {
     print_board_error(e);
-    return kExitUsage;
+    return kUsage;
   } catch (const touchline::boards::RunError& e) {
     std::cerr << "touchline: " << e.what() << '\n';
-    return kExitRunFailure;
+    return kFailure;
   } catch (const std::exception& e) {
     std::cerr << "touchline: internal error: " << e.what() << '\n';
-    return kExitRunFailure;
+    return kFailure;
   }
-  return kExitUsage;
+  return kUsage;
 }

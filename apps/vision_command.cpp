@@ -1,5 +1,7 @@
 #include "vision_command.hpp"
 
+#include "exit_status.hpp"
+
 #include <iostream>
 #include <optional>
 #include <stdexcept>
@@ -10,14 +12,6 @@
 namespace touchline::apps {
 
 namespace {
-constexpr int kOk = 0;
-constexpr int kFailure = 1;
-constexpr int kUsage = 2;
-
-int fail(const std::string& message, int code) {
-  std::cerr << "touchline: " << message << '\n';
-  return code;
-}
 
 // "orange=0.2" into the class and the number; nullopt (and a message) when malformed.
 std::optional<std::pair<vision::ColourClass, double>> class_value(const std::string& text, const char* option,
