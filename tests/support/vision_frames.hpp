@@ -187,4 +187,14 @@ inline Confusion judge(const vision::ColourTable& table, const std::vector<TestF
   return c;
 }
 
+// A colour's class by name, for tests that name colours known to exist.
+inline vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
+
+// The table trained once on the standard training shots (seed 1), shared by the tests
+// that need a trained table rather than a test of training itself.
+inline const vision::ColourTable& trained_table() {
+  static const vision::ColourTable t = vision::ColourTable::train(labelled(frames_of(training_shots(), 1)), {});
+  return t;
+}
+
 }  // namespace touchline::testing

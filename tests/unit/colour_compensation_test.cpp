@@ -16,7 +16,7 @@ namespace tt = touchline::testing;
 
 namespace {
 
-vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
+using touchline::testing::cls;
 
 // The reference card: black and white patches at the bottom corners of the image, printed
 // in the field's black (20) and white (235).

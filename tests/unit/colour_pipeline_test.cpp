@@ -19,12 +19,9 @@ namespace tt = touchline::testing;
 
 namespace {
 
-vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
+using touchline::testing::cls;
 
-const vision::ColourTable& table() {
-  static const vision::ColourTable t = vision::ColourTable::train(tt::labelled(tt::frames_of(tt::training_shots(), 1)), {});
-  return t;
-}
+const vision::ColourTable& table() { return tt::trained_table(); }
 
 vision::YuyvView view_of(const tt::TestFrame& f) {
   return vision::YuyvView(f.yuyv.data(), f.width, f.height, static_cast<std::size_t>(f.width) * 2);

@@ -25,7 +25,7 @@ using ::testing::HasSubstr;
 
 namespace {
 
-vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
+using touchline::testing::cls;
 using tt::frames_of;
 using tt::judge;
 using tt::labelled;

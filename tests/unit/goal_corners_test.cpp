@@ -16,12 +16,9 @@ namespace mocks = touchline::mocks;
 namespace tt = touchline::testing;
 
 namespace {
-vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
+using touchline::testing::cls;
 
-const vision::ColourTable& table() {
-  static const vision::ColourTable t = vision::ColourTable::train(tt::labelled(tt::frames_of(tt::training_shots(), 1)), {});
-  return t;
-}
+const vision::ColourTable& table() { return tt::trained_table(); }
 }  // namespace
 
 TEST(GoalCorners, FoundWithinThreePixelsOfTheMouthsCornersOnTheFloor) {
