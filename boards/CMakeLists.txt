@@ -18,9 +18,10 @@ touchline_library(boards SOURCES
   src/pid_backends.cpp
   src/hid_backends.cpp
   src/gpiod_backends.cpp
+  src/vision_config.cpp
   src/robot.cpp
   src/run_summary.cpp
   DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control
-          touchline::drivers touchline::mocks
+          touchline::drivers touchline::mocks touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 target_include_directories(touchline_boards PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)

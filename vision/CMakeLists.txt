@@ -26,5 +26,6 @@ touchline_library(vision SOURCES
   src/class_filter.cpp
   src/ball_detector.cpp
   src/goal_corners.cpp
+  src/frame_pipeline.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)

@@ -10,6 +10,7 @@
 
 #include "field_loader.hpp"
 #include "toml_schema.hpp"
+#include "vision_config.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
@@ -19,7 +20,7 @@ namespace touchline::boards {
 namespace {
 
 const std::vector<std::string> kTopLevelTables = {"board", "executive", "localization", "motion",
-                                                  "world", "run", "devices"};
+                                                  "vision", "world", "run", "devices"};
 
 const std::vector<ParamSpec>& board_keys() {
   static const std::vector<ParamSpec> keys = {
@@ -127,10 +128,12 @@ class Loader {
     load_executive(root);
     load_section(root, "localization", localization_keys(), board_.localization, false);
     load_section(root, "motion", motion_keys(), board_.motion, true);
+    load_section(root, "vision", vision_keys(), board_.vision, false);
     load_section(root, "run", run_keys(), board_.run, false);
     load_world(root);
     diags_.throw_if_any();
     check_world_against_field();
+    if (board_.task("camera") != nullptr) check_vision(board_, diags_);
     diags_.throw_if_any();
     return std::move(board_);
   }
@@ -652,6 +655,10 @@ std::string describe_board(const Board& board) {
   describe_params(out, board.localization);
   out << "\n[motion]\n";
   describe_params(out, board.motion);
+  if (!board.vision.entries().empty()) {
+    out << "\n[vision]\n";
+    describe_params(out, board.vision);
+  }
   out << "\n[world]\n";
   describe_params(out, board.world);
   out << "\n[run]\n";

@@ -143,8 +143,18 @@ void add_roles(Registry& r) {
                  optional_integer("height", 240, 16, 8192, "image height, pixels"),
                  optional_string("pixel_format", "yuyv", "the pixel format asked of the camera",
                                  {"yuyv", "mjpeg", "grey", "rgb24"}),
-                 optional_number("fps", 15.0, 0.5, 240.0, "frames per second")},
-                "a camera", {}});
+                 optional_number("fps", 15.0, 0.5, 240.0, "frames per second"),
+                 optional_string("calibration", "",
+                                 "the lens for vision: a camera TOML from `touchline calibrate camera`, relative to "
+                                 "the board file (empty: a distortion-free lens of hfov_deg)"),
+                 optional_number("hfov_deg", 60.0, 5.0, 170.0,
+                                 "horizontal field of view, when there is no calibration (and the sim's, without fx)"),
+                 optional_number("mount_height_m", 0.3, 0.01, 5.0, "height of the camera's optical centre above the floor"),
+                 optional_number("mount_forward_m", 0.0, -2.0, 2.0, "how far ahead of the robot's centre"),
+                 ParamSpec{"on_head", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0, {},
+                           "on the pan/tilt head (false: fixed to the body)"},
+                 optional_number("tilt_deg", 0.0, -90.0, 90.0, "the fixed tilt of a camera not on the head")},
+                "a camera; its lens and mount are what vision believes, and what the sim camera renders with", {}});
   }
 }
 
@@ -328,7 +338,6 @@ void add_sim_camera(Registry& r) {
                   optional_number("gamma", 0.0, 0.0, 1e5, "omni: generalised focal length, pixels (0: the rim at the horizon)"),
                   optional_number("inner_radius_px", 40.0, 0.0, 1e5, "omni: radius of the camera's own reflection"),
                   optional_number("outer_radius_px", 0.0, 0.0, 1e5, "omni: radius of the mirror's rim (0: half the image)"),
-                  optional_number("hfov_deg", 60.0, 5.0, 170.0, "horizontal field of view, when fx is not given"),
                   optional_number("fx", 0.0, 0.0, 1e5, "focal length in pixels (0: from hfov_deg)"),
                   optional_number("fy", 0.0, 0.0, 1e5, "focal length in pixels, vertical (0: fx)"),
                   optional_number("cx", -1.0, -1.0, 1e5, "principal point, pixels (-1: the image centre)"),
@@ -338,11 +347,6 @@ void add_sim_camera(Registry& r) {
                   optional_number("p1", 0.0, -0.5, 0.5, "tangential distortion (OpenCV's p1)"),
                   optional_number("p2", 0.0, -0.5, 0.5, "tangential distortion (OpenCV's p2)"),
                   optional_number("k3", 0.0, -2.0, 2.0, "radial distortion, sixth order (OpenCV's k3)"),
-                  optional_number("mount_height_m", 0.3, 0.01, 5.0, "height of the camera above the floor"),
-                  optional_number("mount_forward_m", 0.0, -2.0, 2.0, "how far ahead of the robot's centre"),
-                  ParamSpec{"on_head", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0, {},
-                            "on the pan/tilt head (false: fixed to the body)"},
-                  optional_number("tilt_deg", 0.0, -90.0, 90.0, "the fixed tilt of a camera not on the head"),
                   optional_number("noise", 2.0, 0.0, 50.0, "sensor noise, standard deviation in 8-bit levels"),
                   ParamSpec{"motion_blur", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0,
                             {}, "blur while the head pans during the exposure"},
@@ -364,7 +368,7 @@ void add_sim_camera(Registry& r) {
                                pixel_format(role.string("pixel_format")), role.number("fps")};
                    const int w = static_cast<int>(role.integer("width"));
                    const int h = static_cast<int>(role.integer("height"));
-                   c.intrinsics = hal::CameraIntrinsics::from_fov(w, h, hal::deg_to_rad(p.number("hfov_deg")));
+                   c.intrinsics = hal::CameraIntrinsics::from_fov(w, h, hal::deg_to_rad(role.number("hfov_deg")));
                    if (p.number("fx") > 0.0) {
                      c.intrinsics.fx = p.number("fx");
                      c.intrinsics.fy = p.number("fy") > 0.0 ? p.number("fy") : p.number("fx");
@@ -376,9 +380,9 @@ void add_sim_camera(Registry& r) {
                    c.intrinsics.p1 = p.number("p1");
                    c.intrinsics.p2 = p.number("p2");
                    c.intrinsics.k3 = p.number("k3");
-                   c.mount = {p.number("mount_forward_m"), p.number("mount_height_m")};
-                   c.on_head = p.boolean("on_head");
-                   c.fixed_tilt_rad = hal::deg_to_rad(p.number("tilt_deg"));
+                   c.mount = {role.number("mount_forward_m"), role.number("mount_height_m")};
+                   c.on_head = role.boolean("on_head");
+                   c.fixed_tilt_rad = hal::deg_to_rad(role.number("tilt_deg"));
                    c.noise_std = p.number("noise");
                    c.motion_blur = p.boolean("motion_blur");
                    c.exposure_s = p.number("exposure_s");

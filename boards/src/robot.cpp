@@ -30,6 +30,31 @@
 #include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_world.hpp"
 #include "touchline/version.hpp"
+#include "touchline/vision/frame_pipeline.hpp"
+#include "touchline/vision/head_history.hpp"
+#include "vision_config.hpp"
+
+// Channel values are hashed into the trace through hash_append, found by argument-dependent
+// lookup in the value's namespace.
+namespace touchline::vision {
+// What the percepts say, not every byte of them.
+template <class H> void hash_append(H& h, const Percepts& p) {
+  hash_append(h, p.sequence);
+  hash_append(h, static_cast<std::uint32_t>(p.outcome));
+  hash_append(h, p.classified_pixels);
+  hash_append(h, p.ball.u);
+  hash_append(h, p.ball.v);
+  hash_append(h, static_cast<std::uint32_t>(p.goal_count));
+  hash_append(h, static_cast<std::uint32_t>(p.pole_count));
+  hash_append(h, static_cast<std::uint32_t>(p.beacon_count));
+}
+// The head's states travel in full (the camera task interpolates in them); the head_state
+// channel hashes each one.
+template <class H> void hash_append(H& h, const HeadHistory& history) {
+  hash_append(h, static_cast<std::uint64_t>(history.size()));
+  hash_append(h, history.out_of_order());
+}
+}  // namespace touchline::vision
 
 namespace touchline::boards {
 
@@ -50,8 +75,8 @@ const std::vector<TaskInfo>& task_catalog() {
       {"sensors", {}, {"ball_sensors", "sonar"}, false, false, "reads ball sensors (driving the roller) and sonar"},
       {"head", {"pan_tilt"}, {}, false, false, "sweeps the pan/tilt head across its pan range"},
       {"camera", {"head_camera"}, {}, false, true,
-       "captures head-camera frames and publishes their sequence, capture time and mean brightness (the vision "
-       "pipeline comes with issue #8)"},
+       "runs the vision pipeline ([vision]) on each head-camera frame and publishes the percepts, stamped with the "
+       "capture time, bearings taken with the head's angles at that time"},
   };
   return catalog;
 }
@@ -68,18 +93,6 @@ T* as(std::map<std::string, std::unique_ptr<hal::Device>>& devices, const std::s
   return it == devices.end() ? nullptr : dynamic_cast<T*>(it->second.get());
 }
 
-// What the camera task publishes of each frame until the vision pipeline does more.
-struct FrameInfo {
-  std::uint64_t sequence = 0;
-  std::uint64_t dropped = 0;
-  double mean_luma = 0.0;
-};
-template <class H> void hash_append(H& h, const FrameInfo& f) {
-  hash_append(h, f.sequence);
-  hash_append(h, f.dropped);
-  hash_append(h, f.mean_luma);
-}
-
 struct Truth {
   std::uint64_t samples = 0;
   double position_sq_sum = 0.0;
@@ -91,6 +104,13 @@ struct Truth {
   std::uint64_t ball_held_ticks = 0;
   std::uint64_t reverse_collision_ticks = 0;
   std::uint64_t lift_off_ticks = 0;
+  // The camera's percepts against the world at their capture time.
+  std::uint64_t ball_in_view = 0;           // frames processed with the ball in view
+  std::uint64_t ball_found_in_view = 0;
+  std::uint64_t ball_seen_out_of_view = 0;  // false positives
+  std::uint64_t ball_scored = 0;            // found, on the floor, and compared
+  double ball_bearing_sq_sum = 0.0;
+  double ball_distance_rel_sq_sum = 0.0;
 };
 
 }  // namespace
@@ -234,6 +254,8 @@ class Robot::Impl {
         localization::WheelOdometryConfig{wheels, board_.localization.number("odometry_k")});
     odometry_->reset(initial);
 
+    // Made before the tasks, which are built in name order (the camera's before the head's).
+    if (board_.task("head") != nullptr) head_history_channel_ = &exec_->channel<vision::HeadHistory>("head_history");
     for (const auto& spec : board_.tasks) {
       const auto cfg = task_config(spec);
       if (spec.name == "odometry") {
@@ -375,23 +397,26 @@ class Robot::Impl {
 
   void add_camera_task(const executive::TaskConfig& cfg) {
     auto* camera = as<hal::Camera>(devices_, "head_camera");
-    auto& info = exec_->channel<FrameInfo>("frame_info");
-    const auto id = exec_->add_task(cfg, [this, camera](const TickContext&) {
+    try {
+      pipeline_ = std::make_unique<vision::FramePipeline>(vision_table(board_), vision_pipeline_config(board_, "head_camera"));
+    } catch (const BoardError& e) {
+      throw RunError(e.what());
+    }
+    auto& percepts = exec_->channel<vision::Percepts>("percepts");
+    percepts_channel_ = &percepts;
+    const bool on_head = pipeline_->config().on_head && head_history_channel_ != nullptr;
+    const auto id = exec_->add_task(cfg, [this, camera, on_head](const TickContext&) {
       auto frame = camera->acquire(std::chrono::milliseconds(5));
       if (!frame) return;  // no new frame yet, or a fault: the camera's health has it
-      // Mean brightness: the luma bytes (every other byte of YUYV, every byte of GREY).
-      std::uint64_t sum = 0;
-      std::uint64_t n = 0;
-      const std::size_t step = frame->pixel_format == hal::PixelFormat::yuyv ? 2 : frame->pixel_format == hal::PixelFormat::rgb24 ? 3 : 1;
-      for (std::uint32_t y = 0; y < frame->height; ++y) {
-        const auto row = frame->row(y);
-        for (std::size_t i = 0; i < row.size(); i += step, ++n) sum += std::to_integer<std::uint64_t>(row[i]);
-      }
-      const FrameInfo fi{frame->sequence, camera->dropped_frames(), n ? static_cast<double>(sum) / static_cast<double>(n) : 0.0};
-      frame_writer_.write(fi, frame->capture_time);
+      // Bearings with the head's angles when the frame was exposed: the head task's
+      // history, which is empty until the head has been read (those frames are counted,
+      // not guessed at).
+      pipeline_->process(*frame, on_head ? &head_history_reader_.read().value : nullptr, percepts_);
       camera->release(*frame);
+      percept_writer_.write(percepts_, percepts_.capture_time);
     });
-    frame_writer_ = exec_->writes(id, info);
+    percept_writer_ = exec_->writes(id, percepts);
+    if (on_head) head_history_reader_ = exec_->reads(id, *head_history_channel_);
   }
 
   void add_head_task(const executive::TaskConfig& cfg) {
@@ -405,12 +430,15 @@ class Robot::Impl {
       auto s = head->read_state(kHeadReadTimeout);
       if (!s) return;
       head_writer_.write(*s, s->stamp);
+      head_history_.record(*s);
+      head_history_writer_.write(head_history_, s->stamp);
       if (!s->moving) {
         sweep_index_ = 1 - sweep_index_;
         (void)head->command({targets[sweep_index_], level, 0.0});
       }
     });
     head_writer_ = exec_->writes(id, state);
+    head_history_writer_ = exec_->writes(id, *head_history_channel_);
   }
 
   // Outside the schedule and the trace, on the tick thread: compares each newly published
@@ -420,6 +448,7 @@ class Robot::Impl {
     if (reverse_collision_channel_ && reverse_collision_channel_->peek().value.active) ++truth_.reverse_collision_ticks;
     if (lift_off_channel_ && lift_off_channel_->peek().value.active) ++truth_.lift_off_ticks;
     if (!world_) return;
+    score_percepts();
     const hal::Pose2 truth_now = world_->state_at(ctx.release).pose;
     if (truth_.have_last) {
       truth_.distance += std::hypot(truth_now.x_m - truth_.last.x_m, truth_now.y_m - truth_.last.y_m);
@@ -436,6 +465,50 @@ class Robot::Impl {
     truth_.position_sq_sum += dp * dp;
     truth_.heading_sq_sum += dh * dh;
     truth_.position_max = std::max(truth_.position_max, dp);
+  }
+
+  // Each new percept against the world at the frame's capture time: was the ball in view
+  // (its centre projects into the frame, at least 3 pixels across, through the simulated
+  // camera's true lens), was it found, and how far off are its bearing and distance.
+  void score_percepts() {
+    if (percepts_channel_ == nullptr) return;
+    const auto& p = percepts_channel_->peek();
+    if (p.version == last_percepts_version_ || p.value.outcome != vision::FrameOutcome::processed) return;
+    last_percepts_version_ = p.version;
+    const auto* camera = as<mocks::SimCamera>(devices_, "head_camera");
+    if (camera == nullptr) return;
+    const auto truth = world_->state_at(p.value.capture_time);
+    const auto& role = board_.device("head_camera")->role_params;
+    const bool on_head = role.boolean("on_head");
+    const auto pose = mocks::camera_pose(truth.pose, {role.number("mount_forward_m"), role.number("mount_height_m")},
+                                         on_head ? truth.head_pan_rad : 0.0,
+                                         on_head ? truth.head_tilt_rad : hal::deg_to_rad(role.number("tilt_deg")));
+    const double r = board_.vision.number("ball_radius_m");
+    const auto& k = camera->renderer().intrinsics();
+    const auto at = mocks::to_camera_frame(pose, {truth.ball_m[0], truth.ball_m[1], r});
+    bool in_view = false;
+    if (const auto px = hal::project(k, at); px && at[2] > 0.0) {
+      const double radius_px = k.fx * r / at[2];
+      in_view = radius_px >= 1.5 && (*px)[0] >= radius_px && (*px)[1] >= radius_px &&
+                (*px)[0] <= k.width - 1 - radius_px && (*px)[1] <= k.height - 1 - radius_px;
+    }
+    const auto& ball = p.value.ball;
+    if (!in_view) {
+      truth_.ball_seen_out_of_view += ball.seen ? 1 : 0;
+      return;
+    }
+    ++truth_.ball_in_view;
+    if (!ball.seen) return;
+    ++truth_.ball_found_in_view;
+    if (!ball.on_floor) return;
+    const double c = std::cos(truth.pose.theta_rad), s = std::sin(truth.pose.theta_rad);
+    const double dx = truth.ball_m[0] - truth.pose.x_m, dy = truth.ball_m[1] - truth.pose.y_m;
+    const double x = c * dx + s * dy, y = -s * dx + c * dy;  // in the robot's frame
+    const double db = hal::wrap_angle(ball.bearing_rad - std::atan2(y, x));
+    const double dd = (ball.distance_m - std::hypot(x, y)) / std::hypot(x, y);
+    ++truth_.ball_scored;
+    truth_.ball_bearing_sq_sum += db * db;
+    truth_.ball_distance_rel_sq_sum += dd * dd;
   }
 
   RunSummary summarize(double wall_s) const {
@@ -517,6 +590,29 @@ class Robot::Impl {
     s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * tick_s;
     s.reverse_collision_s = static_cast<double>(truth_.reverse_collision_ticks) * tick_s;
     s.lift_off_s = static_cast<double>(truth_.lift_off_ticks) * tick_s;
+    if (pipeline_) {
+      const auto& c = pipeline_->counters();
+      VisionReport& v = s.vision;
+      v.enabled = true;
+      v.frames = c.frames;
+      v.processed = c.processed;
+      v.wrong_format = c.wrong_format;
+      v.no_head_angles = c.no_head_angles;
+      v.ball_seen = c.ball_seen;
+      v.goals_seen = c.goals_seen;
+      v.poles_seen = c.poles_seen;
+      v.poles_complete = c.poles_complete;
+      v.beacons_seen = c.beacons_seen;
+      v.scored = world_ != nullptr && as<mocks::SimCamera>(const_cast<Impl*>(this)->devices_, "head_camera") != nullptr;
+      v.ball_in_view = truth_.ball_in_view;
+      v.ball_found_in_view = truth_.ball_found_in_view;
+      v.ball_seen_out_of_view = truth_.ball_seen_out_of_view;
+      if (truth_.ball_scored > 0) {
+        const auto n = static_cast<double>(truth_.ball_scored);
+        v.ball_bearing_rmse_deg = hal::rad_to_deg(std::sqrt(truth_.ball_bearing_sq_sum / n));
+        v.ball_distance_rel_rmse = std::sqrt(truth_.ball_distance_rel_sq_sum / n);
+      }
+    }
     s.trace_hash = exec_->trace_hex();
     return s;
   }
@@ -544,7 +640,15 @@ class Robot::Impl {
   executive::Writer<hal::DigitalSample> ball_writer_;
   executive::Writer<hal::RangeSample> range_writer_;
   executive::Writer<hal::PanTiltState> head_writer_;
-  executive::Writer<FrameInfo> frame_writer_;
+  executive::Writer<vision::HeadHistory> head_history_writer_;
+  executive::Channel<vision::HeadHistory>* head_history_channel_ = nullptr;
+  executive::Reader<vision::HeadHistory> head_history_reader_;
+  vision::HeadHistory head_history_;  // the head task's own; published each head read
+  std::unique_ptr<vision::FramePipeline> pipeline_;
+  vision::Percepts percepts_;  // the camera task's, filled in place
+  executive::Writer<vision::Percepts> percept_writer_;
+  executive::Channel<vision::Percepts>* percepts_channel_ = nullptr;
+  std::uint64_t last_percepts_version_ = 0;
   executive::Channel<PoseEstimate>* estimate_channel_ = nullptr;
   executive::Channel<hal::DigitalSample>* ball_channel_ = nullptr;
   executive::Writer<hal::DigitalSample> reverse_collision_writer_;

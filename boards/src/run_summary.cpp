@@ -9,6 +9,32 @@
 
 namespace touchline::boards {
 
+namespace {
+
+nlohmann::ordered_json vision_json(const VisionReport& v) {
+  using json = nlohmann::ordered_json;
+  if (!v.enabled) return nullptr;
+  json out = {{"frames", v.frames},
+              {"processed", v.processed},
+              {"wrong_format", v.wrong_format},
+              {"no_head_angles", v.no_head_angles},
+              {"ball_seen", v.ball_seen},
+              {"goals_seen", v.goals_seen},
+              {"poles_seen", v.poles_seen},
+              {"poles_complete", v.poles_complete},
+              {"beacons_seen", v.beacons_seen}};
+  if (v.scored) {
+    out["truth"] = {{"ball_in_view", v.ball_in_view},
+                    {"ball_found_in_view", v.ball_found_in_view},
+                    {"ball_seen_out_of_view", v.ball_seen_out_of_view},
+                    {"ball_bearing_rmse_deg", v.ball_bearing_rmse_deg},
+                    {"ball_distance_rel_rmse", v.ball_distance_rel_rmse}};
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string summary_json(const RunSummary& s) {
   using json = nlohmann::ordered_json;
   json tasks = json::object();
@@ -69,6 +95,7 @@ std::string summary_json(const RunSummary& s) {
         {"final_sigma_x_m", s.localization.final_sigma_x_m},
         {"final_sigma_y_m", s.localization.final_sigma_y_m}}},
       {"devices", devices},
+      {"vision", vision_json(s.vision)},
       {"match",
        {{"distance_driven_m", s.distance_driven_m},
         {"laps", s.laps},
@@ -116,6 +143,21 @@ std::string summary_text(const RunSummary& s) {
       << std::setprecision(2) << s.localization.heading_rmse_deg << " deg, over " << s.localization.samples
       << " estimates; own sigma at the end " << std::setprecision(3) << s.localization.final_sigma_x_m << " m x "
       << s.localization.final_sigma_y_m << " m\n";
+  if (s.vision.enabled) {
+    const auto& v = s.vision;
+    out << "vision        " << v.processed << " of " << v.frames << " frames processed";
+    if (v.no_head_angles > 0) out << " (" << v.no_head_angles << " without head angles)";
+    if (v.wrong_format > 0) out << " (" << v.wrong_format << " of the wrong format)";
+    out << "; ball in " << v.ball_seen << ", goals " << v.goals_seen << ", poles " << v.poles_seen << " ("
+        << v.poles_complete << " complete), beacon spots " << v.beacons_seen << "\n";
+    if (v.scored && v.ball_in_view > 0) {
+      out << "              ball found in " << v.ball_found_in_view << " of " << v.ball_in_view
+          << " frames that showed it (" << std::setprecision(1)
+          << 100.0 * static_cast<double>(v.ball_found_in_view) / static_cast<double>(v.ball_in_view) << "%), "
+          << v.ball_seen_out_of_view << " false; bearing RMSE " << std::setprecision(2) << v.ball_bearing_rmse_deg
+          << " deg, distance RMSE " << std::setprecision(1) << 100.0 * v.ball_distance_rel_rmse << "%\n";
+    }
+  }
   out << "match         drove " << std::setprecision(1) << s.distance_driven_m << " m, " << s.laps << " laps, "
       << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s";
   if (s.reverse_collision_s > 0.0) out << ", reverse collision " << s.reverse_collision_s << " s";

@@ -1,5 +1,7 @@
 #include "touchline/vision/ball_detector.hpp"
 
+#include "touchline/vision/view_geometry.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -99,21 +101,11 @@ void BallDetector::locate(const hal::CameraIntrinsics& k, double pan_rad, double
   best.radius_px = std::sqrt(best.pixels / std::numbers::pi);
   best.distance_from_size_m = k.fx * config_.ball_radius_m / best.radius_px;
 
-  // The ray through the centre, in the frame of the head's heading (x ahead, y left, z up),
-  // as mocks::camera_pose lays the camera's axes out: camera x (right) is -left, camera y
-  // (down) is -up, camera z is forward.
-  const auto xy = hal::unproject(k, {best.u, best.v});
-  const double ct = std::cos(tilt_rad), st = std::sin(tilt_rad);
-  const double fwd = ct + xy[1] * st;
-  const double left = -xy[0];
-  const double up = st - xy[1] * ct;
-  const double drop = config_.ball_radius_m - config_.camera_height_m;
-  if (up < -1e-9 && drop < 0.0) {
-    const double t = drop / up;
-    const double x = t * fwd, y = t * left;
-    best.on_floor = x > 0.0;
-    best.distance_m = std::hypot(x, y);
-    best.bearing_rad = std::atan2(y, x) + pan_rad;
+  const HeadRay ray = head_ray(k, {best.u, best.v}, tilt_rad);
+  if (const auto p = plane_point(ray, pan_rad, config_.camera_height_m, config_.ball_radius_m)) {
+    best.on_floor = true;
+    best.distance_m = std::hypot((*p)[0], (*p)[1]);
+    best.bearing_rad = ray_bearing(ray, pan_rad);
   }
 }
 

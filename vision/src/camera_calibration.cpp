@@ -1,14 +1,19 @@
 #include "touchline/vision/camera_calibration.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
+
+#include <toml++/toml.h>
 
 #include "touchline/image/ppm.hpp"
-#include <stdexcept>
 
 namespace touchline::vision {
 
@@ -143,6 +148,63 @@ std::string camera_toml(const CalibrationResult& r, const ChessboardPattern& p) 
                 r.used.size(), p.columns, p.rows, p.square_m, r.rms_px, c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1,
                 c.k2, c.p1, c.p2, c.k3, r.rms_px);
   return buf;
+}
+
+hal::CameraIntrinsics read_camera_toml(const std::filesystem::path& path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path.string());
+  } catch (const toml::parse_error& e) {
+    throw std::runtime_error(path.string() + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " +
+                             std::string(e.description()));
+  }
+  const toml::table* cam = root["camera"].as_table();
+  if (cam == nullptr) {
+    throw file_error(path, "no [camera] table (expected what `touchline calibrate camera` writes)");
+  }
+  const auto at = [&](const toml::node* n) {
+    const auto line = n ? n->source().begin.line : cam->source().begin.line;
+    return path.string() + ":" + std::to_string(line) + ": ";
+  };
+  const auto number = [&](const char* key, std::optional<double> fallback) -> double {
+    const toml::node* n = cam->get(key);
+    if (n == nullptr) {
+      if (fallback) return *fallback;
+      throw std::runtime_error(at(nullptr) + "[camera] has no " + key + " (expected a number)");
+    }
+    if (const auto v = n->value<double>()) {
+      if (std::isfinite(*v)) return *v;
+    }
+    throw std::runtime_error(at(n) + key + ": expected a finite number, found " +
+                             std::string(n->is_string() ? "a string" : n->is_boolean() ? "a boolean" : "another type"));
+  };
+  hal::CameraIntrinsics k;
+  const double w = number("width", std::nullopt), h = number("height", std::nullopt);
+  if (!(w >= 2.0 && w <= 16384.0 && w == std::floor(w)) || !(h >= 2.0 && h <= 16384.0 && h == std::floor(h))) {
+    throw std::runtime_error(at(cam->get("width")) + "width and height: expected whole numbers of pixels, 2 to 16384, found " +
+                             std::to_string(w) + " x " + std::to_string(h));
+  }
+  k.width = static_cast<int>(w);
+  k.height = static_cast<int>(h);
+  k.fx = number("fx", std::nullopt);
+  k.fy = number("fy", k.fx);
+  if (!(k.fx > 0.0) || !(k.fy > 0.0)) {
+    throw std::runtime_error(at(cam->get("fx")) + "fx and fy: expected positive focal lengths in pixels, found " +
+                             std::to_string(k.fx) + ", " + std::to_string(k.fy));
+  }
+  k.cx = number("cx", std::nullopt);
+  k.cy = number("cy", std::nullopt);
+  if (!(k.cx >= 0.0 && k.cx <= w && k.cy >= 0.0 && k.cy <= h)) {
+    throw std::runtime_error(at(cam->get("cx")) + "cx, cy: expected a principal point inside the " +
+                             std::to_string(k.width) + " x " + std::to_string(k.height) + " image, found " +
+                             std::to_string(k.cx) + ", " + std::to_string(k.cy));
+  }
+  k.k1 = number("k1", 0.0);
+  k.k2 = number("k2", 0.0);
+  k.p1 = number("p1", 0.0);
+  k.p2 = number("p2", 0.0);
+  k.k3 = number("k3", 0.0);
+  return k;
 }
 
 }  // namespace touchline::vision

@@ -57,6 +57,7 @@ struct Board {
 
   ParamSet localization;  // [localization]
   ParamSet motion;        // [motion]
+  ParamSet vision;        // [vision]: the camera task's colour table and features
   ParamSet world;         // [world]; defaults only when no device is simulated
   ParamSet run;           // [run]
   std::map<std::string, DeviceSpec> devices;  // by role

@@ -98,6 +98,27 @@ struct LocalizationReport {
   double final_sigma_y_m = 0.0;
 };
 
+// The camera task's vision: frames, what was found, and (on a simulated camera) the ball
+// against the world's truth at each frame's capture time.
+struct VisionReport {
+  bool enabled = false;  // the board has a camera task
+  std::uint64_t frames = 0;
+  std::uint64_t processed = 0;
+  std::uint64_t wrong_format = 0;
+  std::uint64_t no_head_angles = 0;  // frames older or newer than the head history
+  std::uint64_t ball_seen = 0;
+  std::uint64_t goals_seen = 0;
+  std::uint64_t poles_seen = 0;
+  std::uint64_t poles_complete = 0;
+  std::uint64_t beacons_seen = 0;
+  bool scored = false;                   // a simulated camera: the rest is measured
+  std::uint64_t ball_in_view = 0;        // processed frames with the ball in view
+  std::uint64_t ball_found_in_view = 0;
+  std::uint64_t ball_seen_out_of_view = 0;
+  double ball_bearing_rmse_deg = 0.0;    // from the robot's centre
+  double ball_distance_rel_rmse = 0.0;   // relative to the true distance
+};
+
 struct RunSummary {
   std::string touchline_version;
   std::string board;
@@ -129,6 +150,7 @@ struct RunSummary {
   double ball_held_s = 0.0;          // the ball_held channel active (the ball_held ball sensors)
   double reverse_collision_s = 0.0;  // a reverse_collision ball sensor active (0 without one)
   double lift_off_s = 0.0;           // a lift_off ball sensor active (0 without one)
+  VisionReport vision;
 
   std::string trace_hash;
 };

@@ -58,4 +58,12 @@ CalibrationResult calibrate_chessboard(const std::filesystem::path& dir, const C
 // k3 (the keys the sim camera backend takes) and the calibration's RMS error.
 std::string camera_toml(const CalibrationResult& result, const ChessboardPattern& pattern);
 
+// Reads a camera TOML back (what camera_toml writes, or one written by hand): the
+// [camera] table's width, height, fx and cx, cy required, fy defaulting to fx, the
+// distortion terms to 0. Throws std::runtime_error naming the file, the line and the key
+// for a file that does not parse, a key that is missing or not a number, or a value out
+// of range (a size that is not positive, a focal length that is not positive, a principal
+// point outside the image).
+hal::CameraIntrinsics read_camera_toml(const std::filesystem::path& path);
+
 }  // namespace touchline::vision
