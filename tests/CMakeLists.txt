@@ -121,7 +121,7 @@ touchline_executable(vision_bench SOURCES benchmarks/vision_bench.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards touchline::opencv benchmark::benchmark)
 target_compile_definitions(vision_bench PRIVATE TOUCHLINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 touchline_test(colour_table_test SOURCES unit/colour_table_test.cpp unit/colour_compensation_test.cpp
-  unit/colour_pipeline_test.cpp unit/goal_corners_test.cpp support/heap_counter.cpp
+  unit/colour_pipeline_test.cpp unit/goal_corners_test.cpp unit/frame_pipeline_test.cpp support/heap_counter.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards touchline::executive)
 touchline_test(ppm_test SOURCES unit/ppm_test.cpp DEPENDS touchline::image)
 touchline_test(vision_train_test SOURCES cli/vision_train_test.cpp

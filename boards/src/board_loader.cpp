@@ -10,7 +10,7 @@
 
 #include "field_loader.hpp"
 #include "toml_schema.hpp"
-#include "vision_config.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"

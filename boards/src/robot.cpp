@@ -32,7 +32,7 @@
 #include "touchline/version.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 #include "touchline/vision/head_history.hpp"
-#include "vision_config.hpp"
+#include "touchline/boards/vision_config.hpp"
 
 // Channel values are hashed into the trace through hash_append, found by argument-dependent
 // lookup in the value's namespace.
@@ -111,6 +111,8 @@ struct Truth {
   std::uint64_t ball_scored = 0;            // found, on the floor, and compared
   double ball_bearing_sq_sum = 0.0;
   double ball_distance_rel_sq_sum = 0.0;
+  std::uint64_t head_scored = 0;  // the head's angles the percepts used, against the true ones
+  double head_sq_sum = 0.0;
 };
 
 }  // namespace
@@ -468,8 +470,9 @@ class Robot::Impl {
   }
 
   // Each new percept against the world at the frame's capture time: was the ball in view
-  // (its centre projects into the frame, at least 3 pixels across, through the simulated
-  // camera's true lens), was it found, and how far off are its bearing and distance.
+  // (its disc, at least 3 pixels across, wholly inside the frame through the simulated
+  // camera's true lens), was it found, how far off are its bearing and distance, and was a
+  // ball reported where none was (not even a part of it in the frame).
   void score_percepts() {
     if (percepts_channel_ == nullptr) return;
     const auto& p = percepts_channel_->peek();
@@ -483,18 +486,27 @@ class Robot::Impl {
     const auto pose = mocks::camera_pose(truth.pose, {role.number("mount_forward_m"), role.number("mount_height_m")},
                                          on_head ? truth.head_pan_rad : 0.0,
                                          on_head ? truth.head_tilt_rad : hal::deg_to_rad(role.number("tilt_deg")));
+    if (on_head) {
+      const double dp = hal::wrap_angle(p.value.head.pan_rad - truth.head_pan_rad);
+      const double dt = p.value.head.tilt_rad - truth.head_tilt_rad;
+      ++truth_.head_scored;
+      truth_.head_sq_sum += dp * dp + dt * dt;
+    }
     const double r = board_.vision.number("ball_radius_m");
     const auto& k = camera->renderer().intrinsics();
     const auto at = mocks::to_camera_frame(pose, {truth.ball_m[0], truth.ball_m[1], r});
-    bool in_view = false;
+    // Whole in the frame, partly (cut by its edge: found or not, neither counts), or not at all.
+    bool in_view = false, partly = false;
     if (const auto px = hal::project(k, at); px && at[2] > 0.0) {
       const double radius_px = k.fx * r / at[2];
-      in_view = radius_px >= 1.5 && (*px)[0] >= radius_px && (*px)[1] >= radius_px &&
-                (*px)[0] <= k.width - 1 - radius_px && (*px)[1] <= k.height - 1 - radius_px;
+      const double u = (*px)[0], v = (*px)[1];
+      partly = u >= -radius_px && v >= -radius_px && u <= k.width - 1 + radius_px && v <= k.height - 1 + radius_px;
+      in_view = radius_px >= 1.5 && u >= radius_px && v >= radius_px && u <= k.width - 1 - radius_px &&
+                v <= k.height - 1 - radius_px;
     }
     const auto& ball = p.value.ball;
     if (!in_view) {
-      truth_.ball_seen_out_of_view += ball.seen ? 1 : 0;
+      if (!partly) truth_.ball_seen_out_of_view += ball.seen ? 1 : 0;
       return;
     }
     ++truth_.ball_in_view;
@@ -607,6 +619,9 @@ class Robot::Impl {
       v.ball_in_view = truth_.ball_in_view;
       v.ball_found_in_view = truth_.ball_found_in_view;
       v.ball_seen_out_of_view = truth_.ball_seen_out_of_view;
+      if (truth_.head_scored > 0) {
+        v.head_angle_rmse_deg = hal::rad_to_deg(std::sqrt(truth_.head_sq_sum / static_cast<double>(truth_.head_scored)));
+      }
       if (truth_.ball_scored > 0) {
         const auto n = static_cast<double>(truth_.ball_scored);
         v.ball_bearing_rmse_deg = hal::rad_to_deg(std::sqrt(truth_.ball_bearing_sq_sum / n));

@@ -28,7 +28,8 @@ nlohmann::ordered_json vision_json(const VisionReport& v) {
                     {"ball_found_in_view", v.ball_found_in_view},
                     {"ball_seen_out_of_view", v.ball_seen_out_of_view},
                     {"ball_bearing_rmse_deg", v.ball_bearing_rmse_deg},
-                    {"ball_distance_rel_rmse", v.ball_distance_rel_rmse}};
+                    {"ball_distance_rel_rmse", v.ball_distance_rel_rmse},
+                    {"head_angle_rmse_deg", v.head_angle_rmse_deg}};
   }
   return out;
 }
@@ -155,7 +156,8 @@ std::string summary_text(const RunSummary& s) {
           << " frames that showed it (" << std::setprecision(1)
           << 100.0 * static_cast<double>(v.ball_found_in_view) / static_cast<double>(v.ball_in_view) << "%), "
           << v.ball_seen_out_of_view << " false; bearing RMSE " << std::setprecision(2) << v.ball_bearing_rmse_deg
-          << " deg, distance RMSE " << std::setprecision(1) << 100.0 * v.ball_distance_rel_rmse << "%\n";
+          << " deg, distance RMSE " << std::setprecision(1) << 100.0 * v.ball_distance_rel_rmse
+          << "%; head angles at capture off by " << std::setprecision(2) << v.head_angle_rmse_deg << " deg RMS\n";
     }
   }
   out << "match         drove " << std::setprecision(1) << s.distance_driven_m << " m, " << s.laps << " laps, "

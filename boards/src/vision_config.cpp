@@ -1,4 +1,4 @@
-#include "vision_config.hpp"
+#include "touchline/boards/vision_config.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -132,7 +132,7 @@ void check_vision(const Board& board, Diagnostics& d) {
                                           ": one colour table, from one source",
             "remove the table or the _hsi boxes");
   }
-  if (!table.empty()) {
+  if (!table.empty() && boxes.empty()) {
     try {
       (void)vision::ColourTable::load(beside_board(board, table));
     } catch (const std::exception& e) {

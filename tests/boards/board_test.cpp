@@ -12,7 +12,9 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/hal/device.hpp"
+#include "touchline/hal/geometry.hpp"
 
 namespace boards = touchline::boards;
 using touchline::testing::line_of;
@@ -606,4 +608,94 @@ TEST(Board, GpiodBackendKeysAreChecked) {
   EXPECT_THAT(d.message, HasSubstr("'debounce_us'"));
   d = single(replaced(sim_board_text(), "[devices.roller]\nbackend = \"sim\"", "[devices.roller]\nbackend = \"gpiod\"\nchip = \"gpiochip0\""));
   EXPECT_THAT(d.message, HasSubstr("'line'"));
+}
+
+// --- [vision]: the camera task's colour table, lens and features ---------------------------
+
+TEST(Board, VisionNeedsOneColourTableSource) {
+  const std::string boxes_start = "orange_hsi = [10.0, 35.0, 0.6, 1.0]\n";
+  const std::string all_boxes = boxes_start + "yellow_hsi = [40.0, 70.0, 0.5, 1.0]\ngreen_hsi = [100.0, 160.0, 0.4, 1.0]\n"
+                                "blue_hsi = [200.0, 250.0, 0.5, 1.0]\nwhite_hsi = [0.0, 360.0, 0.0, 0.12, 0.8, 1.0]\n";
+  const std::string none = replaced(sim_board_text(), all_boxes, "");
+  auto d = single(none);
+  EXPECT_THAT(d.message, HasSubstr("the camera task needs a colour table"));
+  EXPECT_THAT(d.hint, HasSubstr("touchline vision train"));
+  // Both a file and boxes.
+  d = single(replaced(sim_board_text(), boxes_start, boxes_start + "table = \"field.lut\"\n"));
+  EXPECT_THAT(d.message, HasSubstr("gives both a table file and"));
+  // A table file that is not there, or not a table.
+  d = single(replaced(none, "[vision]", "[vision]\ntable = \"missing.lut\""));
+  EXPECT_THAT(d.message, HasSubstr("the colour table does not load"));
+  EXPECT_THAT(d.message, HasSubstr("missing.lut"));
+  EXPECT_EQ(d.position.line, line_of(replaced(none, "[vision]", "[vision]\ntable = \"missing.lut\""), "table ="));
+  // A box of the wrong shape.
+  d = single(replaced(sim_board_text(), boxes_start, "orange_hsi = [10.0, 35.0, 0.6]\n"));
+  EXPECT_THAT(d.message, HasSubstr("orange_hsi: expected [h_min_deg, h_max_deg, s_min, s_max]"));
+  EXPECT_THAT(d.message, HasSubstr("found [10.0, 35.0, 0.6]"));
+  d = single(replaced(sim_board_text(), boxes_start, "orange_hsi = [10.0, 35.0, 0.9, 0.6]\n"));
+  EXPECT_THAT(d.message, HasSubstr("each minimum at most its maximum"));
+}
+
+TEST(Board, VisionLoadsATrainedTableBesideTheBoard) {
+  TempBoardDir dir;
+  const std::string all_boxes = "orange_hsi = [10.0, 35.0, 0.6, 1.0]\nyellow_hsi = [40.0, 70.0, 0.5, 1.0]\n"
+                                "green_hsi = [100.0, 160.0, 0.4, 1.0]\nblue_hsi = [200.0, 250.0, 0.5, 1.0]\n"
+                                "white_hsi = [0.0, 360.0, 0.0, 0.12, 0.8, 1.0]\n";
+  const auto from_boxes = boards::load_board(dir.write("boxes.toml", sim_board_text()));
+  const auto boxes = boards::vision_table(from_boxes);
+  boxes.save(dir.path() / "field.lut");
+  const auto board = boards::load_board(
+      dir.write("table.toml", replaced(sim_board_text(), all_boxes, "table = \"field.lut\"\n")));
+  EXPECT_EQ(boards::vision_table(board).cells(), boxes.cells());
+  // Not a table: the loader's own message, at the key's line.
+  dir.write("bad.lut", "not a table");
+  const auto d = single(replaced(sim_board_text(), all_boxes, "table = \"" + (dir.path() / "bad.lut").string() + "\"\n"));
+  EXPECT_THAT(d.message, HasSubstr("the colour table does not load"));
+}
+
+TEST(Board, VisionTakesTheCamerasCalibrationFile) {
+  TempBoardDir dir;
+  const std::string camera = "[devices.head_camera]              # on the pan/tilt head\nbackend = \"sim\"\n";
+  dir.write("c270.toml", "[camera]\nwidth = 320\nheight = 240\nfx = 290.5\ncx = 161.0\ncy = 118.5\nk1 = -0.1\n");
+  const auto board = boards::load_board(
+      dir.write("board.toml", replaced(sim_board_text(), camera, camera + "calibration = \"c270.toml\"\n")));
+  const auto k = boards::vision_camera(board, "head_camera");
+  EXPECT_EQ(k.fx, 290.5);
+  EXPECT_EQ(k.fy, 290.5);
+  EXPECT_EQ(k.cx, 161.0);
+  EXPECT_EQ(k.k1, -0.1);
+  EXPECT_EQ(boards::vision_pipeline_config(board, "head_camera").camera.fx, 290.5);
+  // Without one, a distortion-free lens of hfov_deg.
+  const auto plain = boards::vision_camera(boards::load_board(dir.write("plain.toml", sim_board_text())), "head_camera");
+  EXPECT_NEAR(plain.fx, 160.0 / std::tan(touchline::hal::deg_to_rad(30.0)), 1e-9);
+  // A calibration of another size, one that is missing, one with a bad key.
+  dir.write("vga.toml", "[camera]\nwidth = 640\nheight = 480\nfx = 580.0\ncx = 320.0\ncy = 240.0\n");
+  auto d = single(replaced(sim_board_text(), camera, camera + "calibration = \"" + (dir.path() / "vga.toml").string() + "\"\n"));
+  EXPECT_EQ(d.message, "the calibration is for 640 x 480 frames, the camera gives 320 x 240");
+  d = single(replaced(sim_board_text(), camera, camera + "calibration = \"nowhere.toml\"\n"));
+  EXPECT_THAT(d.message, HasSubstr("the camera calibration does not load"));
+  EXPECT_EQ(d.hint, "write one with `touchline calibrate camera`");
+  dir.write("bad.toml", "[camera]\nwidth = 320\nheight = 240\nfx = \"wide\"\ncx = 160.0\ncy = 120.0\n");
+  d = single(replaced(sim_board_text(), camera, camera + "calibration = \"" + (dir.path() / "bad.toml").string() + "\"\n"));
+  EXPECT_THAT(d.message, HasSubstr("bad.toml:4: fx: expected a finite number, found a string"));
+}
+
+TEST(Board, VisionChecksTheCameraFormatFeaturesAndHeadTask) {
+  auto d = single(replaced(sim_board_text(), "pixel_format = \"yuyv\"", "pixel_format = \"mjpeg\""));
+  EXPECT_EQ(d.message, "the camera task's vision reads YUYV frames; head_camera asks for 'mjpeg'");
+  d = single(replaced(sim_board_text(), "sampling_step = 4", "sampling_step = 4\nfeatures = [\"ball\", \"poles\"]"));
+  EXPECT_EQ(d.message, "features has 'poles' but the field has none");
+  d = single(replaced(sim_board_text(), "sampling_step = 4", "features = [\"ball\", \"lines\"]"));
+  EXPECT_THAT(d.message, HasSubstr("must be one of 'ball', 'goals', 'poles', 'beacons', found 'lines'"));
+  d = single(replaced(sim_board_text(), "head         = { divisor = 4, offset = 2 }    # 50 Hz: sweep the pan/tilt head\n", ""));
+  EXPECT_THAT(d.message, HasSubstr("the head camera's bearings need the head's angles"));
+  // Features default to what the field has: the Ball Blaster field's ball and goals.
+  const auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "sim.toml");
+  const auto c = boards::vision_pipeline_config(board, "head_camera");
+  EXPECT_EQ(c.goals.size(), 2u);
+  EXPECT_TRUE(c.poles.empty());
+  EXPECT_FALSE(c.beacons);
+  EXPECT_EQ(c.camera_height_m, 0.15);
+  EXPECT_EQ(c.camera_forward_m, 0.05);
+  EXPECT_TRUE(c.floor_rules);
 }

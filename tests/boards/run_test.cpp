@@ -236,3 +236,36 @@ TEST(Run, BallHeldComesOnlyFromTheBallHeldChannels) {
   const auto j = nlohmann::json::parse(boards::summary_json(b));
   EXPECT_GT(j.at("match").at("reverse_collision_s").get<double>(), 0.0);
 }
+
+// The camera task runs the vision pipeline on every frame; the summary scores the ball it
+// finds against the world at each frame's capture time, while the head sweeps at 120 deg/s.
+TEST(Run, TheCameraTaskFindsTheBallWhereTheWorldHasIt) {
+  TempBoardDir dir;
+  // The ball in the middle of the field, inside the robot's laps: in view often, never held.
+  const auto path = dir.write("board.toml", replaced(sim_board_text(), "ball = [0.0, -0.35]", "ball = [0.0, 0.0]"));
+  const auto s = run(boards::load_board(path), 1, 20.0);
+  const auto& v = s.vision;
+  ASSERT_TRUE(v.enabled);
+  ASSERT_TRUE(v.scored);
+  EXPECT_EQ(v.frames, 400u);  // 20 Hz for 20 s
+  EXPECT_LE(v.no_head_angles, 1u) << "only a frame before the head's first read";
+  EXPECT_EQ(v.wrong_format, 0u);
+  EXPECT_EQ(v.processed + v.no_head_angles, v.frames);
+  EXPECT_GT(v.ball_in_view, 40u);
+  EXPECT_GT(static_cast<double>(v.ball_found_in_view), 0.9 * static_cast<double>(v.ball_in_view));
+  EXPECT_LE(v.ball_seen_out_of_view, v.processed / 50);
+  EXPECT_LT(v.ball_bearing_rmse_deg, 0.5);
+  EXPECT_LT(v.ball_distance_rel_rmse, 0.03);
+  // The angles at capture, against the world's: the servo's 0.29 degree steps and the
+  // sweep's turns, not the 2.4 degrees a head read 20 ms stale would give.
+  EXPECT_LT(v.head_angle_rmse_deg, 0.4);
+  EXPECT_GT(v.goals_seen, 50u);
+  std::printf("run vision: ball found in %llu of %llu frames in view, %llu false; bearing RMSE %.2f deg, distance %.1f %%, "
+              "head %.2f deg\n",
+              static_cast<unsigned long long>(v.ball_found_in_view), static_cast<unsigned long long>(v.ball_in_view),
+              static_cast<unsigned long long>(v.ball_seen_out_of_view), v.ball_bearing_rmse_deg,
+              100.0 * v.ball_distance_rel_rmse, v.head_angle_rmse_deg);
+  const auto j = nlohmann::json::parse(boards::summary_json(s));
+  EXPECT_EQ(j.at("vision").at("frames").get<std::uint64_t>(), 400u);
+  EXPECT_EQ(j.at("vision").at("truth").at("ball_in_view").get<std::uint64_t>(), v.ball_in_view);
+}

@@ -149,6 +149,12 @@ TEST(CameraCalibration, CommandWritesACameraToml) {
   const auto fx_at = toml.str().find("\nfx = ");
   ASSERT_NE(fx_at, std::string::npos);
   EXPECT_NEAR(std::stod(toml.str().substr(fx_at + 6)), truth().fx, 0.01 * truth().fx);
+  // What the command writes reads back as the camera a board's `calibration` names.
+  const auto back = vision::read_camera_toml(out);
+  EXPECT_EQ(back.width, 640);
+  EXPECT_EQ(back.height, 480);
+  EXPECT_NEAR(back.fx, truth().fx, 0.01 * truth().fx);
+  EXPECT_NEAR(back.k1, truth().k1, 0.02);
   // A pattern the board does not have: no views, a clear error, exit status 1.
   const std::string bad = std::string(TOUCHLINE_BINARY) + " calibrate camera --images " + views().string() +
                           " --pattern chessboard:7x4 --square 0.025 --out " + out.string() + " > " + out.string() +
@@ -177,6 +183,27 @@ TEST(CameraCalibration, BadInputGetsClearErrors) {
   std::ofstream(bad) << "P2\n10 10\n255\n0 0 0";
   EXPECT_THROW(vision::read_pnm(bad), std::runtime_error);
   fs::remove(bad);
+
+  // A camera TOML: each fault named with its file and line.
+  const fs::path cam = fs::temp_directory_path() / ("touchline-cam-" + std::to_string(::getpid()) + ".toml");
+  const auto error_of = [&](const std::string& text) {
+    std::ofstream(cam) << text;
+    try {
+      vision::read_camera_toml(cam);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of("[lens]\nfx = 1.0\n"), cam.string() + ": no [camera] table (expected what `touchline calibrate camera` writes)");
+  EXPECT_EQ(error_of("[camera]\nwidth = 320\nheight = 240\ncx = 160.0\ncy = 120.0\n"),
+            cam.string() + ":1: [camera] has no fx (expected a number)");
+  EXPECT_EQ(error_of("[camera]\nwidth = 320\nheight = 240\nfx = -3.0\ncx = 160.0\ncy = 120.0\n"),
+            cam.string() + ":4: fx and fy: expected positive focal lengths in pixels, found -3.000000, -3.000000");
+  EXPECT_NE(error_of("[camera]\nwidth = 320\nheight = 240\nfx = 300.0\ncx = 400.0\ncy = 120.0\n").find(":5: cx, cy: expected a principal point inside"),
+            std::string::npos);
+  EXPECT_NE(error_of("[camera\n").find("not valid TOML"), std::string::npos);
+  fs::remove(cam);
 }
 
 // `touchline calibrate ibdms` on the AVBSLS paper's Tables 4 and 5 (turned into pixel

@@ -13,8 +13,9 @@ using touchline::hal::PanTiltState;
 using touchline::hal::Timestamp;
 
 namespace {
-PanTiltState at_ms(double ms, double pan, double tilt = 0.0) {
+PanTiltState at_ms(double ms, double pan, double tilt = 0.0, bool moving = false) {
   PanTiltState s;
+  s.moving = moving;
   s.pan_rad = pan;
   s.tilt_rad = tilt;
   s.stamp = Timestamp::from_seconds(ms / 1000.0);
@@ -37,6 +38,20 @@ TEST(HeadHistory, InterpolatesBetweenTheSamplesAroundTheCaptureTime) {
   ASSERT_EQ(after.outcome, vision::HeadLookup::ok);
   EXPECT_NEAR(after.angles.pan_rad, 0.4, 1e-12);
   // The latest angles would have been 0.4 rad: 0.13 rad (7 degrees) off for the 135 ms frame.
+}
+
+// A frame exposed after the newest read the camera task can see, while the head still
+// slews: the angles go on at the last two reads' speed; once the head says it stopped,
+// they hold.
+TEST(HeadHistory, ExtrapolatesAMovingHeadAtItsLastSpeed) {
+  vision::HeadHistory h;
+  for (int i = 0; i <= 5; ++i) h.record(at_ms(20.0 * i, 0.04 * i, 0.0, true));
+  const auto r = h.at(ms(110.0));
+  ASSERT_EQ(r.outcome, vision::HeadLookup::ok);
+  EXPECT_NEAR(r.angles.pan_rad, 0.22, 1e-12);  // holding would say 0.2: 1.1 degrees off
+  h.record(at_ms(120.0, 0.24, 0.0, false));     // at its goal
+  EXPECT_NEAR(h.at(ms(130.0)).angles.pan_rad, 0.24, 1e-12);
+  EXPECT_EQ(h.at(ms(151.0)).outcome, vision::HeadLookup::too_new);
 }
 
 TEST(HeadHistory, RefusesTimesItWouldHaveToGuess) {

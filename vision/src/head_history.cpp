@@ -7,7 +7,7 @@ void HeadHistory::record(const hal::PanTiltState& state) {
     ++out_of_order_;
     return;
   }
-  ring_[head_] = {state.stamp, {state.pan_rad, state.tilt_rad}};
+  ring_[head_] = {state.stamp, {state.pan_rad, state.tilt_rad}, state.moving};
   head_ = (head_ + 1) % kCapacity;
   if (size_ < kCapacity) ++size_;
 }
@@ -18,7 +18,15 @@ HeadAnglesAt HeadHistory::at(hal::Timestamp t) const {
   const Sample& newest = nth(size_ - 1);
   if (t >= newest.stamp) {
     if (t - newest.stamp > max_extrapolation_) return {HeadLookup::too_new, {}};
-    return {HeadLookup::ok, newest.angles};
+    if (!newest.moving || size_ < 2) return {HeadLookup::ok, newest.angles};
+    // Still moving at the newest read: on at the speed of the last two reads (a head
+    // slewing to its goal moves at a constant speed; it stops at the goal, and says so).
+    const Sample& before = nth(size_ - 2);
+    const double f = static_cast<double>((t - newest.stamp).count()) /
+                     static_cast<double>((newest.stamp - before.stamp).count());
+    return {HeadLookup::ok,
+            {newest.angles.pan_rad + f * (newest.angles.pan_rad - before.angles.pan_rad),
+             newest.angles.tilt_rad + f * (newest.angles.tilt_rad - before.angles.tilt_rad)}};
   }
   // Binary search for the last sample at or before t (the ring is in time order).
   std::size_t lo = 0, hi = size_ - 1;  // nth(lo).stamp <= t < nth(hi).stamp

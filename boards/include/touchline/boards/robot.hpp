@@ -112,11 +112,12 @@ struct VisionReport {
   std::uint64_t poles_complete = 0;
   std::uint64_t beacons_seen = 0;
   bool scored = false;                   // a simulated camera: the rest is measured
-  std::uint64_t ball_in_view = 0;        // processed frames with the ball in view
+  std::uint64_t ball_in_view = 0;        // processed frames with the whole ball in view
   std::uint64_t ball_found_in_view = 0;
-  std::uint64_t ball_seen_out_of_view = 0;
+  std::uint64_t ball_seen_out_of_view = 0;  // a ball reported with no part of it in the frame
   double ball_bearing_rmse_deg = 0.0;    // from the robot's centre
   double ball_distance_rel_rmse = 0.0;   // relative to the true distance
+  double head_angle_rmse_deg = 0.0;      // the head's angles the percepts used, against the true ones at capture
 };
 
 struct RunSummary {

@@ -40,9 +40,11 @@ class HeadHistory {
 
   // A measured state; one older than the newest recorded is ignored (and counted).
   void record(const hal::PanTiltState& state);
-  // The angles at `t`: linear between the two samples around it; the newest sample's for a
-  // `t` up to max_extrapolation after it (the head is read more slowly than it moves only
-  // when it is still, and a moving head is read every head tick).
+  // The angles at `t`: linear between the two samples around it. For a `t` up to
+  // max_extrapolation after the newest sample: the newest angles if the head had stopped,
+  // else on at the speed between the last two samples (a frame is often exposed after the
+  // newest read the camera task can see: the head task's data reaches a slower group at
+  // its next release).
   HeadAnglesAt at(hal::Timestamp t) const;
 
   std::size_t size() const { return size_; }
@@ -52,6 +54,7 @@ class HeadHistory {
   struct Sample {
     hal::Timestamp stamp;
     HeadAngles angles;
+    bool moving = false;
   };
   const Sample& nth(std::size_t i) const { return ring_[(head_ + kCapacity - size_ + i) % kCapacity]; }  // 0 oldest
 

@@ -1,5 +1,5 @@
 #pragma once
-// The [vision] section of a board file (private to boards/): where the colour table comes
+// The [vision] section of a board file: where the colour table comes
 // from (a trained table file, or H,S boxes per colour), the sampling and filter settings,
 // and which features the camera task looks for. With the camera role's lens (its
 // calibration file, or hfov_deg) and mount, it makes the camera task's FramePipeline.
