@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <numbers>
 
 #include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
@@ -108,6 +109,7 @@ struct Truth {
   std::uint64_t ball_in_view = 0;           // frames processed with the ball in view
   std::uint64_t ball_found_in_view = 0;
   std::uint64_t ball_seen_out_of_view = 0;  // false positives
+  std::uint64_t ball_blurred = 0;           // in view but smeared by the head's sweep
   std::uint64_t ball_scored = 0;            // found, on the floor, and compared
   double ball_bearing_sq_sum = 0.0;
   double ball_distance_rel_sq_sum = 0.0;
@@ -470,9 +472,9 @@ class Robot::Impl {
   }
 
   // Each new percept against the world at the frame's capture time: was the ball in view
-  // (its disc, at least 3 pixels across, wholly inside the frame through the simulated
-  // camera's true lens), was it found, how far off are its bearing and distance, and was a
-  // ball reported where none was (not even a part of it in the frame).
+  // (its disc wholly inside the frame through the simulated camera's true lens, and big
+  // enough for the pipeline's limits), was it found, how far off are its bearing and
+  // distance, and was a ball reported where none was (not even a part of it in the frame).
   void score_percepts() {
     if (percepts_channel_ == nullptr) return;
     const auto& p = percepts_channel_->peek();
@@ -496,17 +498,28 @@ class Robot::Impl {
     const auto& k = camera->renderer().intrinsics();
     const auto at = mocks::to_camera_frame(pose, {truth.ball_m[0], truth.ball_m[1], r});
     // Whole in the frame, partly (cut by its edge: found or not, neither counts), or not at all.
-    bool in_view = false, partly = false;
+    bool in_view = false, partly = false, blurred = false;
     if (const auto px = hal::project(k, at); px && at[2] > 0.0) {
       const double radius_px = k.fx * r / at[2];
       const double u = (*px)[0], v = (*px)[1];
       partly = u >= -radius_px && v >= -radius_px && u <= k.width - 1 + radius_px && v <= k.height - 1 + radius_px;
-      in_view = radius_px >= 1.5 && u >= radius_px && v >= radius_px && u <= k.width - 1 - radius_px &&
-                v <= k.height - 1 - radius_px;
+      // Big enough to be found: at least 6 pixels across, and its blob at least
+      // ball_min_pixels after the 3x3 filter takes its rim (a smaller ball is found now and
+      // then: sampling's grid can miss it, and YUYV's shared chroma blurs its colour).
+      const auto& cfg = pipeline_->config();
+      const double inner = radius_px - 1.0;
+      const bool big_enough = radius_px >= 3.0 && std::numbers::pi * inner * inner >= cfg.ball_min_pixels &&
+                              2.0 * radius_px >= cfg.sampling_step;
+      const bool whole = u >= radius_px && v >= radius_px && u <= k.width - 1 - radius_px && v <= k.height - 1 - radius_px;
+      // Smeared by the head's sweep over more than its radius, its colour is mostly the
+      // background's: counted apart (the AVBSLS robot stops its head to look, sec. 3.2).
+      blurred = big_enough && whole && camera->motion_blur_px(p.value.capture_time) > radius_px;
+      in_view = big_enough && whole && !blurred;
     }
     const auto& ball = p.value.ball;
     if (!in_view) {
       if (!partly) truth_.ball_seen_out_of_view += ball.seen ? 1 : 0;
+      truth_.ball_blurred += blurred ? 1 : 0;
       return;
     }
     ++truth_.ball_in_view;
@@ -619,6 +632,7 @@ class Robot::Impl {
       v.ball_in_view = truth_.ball_in_view;
       v.ball_found_in_view = truth_.ball_found_in_view;
       v.ball_seen_out_of_view = truth_.ball_seen_out_of_view;
+      v.ball_blurred = truth_.ball_blurred;
       if (truth_.head_scored > 0) {
         v.head_angle_rmse_deg = hal::rad_to_deg(std::sqrt(truth_.head_sq_sum / static_cast<double>(truth_.head_scored)));
       }

@@ -27,6 +27,7 @@ nlohmann::ordered_json vision_json(const VisionReport& v) {
     out["truth"] = {{"ball_in_view", v.ball_in_view},
                     {"ball_found_in_view", v.ball_found_in_view},
                     {"ball_seen_out_of_view", v.ball_seen_out_of_view},
+                    {"ball_blurred", v.ball_blurred},
                     {"ball_bearing_rmse_deg", v.ball_bearing_rmse_deg},
                     {"ball_distance_rel_rmse", v.ball_distance_rel_rmse},
                     {"head_angle_rmse_deg", v.head_angle_rmse_deg}};
@@ -155,7 +156,7 @@ std::string summary_text(const RunSummary& s) {
       out << "              ball found in " << v.ball_found_in_view << " of " << v.ball_in_view
           << " frames that showed it (" << std::setprecision(1)
           << 100.0 * static_cast<double>(v.ball_found_in_view) / static_cast<double>(v.ball_in_view) << "%), "
-          << v.ball_seen_out_of_view << " false; bearing RMSE " << std::setprecision(2) << v.ball_bearing_rmse_deg
+          << v.ball_seen_out_of_view << " false, " << v.ball_blurred << " more too blurred by the sweep; bearing RMSE " << std::setprecision(2) << v.ball_bearing_rmse_deg
           << " deg, distance RMSE " << std::setprecision(1) << 100.0 * v.ball_distance_rel_rmse
           << "%; head angles at capture off by " << std::setprecision(2) << v.head_angle_rmse_deg << " deg RMS\n";
     }

@@ -163,19 +163,21 @@ void SimCamera::produce(std::int64_t index, std::size_t buffer) {
   const double tilt = on_head ? state.head_tilt_rad : config_.fixed_tilt_rad;
   const SceneBall ball{state.ball_m, world_.config().ball.radius_m};
   renderer_.render(pose_of(state.pose, pan, tilt), ball, rgb_);
-  // Blur: how far the view panned during the exposure, in pixels.
-  double blur_px = 0.0;
-  if (config_.motion_blur && !config_.omni) {
-    // The exposure's start, but not before the world's (the first frame's exposure).
-    const auto before = world_.state_at(std::max(capture - hal::from_seconds(config_.exposure_s), world_.config().start));
-    const double head_turn = on_head ? state.head_pan_rad - before.head_pan_rad : 0.0;
-    const double turned = head_turn + (state.pose.theta_rad - before.pose.theta_rad);
-    blur_px = std::abs(hal::wrap_angle(turned)) * config_.intrinsics.fx;
-  }
+  const double blur_px = motion_blur_px(capture);
   const double t = hal::to_seconds(capture - world_.config().start);
   const double gain = 1.0 + config_.exposure_drift * std::sin(2.0 * std::numbers::pi * t / config_.drift_period_s);
   effects(index, blur_px, gain);
   encode(buffers_[buffer]);
+}
+
+double SimCamera::motion_blur_px(hal::Timestamp capture) const {
+  if (!config_.motion_blur || config_.omni) return 0.0;
+  const auto state = world_.state_at(capture);
+  // The exposure's start, but not before the world's (the first frame's exposure).
+  const auto before = world_.state_at(std::max(capture - hal::from_seconds(config_.exposure_s), world_.config().start));
+  const double head_turn = config_.on_head ? state.head_pan_rad - before.head_pan_rad : 0.0;
+  const double turned = head_turn + (state.pose.theta_rad - before.pose.theta_rad);
+  return std::abs(hal::wrap_angle(turned)) * config_.intrinsics.fx;
 }
 
 CameraPose SimCamera::pose_of(const hal::Pose2& robot, double pan_rad, double tilt_rad) const {

@@ -251,7 +251,9 @@ TEST(Run, TheCameraTaskFindsTheBallWhereTheWorldHasIt) {
   EXPECT_LE(v.no_head_angles, 1u) << "only a frame before the head's first read";
   EXPECT_EQ(v.wrong_format, 0u);
   EXPECT_EQ(v.processed + v.no_head_angles, v.frames);
-  EXPECT_GT(v.ball_in_view, 40u);
+  EXPECT_GT(v.ball_in_view, 20u);
+  EXPECT_GT(v.ball_blurred, 0u) << "the head sweeps at 120 deg/s with a 20 ms exposure: 2.4 degrees of blur";
+  EXPECT_GT(v.ball_in_view + v.ball_blurred, 40u);
   EXPECT_GT(static_cast<double>(v.ball_found_in_view), 0.9 * static_cast<double>(v.ball_in_view));
   EXPECT_LE(v.ball_seen_out_of_view, v.processed / 50);
   EXPECT_LT(v.ball_bearing_rmse_deg, 0.5);

@@ -115,6 +115,7 @@ struct VisionReport {
   std::uint64_t ball_in_view = 0;        // processed frames with the whole ball in view
   std::uint64_t ball_found_in_view = 0;
   std::uint64_t ball_seen_out_of_view = 0;  // a ball reported with no part of it in the frame
+  std::uint64_t ball_blurred = 0;  // in view, but smeared by the head's sweep over more than its radius
   double ball_bearing_rmse_deg = 0.0;    // from the robot's centre
   double ball_distance_rel_rmse = 0.0;   // relative to the true distance
   double head_angle_rmse_deg = 0.0;      // the head's angles the percepts used, against the true ones at capture

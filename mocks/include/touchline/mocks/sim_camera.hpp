@@ -54,6 +54,9 @@ class SimCamera final : public hal::Camera {
   // `rgb` (width * height * 3), without noise: for `touchline render` and tests.
   void render_clean(const hal::Pose2& robot, double pan_rad, double tilt_rad, std::vector<std::uint8_t>& rgb) const;
   const SceneRenderer& renderer() const { return renderer_; }
+  // How far the view swept across the image during the exposure of the frame captured at
+  // `capture` (the head's pan and the body's turn), in pixels: the length of its blur.
+  double motion_blur_px(hal::Timestamp capture) const;
 
  private:
   hal::Result<hal::ConfigureReport> on_configure() override;
