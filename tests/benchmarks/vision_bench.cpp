@@ -3,11 +3,14 @@
 // plain OpenCV way, in the same run:
 //   Classify<W>x<H>/touchline   the lookup table over every pixel into a class image
 //   Classify<W>x<H>/baseline    cvtColor YUYV -> BGR -> HSV, inRange per class (5 masks)
-//   Pipeline<W>x<H>/touchline   adaptive sampling, the 3x3 same-class filter on ball and
-//                               goal classes, horizon rejection, the ball's blob
+//   Pipeline<W>x<H>/touchline   the robot's vision::FramePipeline, as boards/sim.toml sets
+//                               it up (its H,S table; adaptive sampling, the 3x3 filter on
+//                               ball and goal classes, horizon and floor rules, the ball,
+//                               both goals' corners, bearings and distances)
 //   Pipeline<W>x<H>/baseline    cvtColor to HSV, inRange for ball and goals, a 3x3 opening
 //                               of each, the rows above the horizon cleared, findContours
-//                               on the ball's mask, the largest contour's centroid
+//                               on the ball's mask, the largest contour's centroid (no goal
+//                               corners: the baseline does less than the pipeline)
 // for 320x240, 640x480 and 1280x720. Both pipelines must find the ball within 2 pixels of
 // each other, or the case fails. Goals (issue #8): the pipeline at most 1 ms per 320x240
 // and 3 ms per 640x480 frame, and at least 5 times faster than its baseline.
@@ -22,6 +25,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/adaptive_sampling.hpp"
@@ -29,6 +33,7 @@
 #include "touchline/vision/class_filter.hpp"
 #include "touchline/vision/colour_space.hpp"
 #include "touchline/vision/colour_table.hpp"
+#include "touchline/vision/frame_pipeline.hpp"
 
 namespace vision = touchline::vision;
 namespace hal = touchline::hal;
@@ -39,31 +44,25 @@ namespace {
 constexpr double kTilt = -0.2;
 constexpr double kHeight = 0.12;
 
-vision::ColourClass cls(const char* name) { return *vision::colour_class_named(name); }
+touchline::boards::Board sim_board() { return touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim.toml"); }
 
-// The H,S boxes of the tests (tests/unit/colour_table_test.cpp), and the same classes as
-// OpenCV HSV ranges (H in 0..180, S and V in 0..255) for the baselines.
+// The classes of boards/sim.toml's [vision] H,S boxes as OpenCV HSV ranges (H in 0..180,
+// S and V in 0..255), for the baselines.
 struct Class {
   const char* name;
-  vision::HsBox box;
   cv::Scalar lo, hi;
 };
 std::vector<Class> classes() {
   return {
-      {"orange", {cls("orange"), 10.0, 35.0, 0.6, 1.0}, {5, 150, 60}, {18, 255, 255}},
-      {"yellow", {cls("yellow"), 40.0, 70.0, 0.5, 1.0}, {20, 150, 60}, {35, 255, 255}},
-      {"green", {cls("green"), 100.0, 160.0, 0.4, 1.0}, {45, 100, 40}, {80, 255, 255}},
-      {"blue", {cls("blue"), 200.0, 250.0, 0.5, 1.0}, {100, 120, 60}, {125, 255, 255}},
-      {"white", {cls("white"), 0.0, 360.0, 0.0, 0.12, 0.8, 1.0}, {0, 0, 200}, {180, 40, 255}},
+      {"orange", {5, 150, 60}, {18, 255, 255}},  {"yellow", {20, 150, 60}, {35, 255, 255}},
+      {"green", {45, 100, 40}, {80, 255, 255}},  {"blue", {100, 120, 60}, {125, 255, 255}},
+      {"white", {0, 0, 200}, {180, 40, 255}},
   };
 }
 
+// The robot's table: boards/sim.toml's H,S boxes.
 const vision::ColourTable& table() {
-  static const vision::ColourTable t = [] {
-    std::vector<vision::HsBox> boxes;
-    for (const auto& c : classes()) boxes.push_back(c.box);
-    return vision::ColourTable::from_hs_boxes(boxes);
-  }();
+  static const vision::ColourTable t = touchline::boards::vision_table(sim_board());
   return t;
 }
 
@@ -118,31 +117,24 @@ void BM_Classify_baseline(benchmark::State& state, int w, int h) {
   }
 }
 
-// touchline's pipeline, set up once; run() does one frame and returns the ball.
+// The robot's pipeline as boards/sim.toml configures it, on this frame's camera (mounted
+// where the frame was rendered from); run() does one frame and returns the ball.
 struct Pipeline {
-  explicit Pipeline(const hal::CameraIntrinsics& k)
-      : k_(k),
-        sampler_(k.width, k.height, config()),
-        detector_(k.width, k.height, {cls("orange"), 12, 0.021, kHeight}),
-        sampled_(k.width, k.height),
-        clean_(k.width, k.height) {}
-  static vision::SamplingConfig config() {
-    vision::SamplingConfig c;
-    c.step = 4;
-    c.interesting[cls("orange")] = c.interesting[cls("blue")] = c.interesting[cls("yellow")] = true;
-    return c;
+  explicit Pipeline(const hal::CameraIntrinsics& k) : pipeline_(make(k)) {}
+  static vision::FramePipeline make(const hal::CameraIntrinsics& k) {
+    const auto board = sim_board();
+    auto config = touchline::boards::vision_pipeline_config(board, "head_camera");
+    config.camera = k;
+    config.camera_height_m = kHeight;
+    config.camera_forward_m = 0.0;
+    return vision::FramePipeline(table(), config);
   }
-  vision::BallPercept run(const vision::YuyvView& frame) {
-    sampler_.run(table(), frame, sampled_);
-    const auto where = sampler_.whole_blocks();
-    vision::filter_same_class(sampled_, clean_, config().interesting, 4, where);
-    vision::reject_above_horizon(clean_, cls("orange"), vision::horizon_row(k_, kTilt), where);
-    return detector_.detect(clean_, k_, 0.0, kTilt, where);
+  const vision::BallSighting& run(const hal::FrameView& frame) {
+    pipeline_.process(frame, vision::HeadAngles{0.0, kTilt}, percepts_);
+    return percepts_.ball;
   }
-  hal::CameraIntrinsics k_;
-  vision::AdaptiveSampler sampler_;
-  vision::BallDetector detector_;
-  vision::ClassImage sampled_, clean_;
+  vision::FramePipeline pipeline_;
+  vision::Percepts percepts_;
 };
 
 // The plain OpenCV way to the same ball; returns its centroid (or -1, -1).
@@ -182,11 +174,17 @@ void BM_Pipeline_touchline(benchmark::State& state, int w, int h) {
   Pipeline p(f.k);
   const cv::Mat yuyv(h, w, CV_8UC2, const_cast<std::uint8_t*>(f.yuyv.data()));
   const auto other = Baseline(f.k).run(yuyv);
-  const auto ball = p.run(view_of(f));
-  if (!ball.found || std::hypot(ball.u - other.x, ball.v - other.y) > 2.0) {
+  hal::FrameView fv;
+  fv.data = std::as_bytes(std::span(f.yuyv));
+  fv.width = static_cast<std::uint32_t>(w);
+  fv.height = static_cast<std::uint32_t>(h);
+  fv.stride_bytes = static_cast<std::uint32_t>(w * 2);
+  const auto ball = p.run(fv);
+  if (!ball.seen || std::hypot(ball.u - other.x, ball.v - other.y) > 2.0) {
     state.SkipWithError("touchline and the OpenCV baseline disagree on the ball");
   }
-  for (auto _ : state) benchmark::DoNotOptimize(p.run(view_of(f)));
+  if (p.percepts_.goal_count == 0) state.SkipWithError("the pipeline does not see the yellow goal ahead");
+  for (auto _ : state) benchmark::DoNotOptimize(p.run(fv).u);
   state.counters["ball_u"] = ball.u;
   state.counters["ball_v"] = ball.v;
 }

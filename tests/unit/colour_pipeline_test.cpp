@@ -10,6 +10,7 @@
 #include "touchline/vision/adaptive_sampling.hpp"
 #include "touchline/vision/ball_detector.hpp"
 #include "touchline/vision/class_filter.hpp"
+#include "touchline/vision/goal_corners.hpp"
 #include "vision_frames.hpp"
 
 namespace vision = touchline::vision;
@@ -277,4 +278,57 @@ TEST(FloorRules, NoGrassAboveAGoalAndNoGoalBelowTheGrassLine) {
   for (int u = 152; u < 168; ++u) EXPECT_NE(full.at(u, top - 1), green) << u;
   EXPECT_GT(goal_before, 1000U);
   EXPECT_GE(goal_after, goal_before * 99 / 100);
+}
+
+// The sampled versions of the floor rules and of the goal corners visit only the columns
+// and rows that can hold an answer; they must give the full versions' answer exactly.
+TEST(FloorRules, OnASampledImageTheBlocksVersionGivesTheFullAnswer) {
+  const auto green = cls("green"), white = cls("white");
+  int frames = 0;
+  std::size_t changed = 0;
+  std::uint64_t seed = 70;
+  for (const double heading : {0.0, 180.0, 150.0, -20.0})
+    for (const double tilt : {-0.1, -0.25}) {
+      tt::Shot shot;
+      shot.robot = {heading > 90.0 ? 0.2 : -0.2, 0.1, tt::deg(heading)};
+      shot.tilt = tilt;
+      shot.ball = {shot.robot.x_m + 0.4 * std::cos(tt::deg(heading)), 0.1};
+      auto f = tt::render_frame(tt::renderer(), shot, 2.0, seed++);
+      // A blue patch on the carpet (a highlight taken for a goal), for rule 3 to remove.
+      if (f.truth_at(43, f.height - 17) == green) tt::paint(f, 40, f.height - 20, 6, 6, *touchline::field::named_color("blue"));
+      f.encode();
+      vision::SamplingConfig sc;
+      sc.interesting = ball_and_goals();
+      vision::AdaptiveSampler sampler(f.width, f.height, sc);
+      vision::ClassImage sampled(f.width, f.height), a(f.width, f.height), b(f.width, f.height);
+      sampler.run(table(), view_of(f), sampled);
+      const auto where = sampler.whole_blocks();
+      vision::filter_same_class(sampled, a, sc.interesting, 4, where);
+      std::copy(a.row(0), a.row(0) + f.width * f.height, b.row(0));
+      vision::ClassMask goals{};
+      goals[cls("blue")] = goals[cls("yellow")] = true;
+      vision::FloorRules full(f.width, green, goals), blocks(f.width, green, goals);
+      const auto ra = full.apply(a);
+      const auto before = tt::heap_allocations();
+      const auto rb = blocks.apply(b, where);
+      EXPECT_EQ(tt::heap_allocations(), before);
+      EXPECT_EQ(ra.grass, rb.grass) << heading << " " << tilt;
+      EXPECT_EQ(ra.goal, rb.goal) << heading << " " << tilt;
+      EXPECT_TRUE(std::equal(a.row(0), a.row(0) + f.width * f.height, b.row(0))) << heading << " " << tilt;
+      changed += ra.grass + ra.goal;
+      for (const char* goal : {"blue", "yellow"}) {
+        const vision::GoalCornerConfig gc{cls(goal), white, green, 60, 2};
+        const double horizon = vision::horizon_row(tt::renderer().intrinsics(), tilt);
+        const auto ga = vision::find_goal_corners(a, table(), view_of(f), gc, horizon);
+        const auto gb = vision::find_goal_corners(a, table(), view_of(f), gc, horizon, where);
+        EXPECT_EQ(ga.goal_pixels, gb.goal_pixels);
+        EXPECT_EQ(ga.mid_u, gb.mid_u);
+        EXPECT_EQ(ga.left.found, gb.left.found);
+        EXPECT_EQ(ga.left.u, gb.left.u);
+        EXPECT_EQ(ga.right.v, gb.right.v);
+      }
+      ++frames;
+    }
+  EXPECT_EQ(frames, 8);
+  EXPECT_GT(changed, 0U) << "the frames should give the rules something to do";
 }

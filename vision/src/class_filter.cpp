@@ -108,56 +108,106 @@ FloorRules::FloorRules(int width, ColourClass grass, ClassMask goals, int run)
       grass_line_(static_cast<std::size_t>(width), 0) {}
 
 FloorRules::Removed FloorRules::apply(ClassImage& img) {
+  check(img);
+  return apply_columns(img, 0, img.width(), 0, img.height());
+}
+
+// On a sampled image: every goal pixel lies in a block sampled whole, and a column without
+// goal pixels has nothing for either rule to do (rule 2 clears grass above a goal, rule 3
+// removes goal pixels), so only the columns from the first to the last with a goal pixel.
+// And a run of two or more pixels down a column (a goal's top, the grass line) lies in
+// blocks sampled whole too: outside them only the grid is classified, one pixel in `step`
+// rows. So the searches need only the rows from the first to the last whole block.
+FloorRules::Removed FloorRules::apply(ClassImage& img, const SampledBlocks& where) {
+  check(img);
+  int first = img.width(), last = -1;
+  int top = img.height(), bottom = 0;  // the rows of the blocks sampled whole
+  for (const std::int32_t b : where.blocks) {
+    int u0, v0, u1, v1;
+    where.bounds(b, u0, v0, u1, v1);
+    top = std::min(top, v0);
+    bottom = std::max(bottom, v1);
+    if (u0 >= first && u1 - 1 <= last) continue;  // inside the span already
+    for (int v = v0; v < v1; ++v) {
+      const ColourClass* row = img.row(v);
+      for (int u = u0; u < u1; ++u) {
+        if (!goals_[row[u]]) continue;
+        first = std::min(first, u);
+        last = std::max(last, u);
+      }
+    }
+  }
+  if (last < first) return {};
+  if (run_ < 2 && where.step > 1) {  // a run of one grid pixel counts: every row matters
+    top = 0;
+    bottom = img.height();
+  }
+  return apply_columns(img, first, last + 1, top, bottom);
+}
+
+void FloorRules::check(const ClassImage& img) const {
   if (static_cast<std::size_t>(img.width()) != top_goal_.size()) {
     throw std::invalid_argument("FloorRules: set up for " + std::to_string(top_goal_.size()) + " columns, given " +
                                 std::to_string(img.width()));
   }
-  const int w = img.width(), h = img.height();
+}
+
+// The rules on columns [u0, u1), row by row (the image is stored by rows), the runs searched
+// for in rows [v0, v1) only.
+FloorRules::Removed FloorRules::apply_columns(ClassImage& img, int u0, int u1, int v0, int v1) {
+  const int h = img.height();
   Removed removed;
+  const auto col = [](int u) { return static_cast<std::size_t>(u); };
   // Rule 2: no grass above a goal. Find each column's topmost run of goal pixels (a lone
   // goal-coloured speck on the carpet must not clear the grass above it; rule 3 removes
   // it)...
-  std::fill(top_goal_.begin(), top_goal_.end(), -1);
-  std::fill(grass_line_.begin(), grass_line_.end(), 0);  // here: each column's goal streak
-  int columns_left = w;
-  for (int v = 0; v < h && columns_left > 0; ++v) {
+  std::fill(top_goal_.begin() + u0, top_goal_.begin() + u1, -1);
+  std::fill(grass_line_.begin() + u0, grass_line_.begin() + u1, 0);  // here: each column's goal streak
+  int open = u1 - u0, lowest_top = -1;
+  for (int v = v0; v < v1 && open > 0; ++v) {
     const ColourClass* row = img.row(v);
-    for (int u = 0; u < w; ++u) {
-      const auto i = static_cast<std::size_t>(u);
-      if (top_goal_[i] >= 0) continue;
-      grass_line_[i] = goals_[row[u]] ? grass_line_[i] + 1 : 0;
-      if (grass_line_[i] == run_) {
-        top_goal_[i] = v - run_ + 1;
-        --columns_left;
+    for (int u = u0; u < u1; ++u) {
+      if (top_goal_[col(u)] >= 0) continue;
+      grass_line_[col(u)] = goals_[row[u]] ? grass_line_[col(u)] + 1 : 0;
+      if (grass_line_[col(u)] == run_) {
+        top_goal_[col(u)] = v - run_ + 1;
+        lowest_top = std::max(lowest_top, top_goal_[col(u)]);
+        --open;
       }
     }
   }
   // ... and clear the grass above it.
-  for (int u = 0; u < w; ++u) {
-    const int top = top_goal_[static_cast<std::size_t>(u)];
-    for (int v = 0; v < top; ++v) {
-      ColourClass& c = img.row(v)[u];
-      if (c == grass_) {
-        c = kUnknown;
+  for (int v = 0; v < lowest_top; ++v) {
+    ColourClass* row = img.row(v);
+    for (int u = u0; u < u1; ++u) {
+      if (v < top_goal_[col(u)] && row[u] == grass_) {
+        row[u] = kUnknown;
         ++removed.grass;
       }
     }
   }
-  // Rule 3: no goal below the grass line.
-  std::fill(grass_line_.begin(), grass_line_.end(), h);
-  for (int u = 0; u < w; ++u) {
-    int streak = 0;
-    for (int v = 0; v < h; ++v) {
-      streak = img.row(v)[u] == grass_ ? streak + 1 : 0;
-      if (streak == run_) {
-        grass_line_[static_cast<std::size_t>(u)] = v - run_ + 1;
-        break;
+  // Rule 3: no goal below the grass line (the first run of grass from the top; h when none).
+  std::fill(grass_line_.begin() + u0, grass_line_.begin() + u1, h);
+  std::fill(top_goal_.begin() + u0, top_goal_.begin() + u1, 0);  // here: each column's grass streak
+  open = u1 - u0;
+  int highest_line = h;
+  for (int v = v0; v < v1 && open > 0; ++v) {
+    const ColourClass* row = img.row(v);
+    for (int u = u0; u < u1; ++u) {
+      if (grass_line_[col(u)] < h) continue;
+      top_goal_[col(u)] = row[u] == grass_ ? top_goal_[col(u)] + 1 : 0;
+      if (top_goal_[col(u)] == run_) {
+        grass_line_[col(u)] = v - run_ + 1;
+        highest_line = std::min(highest_line, grass_line_[col(u)]);
+        --open;
       }
     }
-    for (int v = grass_line_[static_cast<std::size_t>(u)] + 1; v < h; ++v) {
-      ColourClass& c = img.row(v)[u];
-      if (goals_[c]) {
-        c = kUnknown;
+  }
+  for (int v = std::max(v0, highest_line + 1); v < v1; ++v) {
+    ColourClass* row = img.row(v);
+    for (int u = u0; u < u1; ++u) {
+      if (v > grass_line_[col(u)] && goals_[row[u]]) {
+        row[u] = kUnknown;
         ++removed.goal;
       }
     }

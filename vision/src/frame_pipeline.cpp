@@ -143,7 +143,7 @@ void FramePipeline::run(const hal::FrameView& frame, HeadAngles head, Percepts& 
   filter_same_class(sampled_, clean_, filtered_, config_.filter_min_same, where);
   const double horizon = horizon_row(k, head.tilt_rad);
   if (config_.ball != kUnknown) reject_above_horizon(clean_, config_.ball, horizon, where);
-  if (floor_rules_) floor_rules_->apply(clean_);
+  if (floor_rules_) floor_rules_->apply(clean_, where);
 
   if (config_.ball != kUnknown) {
     const BallPercept b = ball_.detect(clean_, k, head.pan_rad, head.tilt_rad, where);
@@ -174,7 +174,7 @@ void FramePipeline::run(const hal::FrameView& frame, HeadAngles head, Percepts& 
     gc.wall = config_.wall;
     gc.grass = config_.grass;
     gc.min_goal_pixels = config_.goal_min_pixels;
-    const GoalCorners c = find_goal_corners(clean_, table_, view, gc, horizon);
+    const GoalCorners c = find_goal_corners(clean_, table_, view, gc, horizon, where);
     if (c.goal_pixels < config_.goal_min_pixels) continue;
     auto& s = out.goals[out.goal_count++];
     s.field_index = static_cast<std::uint8_t>(g.field_index);

@@ -54,29 +54,57 @@ GoalCorner corner(const Search& s, const GoalCornerConfig& k, int u0, int v0, in
   return out;
 }
 
+// From the goal pixels' count and sums: their mean, and the corners searched from it.
+GoalCorners corners_from(const ClassImage& img, const ColourTable& table, const YuyvView& frame,
+                         const GoalCornerConfig& config, double horizon_row, int n, double su, double sv) {
+  GoalCorners out;
+  out.goal_pixels = n;
+  if (n < config.min_goal_pixels) return out;
+  out.mid_u = su / n;
+  out.mid_v = sv / n;
+  const Search s{img, table, frame, config.run};
+  const int u0 = static_cast<int>(std::lround(out.mid_u)), v0 = static_cast<int>(std::lround(out.mid_v));
+  out.left = corner(s, config, u0, v0, -1, horizon_row);
+  out.right = corner(s, config, u0, v0, +1, horizon_row);
+  return out;
+}
+
 }  // namespace
 
 GoalCorners find_goal_corners(const ClassImage& img, const ColourTable& table, const YuyvView& frame,
                               const GoalCornerConfig& config, double horizon_row) {
-  GoalCorners out;
   double su = 0.0, sv = 0.0;
+  int n = 0;
   for (int v = 0; v < img.height(); ++v) {
     const ColourClass* row = img.row(v);
     for (int u = 0; u < img.width(); ++u) {
       if (row[u] != config.goal) continue;
       su += u;
       sv += v;
-      ++out.goal_pixels;
+      ++n;
     }
   }
-  if (out.goal_pixels < config.min_goal_pixels) return out;
-  out.mid_u = su / out.goal_pixels;
-  out.mid_v = sv / out.goal_pixels;
-  const Search s{img, table, frame, config.run};
-  const int u0 = static_cast<int>(std::lround(out.mid_u)), v0 = static_cast<int>(std::lround(out.mid_v));
-  out.left = corner(s, config, u0, v0, -1, horizon_row);
-  out.right = corner(s, config, u0, v0, +1, horizon_row);
-  return out;
+  return corners_from(img, table, frame, config, horizon_row, n, su, sv);
+}
+
+GoalCorners find_goal_corners(const ClassImage& img, const ColourTable& table, const YuyvView& frame,
+                              const GoalCornerConfig& config, double horizon_row, const SampledBlocks& where) {
+  double su = 0.0, sv = 0.0;
+  int n = 0;
+  for (const std::int32_t b : where.blocks) {
+    int u0, v0, u1, v1;
+    where.bounds(b, u0, v0, u1, v1);
+    for (int v = v0; v < v1; ++v) {
+      const ColourClass* row = img.row(v);
+      for (int u = u0; u < u1; ++u) {
+        if (row[u] != config.goal) continue;
+        su += u;
+        sv += v;
+        ++n;
+      }
+    }
+  }
+  return corners_from(img, table, frame, config, horizon_row, n, su, sv);
 }
 
 }  // namespace touchline::vision

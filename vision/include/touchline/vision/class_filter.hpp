@@ -56,8 +56,12 @@ class FloorRules {
     std::size_t grass = 0, goal = 0;
   };
   Removed apply(ClassImage& img);
+  // The same answer on a sampled image, visiting only the columns with goal pixels.
+  Removed apply(ClassImage& img, const SampledBlocks& where);
 
  private:
+  void check(const ClassImage& img) const;
+  Removed apply_columns(ClassImage& img, int u0, int u1, int v0, int v1);
   ColourClass grass_;
   ClassMask goals_;
   int run_;

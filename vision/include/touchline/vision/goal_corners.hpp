@@ -11,6 +11,7 @@
 // left unknown, so they work on a sampled image. A class run must last `run` pixels to
 // count, so a speck of noise does not end a search. Allocates nothing.
 
+#include "touchline/vision/adaptive_sampling.hpp"
 #include "touchline/vision/class_image.hpp"
 #include "touchline/vision/colour_table.hpp"
 #include "touchline/vision/yuyv.hpp"
@@ -38,5 +39,9 @@ struct GoalCorners {
 
 GoalCorners find_goal_corners(const ClassImage& img, const ColourTable& table, const YuyvView& frame,
                               const GoalCornerConfig& config, double horizon_row);
+// The same on a sampled image: the goal's pixels are counted in the blocks sampled whole
+// only (where every pixel of interest lies), the same answer for a fraction of the reads.
+GoalCorners find_goal_corners(const ClassImage& img, const ColourTable& table, const YuyvView& frame,
+                              const GoalCornerConfig& config, double horizon_row, const SampledBlocks& where);
 
 }  // namespace touchline::vision
