@@ -127,3 +127,7 @@ touchline_test(ppm_test SOURCES unit/ppm_test.cpp DEPENDS touchline::image)
 touchline_test(vision_train_test SOURCES cli/vision_train_test.cpp
   DEPENDS touchline::vision touchline::mocks touchline::boards touchline::image)
 add_dependencies(vision_train_test touchline)
+# The omni camera's pixel radius to floor distance (issue #8, item 5): the mirror model on the
+# sim-ersow and sim-sanbot cameras, and the fitted forms on line radii measured in rendered frames.
+touchline_test(omni_range_test SOURCES vision/omni_range_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)

@@ -17,6 +17,8 @@ touchline_library(vision SOURCES
   src/apriltag_landmark.cpp
   src/omni_candidates.cpp
   src/l_corner.cpp
+  src/omni_ground_model.cpp
+  src/radial_distance_fit.cpp
   src/ssd_detector.cpp
   src/colour_space.cpp
   src/colour_table.cpp
