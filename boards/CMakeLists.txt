@@ -9,6 +9,7 @@ touchline_library(boards SOURCES
   src/field_loader.cpp
   src/registry.cpp
   src/builtin_backends.cpp
+  src/omni_camera.cpp
   src/drive_geometry.cpp
   src/world_config.cpp
   src/wheel_loop_params.cpp

@@ -8,6 +8,7 @@
 
 #include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
+#include "touchline/boards/omni_camera.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/hal/kinematics.hpp"
 #include "touchline/hal/geometry.hpp"
@@ -319,11 +320,6 @@ hal::PixelFormat pixel_format(const std::string& name) {
   return hal::PixelFormat::yuyv;
 }
 
-hal::ConeMirror cone_mirror(const ParamSet& p) {
-  return {hal::deg_to_rad(p.number("cone_half_angle_deg")), p.number("tip_radius_m"), p.number("mirror_distance_m"),
-          p.number("mirror_radius_m")};
-}
-
 void add_sim_camera(Registry& r) {
   r.add_backend({DeviceKind::camera, "sim",
                  {optional_string("model", "pinhole",
@@ -388,21 +384,8 @@ void add_sim_camera(Registry& r) {
                    c.exposure_s = p.number("exposure_s");
                    c.exposure_drift = p.number("exposure_drift");
                    c.buffers = static_cast<std::size_t>(p.integer("buffers"));
-                   if (p.string("model") == "omni") {
-                     hal::OmniIntrinsics o;
-                     o.width = w;
-                     o.height = h;
-                     o.xi = p.number("xi");
-                     o.cx = (w - 1) / 2.0;
-                     o.cy = (h - 1) / 2.0;
-                     o.outer_radius_px = p.number("outer_radius_px") > 0.0 ? p.number("outer_radius_px") : std::min(w, h) / 2.0;
-                     o.inner_radius_px = p.number("inner_radius_px");
-                     // By default the rim shows the horizon: a horizontal ray lands at gamma / xi.
-                     o.gamma = p.number("gamma") > 0.0 ? p.number("gamma") : o.outer_radius_px * o.xi;
-                     c.omni = o;
-                     c.on_head = false;
-                   } else if (p.string("model") == "cone") {
-                     c.omni = hal::OmniIntrinsics::cone(w, h, cone_mirror(p));
+                   if (auto omni = omni_camera_model(spec)) {  // model "omni" or "cone"
+                     c.omni = omni->intrinsics;
                      c.on_head = false;
                    }
                    c.drop_rate = p.number("fault_drop_rate");
@@ -420,9 +403,7 @@ void add_sim_camera(Registry& r) {
                    if (spec.role != "omni_camera" && omni) report("model", "\"" + model + "\" is for the omni_camera role");
                    if (model == "cone") {
                      try {
-                       (void)hal::OmniIntrinsics::cone(static_cast<int>(spec.role_params.integer("width")),
-                                                       static_cast<int>(spec.role_params.integer("height")),
-                                                       cone_mirror(spec.backend_params));
+                       (void)omni_camera_model(spec);
                      } catch (const std::invalid_argument& e) {
                        report("cone_half_angle_deg", std::string("gives no usable mirror: ") + e.what());
                      }

@@ -18,6 +18,7 @@
 #include "heap_counter.hpp"
 #include "qr_frames.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/omni_camera.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/omni_ground_model.hpp"
@@ -36,32 +37,10 @@ struct OmniCamera {
   double height_m = 0.0;
 };
 
-// The omni camera of a board file, built as the board's sim camera backend builds it.
+// The omni camera of a board file, as its sim camera device renders through it.
 OmniCamera board_omni_camera(const char* board_file) {
-  const auto board = touchline::boards::load_board(board_file);
-  const auto& spec = board.devices.at("omni_camera");
-  auto has = [&](const char* key) { return spec.backend_params.has(key) || spec.role_params.has(key); };
-  auto number = [&](const char* key) {
-    return spec.backend_params.has(key) ? spec.backend_params.number(key) : spec.role_params.number(key);
-  };
-  const int w = static_cast<int>(number("width")), h = static_cast<int>(number("height"));
-  OmniCamera c;
-  c.height_m = number("mount_height_m");
-  if (spec.backend_params.string("model") == "cone") {
-    c.k = hal::OmniIntrinsics::cone(w, h, {hal::deg_to_rad(number("cone_half_angle_deg")), number("tip_radius_m"),
-                                           number("mirror_distance_m"), number("mirror_radius_m")});
-    return c;
-  }
-  c.k.width = w;
-  c.k.height = h;
-  c.k.xi = number("xi");
-  c.k.cx = (w - 1) / 2.0;
-  c.k.cy = (h - 1) / 2.0;
-  c.k.outer_radius_px = has("outer_radius_px") && number("outer_radius_px") > 0 ? number("outer_radius_px")
-                                                                                : std::min(w, h) / 2.0;
-  c.k.inner_radius_px = number("inner_radius_px");
-  c.k.gamma = has("gamma") && number("gamma") > 0 ? number("gamma") : c.k.outer_radius_px * c.k.xi;
-  return c;
+  const auto model = touchline::boards::omni_camera_model(touchline::boards::load_board(board_file));
+  return {model.intrinsics, model.viewpoint_height_m};
 }
 
 const OmniCamera& ersow() {
@@ -165,6 +144,30 @@ TEST(OmniGroundModel, SanbotConeMirrorFloorPointsAreAtTheirDistance) {
   EXPECT_GT(model.min_distance_m(), 1.8);
   EXPECT_LT(model.min_distance_m(), 2.2);
   EXPECT_LT(check_against_projection(sanbot(), model, model.min_distance_m() * 1.001, 40.0, 2e-3), 1e-5);
+}
+
+TEST(OmniGroundModel, TheBoardsCameraIsTheRenderersCamera) {
+  // sim-ersow's omni camera: xi 0.9 from the file, the rim at half the 640 px image and at
+  // the horizon (gamma = xi * rim), 0.6 m up.
+  EXPECT_DOUBLE_EQ(ersow().k.xi, 0.9);
+  EXPECT_DOUBLE_EQ(ersow().k.outer_radius_px, 320.0);
+  EXPECT_DOUBLE_EQ(ersow().k.gamma, 288.0);
+  EXPECT_DOUBLE_EQ(ersow().height_m, 0.6);
+  EXPECT_EQ(sanbot().k.kind, hal::MirrorKind::traced);
+  EXPECT_DOUBLE_EQ(sanbot().height_m, 0.35);
+  const auto avbsls = touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-avbsls.toml");
+  try {
+    (void)touchline::boards::omni_camera_model(avbsls);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sim-avbsls.toml: no device 'omni_camera'"), std::string::npos) << e.what();
+  }
+  try {
+    (void)touchline::boards::omni_camera_model(avbsls, "head_camera");
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is no omnidirectional camera"), std::string::npos) << e.what();
+  }
 }
 
 TEST(OmniGroundModel, BadInputIsRefused) {
