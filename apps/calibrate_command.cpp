@@ -7,11 +7,15 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numbers>
 #include <optional>
+#include <vector>
 
+#include "touchline/boards/omni_camera.hpp"
 #include "touchline/vision/camera_calibration.hpp"
 #include "touchline/vision/ibdms.hpp"
+#include "touchline/vision/radial_distance_fit.hpp"
 
 namespace touchline::apps {
 
@@ -37,10 +41,27 @@ void add_calibrate_commands(CLI::App& app, CalibrateArgs& a, CalibrateCommands& 
   c.ibdms->add_option("--width-cm", a.width_cm, "The object's width, D_SH (cm)")->capture_default_str();
   c.ibdms->add_option("--height-cm", a.height_cm, "The object's height, D_SV (cm)")->capture_default_str();
   c.ibdms->add_option("--out", a.ibdms_out, "Also write the parameters as TOML");
+
+  c.omni = calibrate->add_subcommand(
+      "omni", "Omni camera pixel radius to floor distance: linear (ERSOW eq. 3), polynomial, exponential and mirror-model "
+              "fits, each with its held-out RMSE");
+  c.omni->add_option("--samples", a.omni_samples, "CSV: header radius_px,distance_m, a line per measured feature")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c.omni->add_option("--board", a.omni_board,
+                     "A board file whose omni_camera's mirror is the nominal model (enables the model fits)")
+      ->check(CLI::ExistingFile);
+  c.omni->add_option("--max-degree", a.max_degree, "The polynomial's highest degree tried (2-7)")->capture_default_str();
+  c.omni->add_option("--tolerance-px", a.tolerance_px,
+                     "How much nearer the centre a farther sample may be seen (noise) before the data count as "
+                     "not monotone")
+      ->capture_default_str();
+  c.omni->add_option("--out", a.omni_out, "Also write the chosen fit as TOML");
 }
 
 bool calibrate_command_chosen(const CalibrateCommands& c) {
-  return (c.camera != nullptr && c.camera->parsed()) || (c.ibdms != nullptr && c.ibdms->parsed());
+  return (c.camera != nullptr && c.camera->parsed()) || (c.ibdms != nullptr && c.ibdms->parsed()) ||
+         (c.omni != nullptr && c.omni->parsed());
 }
 
 namespace {
@@ -106,10 +127,78 @@ int run_ibdms(const CalibrateArgs& a) {
   }
   return kOk;
 }
+int run_omni(const CalibrateArgs& a) {
+  std::vector<vision::RadialSample> samples;
+  try {
+    samples = vision::read_radial_samples(a.omni_samples);
+  } catch (const std::exception& e) {
+    return fail(e.what(), kFailure);
+  }
+  std::shared_ptr<const vision::OmniGroundModel> nominal;
+  if (!a.omni_board.empty()) {
+    try {
+      const auto model = boards::omni_camera_model(boards::load_board(a.omni_board));
+      nominal = std::make_shared<const vision::OmniGroundModel>(model.intrinsics, model.viewpoint_height_m);
+    } catch (const std::exception& e) {
+      return fail(e.what(), kUsage);
+    }
+  }
+  std::optional<vision::RadialDistanceFit> fit;
+  try {
+    fit = vision::RadialDistanceFit::fit(samples, {.max_polynomial_degree = a.max_degree, .radius_tolerance_px = a.tolerance_px},
+                                         nominal);
+  } catch (const std::invalid_argument& e) {
+    return fail(a.omni_samples + ": " + e.what(), kFailure);
+  }
+  std::printf("%zu samples; held out by distance (each distance's samples predicted from the others):\n", samples.size());
+  for (const auto& c : fit->curves()) {
+    std::printf("  %-19s held-out RMSE %.4f m (max %.4f m), fit RMSE %.4f m   %s\n",
+                std::string(vision::radial_form_name(c.form)).c_str(), c.heldout_rmse_m, c.heldout_max_m, c.fit_rmse_m,
+                c.describe().c_str());
+  }
+  for (const auto& s : fit->skipped()) std::printf("  skipped %s\n", s.c_str());
+  const auto& best = fit->best();
+  std::printf("best: %s, held-out RMSE %.4f m, for radii %.2f to %.2f px\n",
+              std::string(vision::radial_form_name(best.form)).c_str(), best.heldout_rmse_m, best.min_radius_px,
+              best.max_radius_px);
+  if (!a.omni_out.empty()) {
+    std::ofstream out(a.omni_out);
+    out.precision(10);
+    out << "# Written by `touchline calibrate omni` from " << a.omni_samples << " (" << samples.size() << " samples"
+        << (a.omni_board.empty() ? "" : ", nominal mirror from " + a.omni_board) << ").\n";
+    for (const auto& c : fit->curves()) {
+      out << "# " << vision::radial_form_name(c.form) << ": held-out RMSE " << c.heldout_rmse_m << " m\n";
+    }
+    out << "[omni_range]\nform = \"" << vision::radial_form_name(best.form) << "\"\nformula = \"" << best.describe()
+        << "\"\nheldout_rmse_m = " << best.heldout_rmse_m << "\nmin_radius_px = " << best.min_radius_px
+        << "\nmax_radius_px = " << best.max_radius_px << '\n';
+    switch (best.form) {
+      case vision::RadialForm::linear:
+      case vision::RadialForm::polynomial:
+        out << "degree = " << best.degree << "\nx_mid_px = " << best.x_mid_px << "\nx_half_px = " << best.x_half_px
+            << "\ncoefficients = [";  // of x^0, x^1, ...
+        for (int k = 0; k <= best.degree; ++k) out << (k ? ", " : "") << best.c[static_cast<std::size_t>(k)];
+        out << "]\n";
+        break;
+      case vision::RadialForm::exponential:
+        out << "x_mid_px = " << best.x_mid_px << "\nx_half_px = " << best.x_half_px << "\na = " << best.c[0]
+            << "\nb = " << best.c[1] << "\nc = " << best.c[2] << '\n';
+        break;
+      case vision::RadialForm::model_height:
+      case vision::RadialForm::model_height_scale:
+        out << "viewpoint_height_m = " << best.c[0] << "\nradial_scale = " << best.c[1] << '\n';
+        break;
+    }
+    if (!out) return fail(a.omni_out + ": cannot write", kFailure);
+    std::cout << "wrote " << a.omni_out << '\n';
+  }
+  return kOk;
+}
 }  // namespace
 
 int run_calibrate_command(const CalibrateArgs& a, const CalibrateCommands& commands) {
   if (commands.ibdms != nullptr && commands.ibdms->parsed()) return run_ibdms(a);
+  if (commands.omni != nullptr && commands.omni->parsed()) return run_omni(a);
   vision::ChessboardPattern pattern;
   try {
     pattern = vision::parse_pattern(a.pattern, a.square_m);

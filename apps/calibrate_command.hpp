@@ -3,6 +3,8 @@
 // from PGM/PPM views of a chessboard (vision/camera_calibration), written as a camera TOML.
 // `touchline calibrate ibdms`: the AVBSLS view angles and D_OP from an object's lengths in
 // pixels at known distances (vision/ibdms).
+// `touchline calibrate omni`: the omnidirectional camera's pixel radius to floor distance,
+// each form fitted to measured samples and scored held out (vision/radial_distance_fit).
 
 #include <CLI/CLI.hpp>
 #include <string>
@@ -21,11 +23,18 @@ struct CalibrateArgs {
   double width_cm = 20.0;   // D_SH: a kid-size pole's diameter
   double height_cm = 60.0;  // D_SV: its three segments
   std::string ibdms_out;
+  // omni
+  std::string omni_samples;
+  std::string omni_board;        // a board whose omni camera's mirror model is the nominal one
+  int max_degree = 5;
+  double tolerance_px = 2.0;
+  std::string omni_out;
 };
 
 struct CalibrateCommands {
   CLI::App* camera = nullptr;
   CLI::App* ibdms = nullptr;
+  CLI::App* omni = nullptr;
 };
 
 void add_calibrate_commands(CLI::App& app, CalibrateArgs& args, CalibrateCommands& commands);

@@ -131,3 +131,4 @@ add_dependencies(vision_train_test touchline)
 # sim-ersow and sim-sanbot cameras, and the fitted forms on line radii measured in rendered frames.
 touchline_test(omni_range_test SOURCES vision/omni_range_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+add_dependencies(omni_range_test touchline)

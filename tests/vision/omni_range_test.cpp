@@ -14,6 +14,9 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <sstream>
+#include <unistd.h>
+#include <sys/wait.h>
 
 #include "heap_counter.hpp"
 #include "qr_frames.hpp"
@@ -523,6 +526,60 @@ TEST(RadialDistanceFit, ReadsSamplesFromCsv) {
   EXPECT_NE(error("radius_px,distance_m\n100,nan\n").find(":2:"), std::string::npos);
   EXPECT_NE(error("").find("empty"), std::string::npos);
   EXPECT_THROW(vision::read_radial_samples(dir / "missing.csv"), std::runtime_error);
+  std::filesystem::remove_all(dir);
+}
+
+// `touchline calibrate omni` on the ERSOW samples measured above, with the board's mirror
+// as the nominal model: every form's held-out RMSE printed, the library's choice written.
+TEST(CalibrateOmniCommand, FitsTheSamplesAndWritesTheChoice) {
+  const auto dir = std::filesystem::temp_directory_path() / ("touchline-omni-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir / "samples.csv");
+    csv.precision(10);
+    csv << "radius_px,distance_m\n# the halfway line from the ERSOW robot, rendered\n";
+    for (const auto& x : ersow_samples()) csv << x.radius_px << ',' << x.distance_m << '\n';
+  }
+  auto run = [&](const std::string& args) {
+    const std::string cmd = std::string(TOUCHLINE_BINARY) + " calibrate omni " + args + " > " + (dir / "log").string() +
+                            " 2>&1";
+    const int status = std::system(cmd.c_str());
+    std::stringstream log;
+    log << std::ifstream(dir / "log").rdbuf();
+    return std::pair{WEXITSTATUS(status), log.str()};
+  };
+  const auto [code, log] = run("--samples " + (dir / "samples.csv").string() + " --board " TOUCHLINE_SOURCE_DIR
+                               "/boards/sim-ersow.toml --out " + (dir / "omni.toml").string());
+  ASSERT_EQ(code, 0) << log;
+  for (const char* form : {"linear ", "polynomial ", "exponential ", "model_height ", "model_height_scale "}) {
+    EXPECT_NE(log.find(std::string("  ") + form), std::string::npos) << form << " missing in\n" << log;
+  }
+  const auto library = vision::RadialDistanceFit::fit(
+      ersow_samples(), {}, std::make_shared<const vision::OmniGroundModel>(ersow().k, ersow().height_m));
+  EXPECT_NE(log.find(std::string("best: ") + std::string(vision::radial_form_name(library.best().form))),
+            std::string::npos)
+      << log;
+  std::stringstream toml;
+  toml << std::ifstream(dir / "omni.toml").rdbuf();
+  EXPECT_NE(toml.str().find("form = \"" + std::string(vision::radial_form_name(library.best().form)) + "\""),
+            std::string::npos)
+      << toml.str();
+  const auto at = toml.str().find("\nheldout_rmse_m = ");
+  ASSERT_NE(at, std::string::npos) << toml.str();
+  EXPECT_NEAR(std::stod(toml.str().substr(at + 18)), library.best().heldout_rmse_m, 1e-6);
+
+  std::ofstream(dir / "bad.csv") << "radius_px,distance_m\n100,0.5\n150,far\n";
+  const auto [bad_code, bad_log] = run("--samples " + (dir / "bad.csv").string());
+  EXPECT_EQ(bad_code, 1);
+  EXPECT_NE(bad_log.find("bad.csv:3: expected a positive number, found 'far'"), std::string::npos) << bad_log;
+  std::ofstream(dir / "back.csv") << "radius_px,distance_m\n100,0.5\n150,1\n140,2\n200,3\n220,4\n";
+  const auto [back_code, back_log] = run("--samples " + (dir / "back.csv").string());
+  EXPECT_EQ(back_code, 1);
+  EXPECT_NE(back_log.find("not monotone"), std::string::npos) << back_log;
+  const auto [board_code, board_log] =
+      run("--samples " + (dir / "samples.csv").string() + " --board " TOUCHLINE_SOURCE_DIR "/boards/sim-avbsls.toml");
+  EXPECT_EQ(board_code, 2);
+  EXPECT_NE(board_log.find("no device 'omni_camera'"), std::string::npos) << board_log;
   std::filesystem::remove_all(dir);
 }
 
