@@ -341,6 +341,23 @@ TEST(RadialDistanceFit, ErsowMeasuredLineRadiiBeatTheStraightLine) {
   EXPECT_GT(linear_true, 5.0 * best_true);
 }
 
+TEST(RadialDistanceFit, OnThePapersRangeTheLineIsCloserButStillWorse) {
+  // The paper's Table II spans 0.4 to 2.6 m; over the samples up to 2.6 m the line does
+  // better than over 4.3 m, and still far worse than the curves. Measured held out: linear
+  // 0.19 m, exponential 0.022 m, polynomial (degree 4) 0.006 m.
+  std::vector<vision::RadialSample> s;
+  for (const auto& x : ersow_samples()) {
+    if (x.distance_m <= 2.6) s.push_back(x);
+  }
+  const auto fit = vision::RadialDistanceFit::fit(s);
+  std::printf("ERSOW up to 2.6 m (%zu samples):\n", s.size());
+  print(fit);
+  const auto* linear = fit.curve(vision::RadialForm::linear);
+  ASSERT_NE(linear, nullptr);
+  EXPECT_LT(linear->heldout_rmse_m, 0.3);  // over 4.3 m: 0.46 m
+  EXPECT_GT(linear->heldout_rmse_m, 10.0 * fit.best().heldout_rmse_m);
+}
+
 TEST(RadialDistanceFit, ErsowModelFitRecoversTheHeight) {
   // With the nominal mirror model but a wrong height (0.5 m; the board's is 0.6 m): the
   // model forms fit h, and the scale stays at 1. Measured: h 0.5999 m, 0.009 m held out;
