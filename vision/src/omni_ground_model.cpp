@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -13,8 +14,9 @@ namespace {
 constexpr double kRightAngle = std::numbers::pi / 2.0;
 
 std::string num(double x) {
-  std::string s = std::to_string(x);
-  return s;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
+  return buf;
 }
 
 // The ray's angle from the downward axis at pixel radius r of the ring, by the mirror
