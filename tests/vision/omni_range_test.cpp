@@ -518,6 +518,43 @@ TEST(RadialDistanceFit, ExactFormsAreRecovered) {
   EXPECT_GT(sum, 0);
 }
 
+TEST(RadialDistanceFit, TheHeldOutErrorLeavesOutEachDistanceWhole) {
+  // Two bearings per distance (radii 0.4 px apart), the distances on the ERSOW mirror's
+  // curve: the linear form's held-out RMSE is that of lines fitted by hand without each
+  // distance's pair, and it exceeds the in-sample RMSE.
+  const vision::OmniGroundModel mirror(ersow().k, ersow().height_m);
+  std::vector<vision::RadialSample> s;
+  for (double d = 0.5; d <= 3.0; d += 0.5) {
+    const double r = mirror.radius_px(d).value();
+    s.push_back({r - 0.2, d});
+    s.push_back({r + 0.2, d});
+  }
+  double sum = 0.0;
+  for (std::size_t out = 0; out < s.size(); out += 2) {
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (i == out || i == out + 1) continue;
+      n += 1, sx += s[i].radius_px, sy += s[i].distance_m;
+      sxx += s[i].radius_px * s[i].radius_px, sxy += s[i].radius_px * s[i].distance_m;
+    }
+    const double b = (n * sxy - sx * sy) / (n * sxx - sx * sx), a = (sy - b * sx) / n;
+    for (std::size_t i = out; i < out + 2; ++i) sum += std::pow(a + b * s[i].radius_px - s[i].distance_m, 2);
+  }
+  const auto fit = vision::RadialDistanceFit::fit(s);
+  const auto* linear = fit.curve(vision::RadialForm::linear);
+  ASSERT_NE(linear, nullptr);
+  EXPECT_NEAR(linear->heldout_rmse_m, std::sqrt(sum / static_cast<double>(s.size())), 1e-9);
+  EXPECT_GT(linear->heldout_rmse_m, linear->fit_rmse_m);
+  // Six distances: the polynomial is tried up to degree 3 (a fold's five distances must
+  // over-determine it), and the exponential (three parameters, five distances) is fitted.
+  EXPECT_NE(fit.curve(vision::RadialForm::exponential), nullptr);
+  ASSERT_NE(fit.curve(vision::RadialForm::polynomial), nullptr);
+  EXPECT_LE(fit.curve(vision::RadialForm::polynomial)->degree, 3);
+  bool skipped_degree_4 = false;
+  for (const auto& why : fit.skipped()) skipped_degree_4 = skipped_degree_4 || why.find("polynomial degree 4: 6 distances") == 0;
+  EXPECT_TRUE(skipped_degree_4);
+}
+
 TEST(RadialDistanceFit, ReadsSamplesFromCsv) {
   const auto dir = std::filesystem::temp_directory_path() / "omni_range_test";
   std::filesystem::create_directories(dir);
