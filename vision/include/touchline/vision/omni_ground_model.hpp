@@ -9,7 +9,8 @@
 //
 // from the point below the viewpoint. The ERSOW paper (001, eq. 3) maps r to d by a straight
 // line instead; its conclusion asks for a better fit, and this is the function such a fit
-// approximates (vision/radial_distance_fit.hpp fits both to measurements).
+// approximates (vision/radial_distance_fit.hpp fits this model's h, and empirical forms, to
+// measurements).
 //
 // theta(r) increases over the mirror's ring. Beyond the radius where it reaches 90 degrees
 // (the horizon) the ray does not meet the floor; on a mirror whose rim shows less than the
