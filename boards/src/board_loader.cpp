@@ -655,7 +655,7 @@ std::string describe_board(const Board& board) {
   describe_params(out, board.localization);
   out << "\n[motion]\n";
   describe_params(out, board.motion);
-  if (!board.vision.entries().empty()) {
+  if (board.task("camera") != nullptr) {
     out << "\n[vision]\n";
     describe_params(out, board.vision);
   }

@@ -22,12 +22,17 @@ std::size_t filter_rect(const ClassImage& in, ClassImage& out, const ClassMask& 
     for (int u = u0; u < u1; ++u) {
       const ColourClass c = row[u];
       if (!classes[c]) continue;
-      const int a = u > 0 ? u - 1 : 0, b = u + 1 < w ? u + 1 : w - 1;
       int same = 0;
-      for (int x = a; x <= b; ++x) {
-        same += row[x] == c;
-        if (above) same += above[x] == c;
-        if (below) same += below[x] == c;
+      if (above && below && u > 0 && u + 1 < w) {  // inside the image: the nine, unrolled
+        same = (above[u - 1] == c) + (above[u] == c) + (above[u + 1] == c) + (row[u - 1] == c) + 1 +
+               (row[u + 1] == c) + (below[u - 1] == c) + (below[u] == c) + (below[u + 1] == c);
+      } else {
+        const int a = u > 0 ? u - 1 : 0, b = u + 1 < w ? u + 1 : w - 1;
+        for (int x = a; x <= b; ++x) {
+          same += row[x] == c;
+          if (above) same += above[x] == c;
+          if (below) same += below[x] == c;
+        }
       }
       if (same < min_same) {
         o[u] = kUnknown;
