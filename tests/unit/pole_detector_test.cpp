@@ -15,8 +15,11 @@
 
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
+#include "touchline/vision/colour_space.hpp"
+#include "touchline/vision/colour_table.hpp"
 #include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/pole_detector.hpp"
 #include "touchline/vision/yuyv.hpp"
@@ -123,57 +126,14 @@ struct Result {
   vision::PoleObservation seen;
 };
 
-// The robot placed so the camera is `distance` from the left pole (0, 2.4), the pole at
-// `bearing` off its axis.
-// The sim camera's YUYV encoding (mocks/src/sim_camera.cpp: BT.601 studio range in
-// integers, two pixels sharing U and V), after Gaussian noise of `noise` levels per RGB
-// channel; then each pixel classified by the field colour nearest in YUV (the colours
-// encoded the same way), with the pair's chroma: the detector then sees what a colour
-// table on a real YUYV frame would give it.
-std::array<int, 3> yuv_of(int r, int g, int b) {
-  return {16 + ((66 * r + 129 * g + 25 * b + 128) >> 8), 128 + ((-38 * 2 * r - 74 * 2 * g + 112 * 2 * b + 256) >> 9),
-          128 + ((112 * 2 * r - 94 * 2 * g - 18 * 2 * b + 256) >> 9)};
-}
+// The camera `distance` from the left pole (0, 2.4), the pole at `bearing` off its axis,
+// and the frame the renderer draws from there.
+struct Shot {
+  mocks::CameraPose cam;
+  std::vector<std::uint8_t> rgb;
+};
 
-void classify_noisy_yuyv(std::vector<std::uint8_t> rgb, double noise, std::uint64_t seed, vision::ClassImage& out) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n(0.0, noise);
-  for (auto& c : rgb) c = static_cast<std::uint8_t>(std::clamp(std::lround(c + n(rng)), 0L, 255L));
-  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(kW) * kH * 2);
-  for (std::size_t i = 0; i + 1 < static_cast<std::size_t>(kW) * kH; i += 2) {
-    const int r0 = rgb[3 * i], g0 = rgb[3 * i + 1], b0 = rgb[3 * i + 2];
-    const int r1 = rgb[3 * i + 3], g1 = rgb[3 * i + 4], b1 = rgb[3 * i + 5];
-    const int r = r0 + r1, g = g0 + g1, b = b0 + b1;
-    yuyv[2 * i] = static_cast<std::uint8_t>(16 + ((66 * r0 + 129 * g0 + 25 * b0 + 128) >> 8));
-    yuyv[2 * i + 1] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 256) >> 9));
-    yuyv[2 * i + 2] = static_cast<std::uint8_t>(16 + ((66 * r1 + 129 * g1 + 25 * b1 + 128) >> 8));
-    yuyv[2 * i + 3] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 256) >> 9));
-  }
-  std::vector<std::array<int, 3>> colours;
-  for (const auto& name : field::color_names()) {
-    const auto c = *field::named_color(name);
-    colours.push_back(yuv_of(c.r, c.g, c.b));
-  }
-  const vision::YuyvView view(yuyv.data(), kW, kH, static_cast<std::size_t>(kW) * 2);
-  for (int v = 0; v < kH; ++v)
-    for (int u = 0; u < kW; ++u) {
-      const auto p = view.at(u, v);
-      int best = 0;
-      long best_d = std::numeric_limits<long>::max();
-      for (std::size_t i = 0; i < colours.size(); ++i) {
-        const long dy = p.y - colours[i][0], du = p.u - colours[i][1], dv = p.v - colours[i][2];
-        const long d = dy * dy + du * du + dv * dv;
-        if (d < best_d) {
-          best_d = d;
-          best = static_cast<int>(i);
-        }
-      }
-      out.set(u, v, static_cast<vision::ColourClass>(1 + best));
-    }
-}
-
-Result look(const mocks::SceneRenderer& renderer, const field::Pole& pole, vision::PoleDetector& detector,
-            const View& view, double noise = -1.0) {
+Shot shoot(const mocks::SceneRenderer& renderer, const field::Pole& pole, const View& view) {
   const double heading = -std::numbers::pi / 2.0 - view.bearing_deg * kDeg;  // facing -y, toward the pole
   // Camera = robot + forward * heading; the pole at distance along (pole - camera) at bearing.
   const double to_pole = heading + view.bearing_deg * kDeg;
@@ -181,17 +141,57 @@ Result look(const mocks::SceneRenderer& renderer, const field::Pole& pole, visio
   const double cam_y = pole.position[1] - view.distance_m * std::sin(to_pole);
   const hal::Pose2 robot{cam_x - kMount.forward_m * std::cos(heading), cam_y - kMount.forward_m * std::sin(heading),
                          heading};
-  const auto cam = mocks::camera_pose(robot, kMount, 0.0, view.tilt_deg * kDeg);
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(kW) * kH * 3);
+  Shot out{mocks::camera_pose(robot, kMount, 0.0, view.tilt_deg * kDeg),
+           std::vector<std::uint8_t>(static_cast<std::size_t>(kW) * kH * 3)};
   mocks::SceneBall ball;
   ball.visible = false;
-  renderer.render(cam, ball, rgb);
+  renderer.render(out.cam, ball, out.rgb);
+  return out;
+}
+
+// A full-colour frame, classified by the nearest field colour.
+Result look(const mocks::SceneRenderer& renderer, const field::Pole& pole, vision::PoleDetector& detector,
+            const View& view) {
+  const auto shot = shoot(renderer, pole, view);
   vision::ClassImage classes(kW, kH);
-  if (noise < 0.0)
-    classify_nearest(rgb, classes);
-  else
-    classify_noisy_yuyv(rgb, noise, static_cast<std::uint64_t>(view.distance_m * 1000 + view.bearing_deg * 10), classes);
-  return {pole_truth(pole, cam, renderer.intrinsics()), detector.detect(classes)};
+  classify_nearest(shot.rgb, classes);
+  return {pole_truth(pole, shot.cam, renderer.intrinsics()), detector.detect(classes)};
+}
+
+// What the sim camera delivers (mocks/src/sim_camera.cpp): Gaussian noise of `noise`
+// levels per RGB channel, then YUYV (BT.601 studio range, two pixels sharing U and V).
+std::vector<std::uint8_t> noisy_yuyv(std::vector<std::uint8_t> rgb, double noise, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, noise);
+  for (auto& c : rgb) c = static_cast<std::uint8_t>(std::clamp(std::lround(c + n(rng)), 0L, 255L));
+  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(kW) * kH * 2);
+  vision::encode_yuyv(rgb, kW, kH, yuyv);
+  return yuyv;
+}
+
+// Where a view's pole is, from the truth, and so what the detector must say of it.
+enum class ViewKind {
+  out_of_view,           // some segment shows in fewer than 3 rows
+  cut_at_side,           // within 31 px of the left or right edge: flagged, nothing measured
+  cut_top_bottom,        // cut by the top or bottom row (near mode): flagged, F_H only
+  cut_top_bottom_margin, // the same, within a pixel of the side margin: F_H either way
+  near_margin,           // within a pixel of a margin: either answer
+  clear,                 // complete: F_H, F_V, the centre measured
+};
+
+ViewKind kind_of(const Truth& t) {
+  bool in_view = t.right > 3 && t.left < kW - 3;
+  for (std::size_t s = 0; s + 1 < t.segment_rows.size(); ++s)
+    in_view = in_view && std::min(t.segment_rows[s], double{kH}) - std::max(t.segment_rows[s + 1], 0.0) >= 3.0;
+  if (!in_view) return ViewKind::out_of_view;
+  const bool horizontally_clear = t.left >= 33 && t.right <= kW - 33;
+  const bool horizontally_cut = t.left < 31 || t.right > kW - 31;
+  const bool vertically_clear = t.top >= 2 && t.bottom <= kH - 2;
+  const bool vertically_cut = t.top < -0.01 || t.bottom > kH - 1 + 0.01;
+  if (horizontally_cut) return ViewKind::cut_at_side;
+  if (vertically_cut) return horizontally_clear ? ViewKind::cut_top_bottom : ViewKind::cut_top_bottom_margin;
+  if (!horizontally_clear || !vertically_clear) return ViewKind::near_margin;
+  return ViewKind::clear;
 }
 
 const field::Pole& left_pole(const field::Field& f) {
@@ -217,31 +217,26 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
       for (double tilt : {0.0, -15.0, -25.0}) {
         const auto r = look(renderer, pole, detector, {d, bearing, tilt});
         SCOPED_TRACE(::testing::Message() << "d " << d << " bearing " << bearing << " tilt " << tilt);
-        // In view: some of every segment (3 rows or more) in the frame.
-        bool in_view = r.truth.right > 3 && r.truth.left < kW - 3;
-        for (std::size_t s = 0; s + 1 < r.truth.segment_rows.size(); ++s)
-          in_view = in_view && std::min(r.truth.segment_rows[s], double{kH}) - std::max(r.truth.segment_rows[s + 1], 0.0) >= 3.0;
-        if (!in_view) continue;
+        const ViewKind kind = kind_of(r.truth);
+        if (kind == ViewKind::out_of_view) continue;
         ++views;
         if (!r.seen.found) continue;
         ++found;
-        const bool horizontally_clear = r.truth.left >= 33 && r.truth.right <= kW - 33;
-        const bool horizontally_cut = r.truth.left < 31 || r.truth.right > kW - 31;
-        const bool vertically_clear = r.truth.top >= 2 && r.truth.bottom <= kH - 2;
-        const bool vertically_cut = r.truth.top < -0.01 || r.truth.bottom > kH - 1 + 0.01;
-        if (horizontally_cut) {
+        EXPECT_EQ(r.seen.luma_sides, 0);  // no YUYV frame given
+        if (kind == ViewKind::cut_at_side) {
           EXPECT_FALSE(r.seen.complete);
           EXPECT_FALSE(r.seen.f_h_measured);
           EXPECT_EQ(r.seen.f_h, 0.0);  // not measured
           if (!r.seen.complete) ++flagged;
           continue;
         }
-        if (vertically_cut) {  // the paper's near mode: F_V lost to the frame, F_H measured
+        if (kind == ViewKind::cut_top_bottom || kind == ViewKind::cut_top_bottom_margin) {
+          // The paper's near mode: F_V lost to the frame, F_H measured.
           EXPECT_FALSE(r.seen.complete);
           EXPECT_FALSE(r.seen.f_v_measured);
           EXPECT_EQ(r.seen.f_v, 0.0);
           if (!r.seen.complete) ++flagged;
-          if (!horizontally_clear) continue;
+          if (kind == ViewKind::cut_top_bottom_margin) continue;
           EXPECT_TRUE(r.seen.f_h_measured);
           // With the head level the sides are vertical, so the visible rows give the width.
           if (tilt == 0.0) {
@@ -251,7 +246,7 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
           }
           continue;
         }
-        if (!horizontally_clear || !vertically_clear) continue;  // within a pixel of a margin: either answer
+        if (kind == ViewKind::near_margin) continue;  // either answer
         EXPECT_TRUE(r.seen.complete);
         if (!r.seen.complete) continue;
         ++measured;
@@ -273,35 +268,194 @@ TEST(PoleDetector, NearModeFeaturePointsWithinOnePixelOfTheTruth) {
   EXPECT_GE(measured_cut, 5);    // and near poles at the frame's bottom
 }
 
-TEST(PoleDetector, NoisyYuyvFramesFvWithinOnePixelFhWithinTwoAndAHalf) {
-  // The sim camera's noise (2 levels) and its YUYV chroma, shared by each pixel pair. A
-  // pair that straddles a side has a mixed colour, and a per-pixel colour classification
-  // (the test's, as a colour table's would) drops it: each side can move in by a pixel, so
-  // F_H is up to 2 px short (measured: 2.4 at worst). F_V, along the columns, is not
-  // affected and holds within 1 pixel. The 1-pixel F_H of the issue holds on full-colour
-  // frames (above); on YUYV it needs the edges from luma, which is not built.
+TEST(PoleDetector, NoisyYuyvFramesLumaSidesPutFhAndFvWithinOnePixel) {
+  // The frames the sim-avbsls camera delivers (its noise, 2 levels, and its YUYV chroma,
+  // shared by each pixel pair), classified by the board's own colour table (its [vision]
+  // H,S boxes), over the same near-mode grid as above. From the classes alone a pair that
+  // straddles a side has a mixed colour, so the side is quantised to pixel pairs: F_H
+  // comes out up to 2.4 px short. With each row's sides taken from luma (per pixel),
+  // F_H and F_V are within 1 pixel; both are measured here on the same frames.
+  const std::string board_file = std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml";
+  const auto board = touchline::boards::load_board(board_file);
+  const auto* camera = board.device("head_camera");
+  ASSERT_NE(camera, nullptr);
+  // This file's camera constants are the board's.
+  ASSERT_EQ(camera->role_params.integer("width"), kW);
+  ASSERT_EQ(camera->role_params.integer("height"), kH);
+  ASSERT_EQ(camera->role_params.number("hfov_deg"), 60.0);
+  ASSERT_EQ(camera->role_params.number("mount_height_m"), kMount.height_m);
+  ASSERT_EQ(camera->role_params.number("mount_forward_m"), kMount.forward_m);
+  const double noise = camera->backend_params.number("noise");
+  ASSERT_EQ(noise, 2.0);
+  const auto table = touchline::boards::vision_table(board);
+
   const auto f = avbsls_field();
   const auto& pole = left_pole(f);
-  const auto k = hal::CameraIntrinsics::from_fov(kW, kH, 60.0 * kDeg);
-  mocks::SceneRenderer renderer(f, k);
+  mocks::SceneRenderer renderer(f, touchline::boards::vision_camera(board, "head_camera"));
   vision::PoleDetector detector(vision::PoleDetector::segment_classes(pole), kW, kH);
-  int measured = 0;
-  double worst_h = 0, worst_v = 0;
-  for (double d : {1.3, 1.6, 1.9})
-    for (double bearing : {-9.0, 0.0, 7.0})
-      for (double tilt : {0.0, -15.0}) {
-        const auto r = look(renderer, pole, detector, {d, bearing, tilt}, 2.0);
+
+  struct Worst {
+    double h = 0, v = 0;
+    void add(double eh, double ev) {
+      h = std::max(h, std::abs(eh));
+      v = std::max(v, std::abs(ev));
+    }
+  };
+  Worst classes_only, with_luma;
+  int views = 0, found = 0, measured = 0, measured_cut = 0, sides = 0, luma_sides = 0;
+  vision::ClassImage classes(kW, kH);
+  std::uint64_t seed = 1;
+  for (double d : {0.5, 0.7, 1.0, 1.3, 1.6, 1.9})
+    for (double bearing : {-18.0, -9.0, 0.0, 7.0, 16.0})
+      for (double tilt : {0.0, -15.0, -25.0}) {
         SCOPED_TRACE(::testing::Message() << "d " << d << " bearing " << bearing << " tilt " << tilt);
-        ASSERT_TRUE(r.seen.found);
-        ASSERT_TRUE(r.seen.complete);
-        ++measured;
-        EXPECT_NEAR(r.seen.f_h, r.truth.f_h, 2.5);
-        EXPECT_LE(r.seen.f_h, r.truth.f_h + 1.0);  // short, never long
-        EXPECT_NEAR(r.seen.f_v, r.truth.f_v, 1.0);
-        worst_h = std::max(worst_h, std::abs(r.seen.f_h - r.truth.f_h));
-        worst_v = std::max(worst_v, std::abs(r.seen.f_v - r.truth.f_v));
+        const auto shot = shoot(renderer, pole, {d, bearing, tilt});
+        const auto truth = pole_truth(pole, shot.cam, renderer.intrinsics());
+        const ViewKind kind = kind_of(truth);
+        if (kind == ViewKind::out_of_view) continue;
+        ++views;
+        const auto yuyv = noisy_yuyv(shot.rgb, noise, seed++);
+        const vision::YuyvView frame(yuyv.data(), kW, kH, static_cast<std::size_t>(kW) * 2);
+        table.classify(frame, classes);
+        const auto before = detector.detect(classes);
+        const auto after = detector.detect(classes, frame);
+        if (!after.found) continue;
+        ++found;
+        // The luma moves the sides only: what is found, its box and flags are the classes'.
+        EXPECT_EQ(before.found, after.found);
+        EXPECT_EQ(before.complete, after.complete);
+        EXPECT_EQ(before.f_h_measured, after.f_h_measured);
+        EXPECT_EQ(before.box_u0, after.box_u0);
+        EXPECT_EQ(before.box_v1, after.box_v1);
+        EXPECT_EQ(before.luma_sides, 0);
+        if (kind == ViewKind::cut_top_bottom && tilt == 0.0) {  // near mode: F_H over the visible rows
+          EXPECT_TRUE(after.f_h_measured);
+          EXPECT_FALSE(after.f_v_measured);
+          EXPECT_NEAR(after.f_h, truth.f_h, 1.0);
+          classes_only.add(before.f_h - truth.f_h, 0.0);
+          with_luma.add(after.f_h - truth.f_h, 0.0);
+          ++measured_cut;
+        } else if (kind == ViewKind::clear) {
+          EXPECT_TRUE(after.complete);
+          if (!after.complete) continue;
+          EXPECT_NEAR(after.f_h, truth.f_h, 1.0);
+          EXPECT_NEAR(after.f_v, truth.f_v, 1.0);
+          EXPECT_NEAR(after.centre.x, truth.centre_u, 1.0);
+          EXPECT_NEAR(after.centre.y, (truth.top + truth.bottom) / 2.0, 1.0);
+          classes_only.add(before.f_h - truth.f_h, before.f_v - truth.f_v);
+          with_luma.add(after.f_h - truth.f_h, after.f_v - truth.f_v);
+          ++measured;
+        } else {
+          continue;
+        }
+        sides += 2 * (after.box_v1 - after.box_v0 + 1);
+        luma_sides += after.luma_sides;
       }
-  std::printf("noisy YUYV: %d views, worst |F_H error| %.3f px, |F_V error| %.3f px\n", measured, worst_h, worst_v);
+  std::printf("noisy YUYV, board's table: views %d, found %d, measured %d, F_H only %d; worst |F_H error| %.3f px "
+              "from the classes, %.3f px with luma; worst |F_V error| %.3f px, %.3f px; sides placed by luma %d of %d\n",
+              views, found, measured, measured_cut, classes_only.h, with_luma.h, classes_only.v, with_luma.v, luma_sides,
+              sides);
+  EXPECT_EQ(found, views);
+  EXPECT_GE(measured, 25);
+  EXPECT_GE(measured_cut, 5);
+  EXPECT_LT(with_luma.h, 1.0);
+  EXPECT_LT(with_luma.v, 1.0);
+  // The classes alone miss by more: without the luma this test fails.
+  EXPECT_GT(classes_only.h, 1.5);
+  // Against the sky, the carpet and the floor beyond, every side has the contrast.
+  EXPECT_GE(luma_sides, 0.95 * sides);
+}
+
+// A yellow-blue-yellow pole drawn straight into an RGB frame over a flat background, its
+// sides at fractional columns (a pixel on a side takes the colours in proportion to its
+// area on each, as a lens's blur would give), then YUYV-encoded and classified by the
+// sim-avbsls board's table.
+struct Drawn {
+  std::vector<std::uint8_t> yuyv;
+  vision::ClassImage classes{kW, kH};
+  vision::YuyvView frame() const { return {yuyv.data(), kW, kH, static_cast<std::size_t>(kW) * 2}; }
+};
+
+Drawn draw_pole(double left, double right, field::Rgb background, const vision::ColourTable& table) {
+  constexpr int kTop = 60, kRows = 120;  // three segments of 40 rows
+  const field::Rgb yellow = *field::named_color("yellow"), blue = *field::named_color("blue");
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(kW) * kH * 3);
+  for (int v = 0; v < kH; ++v)
+    for (int u = 0; u < kW; ++u) {
+      const bool on_rows = v >= kTop && v < kTop + kRows;
+      const double cover = on_rows ? std::clamp(std::min(u + 0.5, right) - std::max(u - 0.5, left), 0.0, 1.0) : 0.0;
+      const field::Rgb& pole = (v - kTop) / 40 == 1 ? blue : yellow;
+      std::uint8_t* p = &rgb[(static_cast<std::size_t>(v) * kW + u) * 3];
+      p[0] = static_cast<std::uint8_t>(std::lround(cover * pole.r + (1 - cover) * background.r));
+      p[1] = static_cast<std::uint8_t>(std::lround(cover * pole.g + (1 - cover) * background.g));
+      p[2] = static_cast<std::uint8_t>(std::lround(cover * pole.b + (1 - cover) * background.b));
+    }
+  Drawn out;
+  out.yuyv.resize(static_cast<std::size_t>(kW) * kH * 2);
+  vision::encode_yuyv(rgb, kW, kH, out.yuyv);
+  table.classify(out.frame(), out.classes);
+  return out;
+}
+
+vision::ColourTable avbsls_table() {
+  return touchline::boards::vision_table(
+      touchline::boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml"));
+}
+
+TEST(PoleDetector, LumaPlacesBlurredSidesBetweenPixels) {
+  // Against a dark background (luma 16: yellow steps by 169 levels, blue by 68), sides at
+  // every quarter-pixel phase: the luma's sides follow them, the classes' do not.
+  const auto table = avbsls_table();
+  const auto y = *vision::colour_class_named("yellow"), b = *vision::colour_class_named("blue");
+  const std::array<vision::ColourClass, 3> segs{y, b, y};
+  vision::PoleDetector detector(segs, kW, kH);
+  double worst_luma = 0, worst_classes = 0;
+  for (double phase : {0.0, 0.25, 0.5, 0.75})
+    for (double width : {24.0, 30.4, 35.7}) {
+      const double left = 100.0 + phase, right = left + width;
+      SCOPED_TRACE(::testing::Message() << "left " << left << " right " << right);
+      const auto drawn = draw_pole(left, right, {0, 0, 0}, table);
+      const auto after = detector.detect(drawn.classes, drawn.frame());
+      const auto before = detector.detect(drawn.classes);
+      ASSERT_TRUE(after.complete);
+      EXPECT_EQ(after.luma_sides, 2 * 120);  // every row's sides
+      EXPECT_NEAR(after.f_h, width, 0.05);  // the mixed pixel's colour is rounded to a level
+      EXPECT_NEAR(after.centre.x, (left + right) / 2.0, 0.05);
+      EXPECT_NEAR(after.f_v, 120.0, 1e-9);  // the rows are the classes'
+      worst_luma = std::max(worst_luma, std::abs(after.f_h - width));
+      worst_classes = std::max(worst_classes, std::abs(before.f_h - width));
+    }
+  std::printf("blurred sides: worst |F_H error| %.3f px from the classes, %.3f px with luma\n", worst_classes,
+              worst_luma);
+  EXPECT_GT(worst_classes, 0.5);
+}
+
+TEST(PoleDetector, TooLittleLumaContrastKeepsTheClassBoundary) {
+  // A grey wall as bright as the yellow (luma 185 both): the yellow rows have no luma
+  // step and keep their class boundaries; the blue rows (luma 84) are refined.
+  const auto table = avbsls_table();
+  const auto y = *vision::colour_class_named("yellow"), b = *vision::colour_class_named("blue");
+  const std::array<vision::ColourClass, 3> segs{y, b, y};
+  vision::PoleDetector detector(segs, kW, kH);
+  const field::Rgb grey{197, 197, 197};
+  const auto drawn = draw_pole(100.5, 130.5, grey, table);
+  const auto frame = drawn.frame();
+  ASSERT_EQ(frame.at(50, 100).y, frame.at(115, 70).y);  // wall and yellow: one luma
+  const auto after = detector.detect(drawn.classes, frame);
+  const auto before = detector.detect(drawn.classes);
+  ASSERT_TRUE(after.complete);
+  EXPECT_EQ(after.luma_sides, 2 * 40);  // the blue segment's rows only
+  // A pole of one luma with its background is not refined at all: the classes' answer.
+  vision::PoleDetectorConfig config;
+  config.min_luma_step = 256;  // no step is big enough
+  vision::PoleDetector never(segs, kW, kH, config);
+  const auto kept = never.detect(drawn.classes, frame);
+  EXPECT_EQ(kept.luma_sides, 0);
+  EXPECT_EQ(kept.f_h, before.f_h);
+  EXPECT_EQ(kept.centre.x, before.centre.x);
+  std::printf("yellow on a wall of its luma: F_H %.3f px from the classes, %.3f px with luma on the blue rows "
+              "(true 30)\n",
+              before.f_h, after.f_h);
 }
 
 TEST(PoleDetector, TheOtherPolesOrderIsNotThisPole) {
@@ -333,9 +487,17 @@ TEST(PoleDetector, EdgeMarginIsThePapers32Pixels) {
   vision::ClassImage img(kW, kH);
   for (int v = 100; v < 160; ++v)
     for (int u = 100; u < 120; ++u) img.set(u, v, v < 120 || v >= 140 ? y : b);
+  const std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(kW) * kH * 2, 128);
+  const vision::YuyvView frame(yuyv.data(), kW, kH, static_cast<std::size_t>(kW) * 2);
   const auto before = touchline::testing::heap_allocations();
   const auto seen = detector.detect(img);
+  const auto seen_yuyv = detector.detect(img, frame);
   EXPECT_EQ(touchline::testing::heap_allocations(), before);  // per frame, nothing allocated
+  EXPECT_TRUE(seen_yuyv.complete);
+  EXPECT_EQ(seen_yuyv.luma_sides, 0);  // a flat frame: no luma step, the class boundaries
+  EXPECT_EQ(seen_yuyv.f_h, seen.f_h);
+  const vision::YuyvView smaller(yuyv.data(), kW - 2, kH, static_cast<std::size_t>(kW) * 2);
+  EXPECT_FALSE(detector.detect(img, smaller).found);  // not the class image's frame
   EXPECT_TRUE(seen.complete);
   const auto inside = draw(32);
   ASSERT_TRUE(inside.found);
@@ -358,6 +520,12 @@ TEST(PoleDetector, RejectsBadSetUp) {
   EXPECT_THROW(vision::PoleDetector(one, 0, kH), std::invalid_argument);
   const std::array<vision::ColourClass, 1> unknown{vision::kUnknown};
   EXPECT_THROW(vision::PoleDetector(unknown, kW, kH), std::invalid_argument);
+  vision::PoleDetectorConfig no_step;
+  no_step.min_luma_step = 0;
+  EXPECT_THROW(vision::PoleDetector(one, kW, kH, no_step), std::invalid_argument);
+  vision::PoleDetectorConfig no_search;
+  no_search.luma_search_px = -1;
+  EXPECT_THROW(vision::PoleDetector(one, kW, kH, no_search), std::invalid_argument);
   field::Pole p;
   p.id = "odd";
   p.segment_names = {"mauve"};

@@ -1,5 +1,6 @@
 #include "touchline/vision/pole_detector.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -48,10 +49,11 @@ PoleDetector::PoleDetector(std::span<const ColourClass> segments, int width, int
     throw std::invalid_argument("pole detector: frame size " + std::to_string(width) + "x" + std::to_string(height) +
                                 " is not positive");
   if (config.min_run_px < 1 || config.max_gap_px < 0 || config.min_columns < 1 || config.edge_margin_px < 0 ||
-      config.vertical_margin_px < 0 || !(config.cap_fraction >= 0.0 && config.cap_fraction < 0.5))
+      config.vertical_margin_px < 0 || !(config.cap_fraction >= 0.0 && config.cap_fraction < 0.5) ||
+      config.luma_search_px < 0 || config.min_luma_step < 1)
     throw std::invalid_argument(
         "pole detector: configuration out of range (expected min_run_px >= 1, max_gap_px >= 0, min_columns >= 1, "
-        "margins >= 0, 0 <= cap_fraction < 0.5)");
+        "margins >= 0, 0 <= cap_fraction < 0.5, luma_search_px >= 0, min_luma_step >= 1)");
   for (auto it = segments.rbegin(); it != segments.rend(); ++it) {
     if (*it == kUnknown || *it >= colour_class_count())
       throw std::invalid_argument("pole detector: segment class " + std::to_string(*it) + " is not a colour class");
@@ -114,7 +116,38 @@ PoleDetector::ColumnHit PoleDetector::scan_column(const ClassImage& image, int u
   return {};
 }
 
-PoleObservation PoleDetector::detect(const ClassImage& image) {
+PoleObservation PoleDetector::detect(const ClassImage& image) { return find(image, nullptr); }
+
+PoleObservation PoleDetector::detect(const ClassImage& image, const YuyvView& frame) {
+  if (frame.width() != width_ || frame.height() != height_) return {};
+  return find(image, &frame);
+}
+
+double PoleDetector::luma_side(const std::uint8_t* row, int step, int lo, int hi) const {
+  // The luma of pixel u is byte 2u of a YUYV row; d(j) the step from pixel j to j + 1.
+  auto d = [row](int j) { return static_cast<int>(row[2 * (j + 1)]) - static_cast<int>(row[2 * j]); };
+  lo = std::max({lo, step - config_.luma_search_px, 1});  // d(j - 1) and d(j + 1) exist
+  hi = std::min({hi, step + config_.luma_search_px, width_ - 3});
+  int best = -1, best_step = 0;
+  for (int j = lo; j <= hi; ++j) {
+    const int a = std::abs(d(j));
+    // The nearest of equal steps to the class boundary.
+    if (a > best_step || (a == best_step && best >= 0 && std::abs(j - step) < std::abs(best - step))) {
+      best = j;
+      best_step = a;
+    }
+  }
+  if (best < 0 || best_step < config_.min_luma_step) return std::numeric_limits<double>::quiet_NaN();
+  // The centroid of the step and its two neighbours: exact for an edge spread over up to
+  // two pixels (a pixel that is part pole, part background), and the step's middle for a
+  // hard one. A neighbour counts only as far as it goes the same way (inside the pole the
+  // shading of its cylinder turns the other way when the background is brighter).
+  const int sign = d(best) > 0 ? 1 : -1;
+  const double a = std::max(0, sign * d(best - 1)), b = best_step, c = std::max(0, sign * d(best + 1));
+  return best + 0.5 + (c - a) / (a + b + c);
+}
+
+PoleObservation PoleDetector::find(const ClassImage& image, const YuyvView* frame) {
   PoleObservation out;
   if (image.width() != width_ || image.height() != height_) return out;
   for (int u = 0; u < width_; ++u) columns_[static_cast<std::size_t>(u)] = scan_column(image, u);
@@ -187,9 +220,23 @@ PoleObservation PoleDetector::detect(const ClassImage& image) {
     const auto i = static_cast<std::size_t>(v - v0);
     left_[i] = first < 0 ? std::numeric_limits<double>::quiet_NaN() : first - 0.5;
     right_[i] = first < 0 ? std::numeric_limits<double>::quiet_NaN() : last + 0.5;
-    if (first >= 0) {
-      box_u0 = std::min(box_u0, first);
-      box_u1 = std::max(box_u1, last);
+    if (first < 0) continue;
+    box_u0 = std::min(box_u0, first);
+    box_u1 = std::max(box_u1, last);
+    if (frame == nullptr) continue;
+    // Each side's luma step near its class boundary, each looked for in its own half of
+    // the row's pole so a narrow pole's other side is not taken.
+    const std::uint8_t* luma = frame->row(v);
+    const int half = (first + last) / 2;
+    const double l = luma_side(luma, first - 1, 0, half - 1);
+    const double r = luma_side(luma, last, half + 1, width_ - 1);
+    if (std::isfinite(l)) {
+      left_[i] = l;
+      ++out.luma_sides;
+    }
+    if (std::isfinite(r)) {
+      right_[i] = r;
+      ++out.luma_sides;
     }
   }
   out.box_u0 = box_u0;

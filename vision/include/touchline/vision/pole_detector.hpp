@@ -13,6 +13,15 @@
 // outside the first and last pole pixel); a straight line fitted through each side over
 // the rows away from the curved end caps gives the sides, so the lengths are sub-pixel.
 //
+// On a YUYV frame (the overload that takes the frame as well) each row's boundaries are
+// then refined with luma: a YUYV pair shares one chroma sample, so a pair straddling a
+// side has a mixed colour and the class boundary is quantised to pixel pairs (each side
+// can move in by a pixel, F_H up to 2.4 px short); luma is per pixel. Near each class
+// boundary (luma_search_px either way) the largest step in luma between two neighbouring
+// pixels is the side, placed to a fraction of a pixel by the centroid of that step and
+// its two neighbours. A step smaller than min_luma_step levels (a pole colour about as bright
+// as what is behind it) leaves the class boundary in place.
+//
 // The five feature points (the paper's Fig. 4, lost in extraction; this is the reading
 // used here): the top boundary is half a pixel above the pole's first row, the bottom
 // half a pixel below its last row;
@@ -34,6 +43,7 @@
 #include "touchline/field/field.hpp"
 #include "touchline/vision/class_image.hpp"
 #include "touchline/vision/colour_class.hpp"
+#include "touchline/vision/yuyv.hpp"
 
 namespace touchline::vision {
 
@@ -44,6 +54,11 @@ struct PoleDetectorConfig {
   int edge_margin_px = 32;       // AVBSLS 4.2: closer to the left or right edge is incomplete
   int vertical_margin_px = 1;    // touching the top or bottom row: cut off, incomplete
   double cap_fraction = 0.15;    // rows at each end left out of the side fit (curved caps)
+  // The luma refinement (YUYV overload only). The class boundary is at most a pixel off,
+  // so two pixels each way; 8 levels is 5 times the sim camera's noise on a luma step
+  // (2 levels per RGB channel give 1.15 in Y, 1.6 on a difference of two pixels).
+  int luma_search_px = 2;        // steps looked at on each side of the class boundary
+  int min_luma_step = 8;         // smaller luma steps are noise: keep the class boundary
 };
 
 struct FeaturePoint {
@@ -65,6 +80,9 @@ struct PoleObservation {
   FeaturePoint centre{};
   double f_h = 0.0;  // pixels; 0 when not measured
   double f_v = 0.0;
+  // Of the box's row sides (two per row), how many the luma step placed (YUYV overload);
+  // the others kept the class boundary.
+  int luma_sides = 0;
 };
 
 class PoleDetector {
@@ -80,6 +98,10 @@ class PoleDetector {
   // Looks for the pole in `image` (which must be width x height; otherwise nothing is
   // found). Does not allocate.
   PoleObservation detect(const ClassImage& image);
+  // The same, with each row's sides refined by the luma of `frame`, the YUYV frame
+  // `image` was classified from (both must be width x height; otherwise nothing is
+  // found). Does not allocate.
+  PoleObservation detect(const ClassImage& image, const YuyvView& frame);
 
  private:
   struct ColumnHit {
@@ -87,6 +109,10 @@ class PoleDetector {
     int bottom = -1;  // last row
   };
   ColumnHit scan_column(const ClassImage& image, int u) const;
+  PoleObservation find(const ClassImage& image, const YuyvView* frame);
+  // The side near the step between pixels `step` and `step + 1` of a luma row, from the
+  // steps within [lo, hi]; NaN when no step there is big enough.
+  double luma_side(const std::uint8_t* row, int step, int lo, int hi) const;
   bool is_pole_class(ColourClass c) const { return member_[c] != 0; }
 
   std::vector<ColourClass> top_to_bottom_;
