@@ -251,6 +251,7 @@ TEST(FramePipeline, TheAvbslsBoardsPipelineFindsBothPolesThroughItsColourTable) 
         if (p.poles[k].field_index == i) found = &p.poles[k];
       ASSERT_NE(found, nullptr) << "pole " << pole.id << " from " << x << ", " << y;
       EXPECT_TRUE(found->observation.complete);
+      EXPECT_GT(found->observation.luma_sides, 0) << "the pipeline hands the detector the frame's luma";
       // From the camera (mount_forward_m ahead of the centre) to the pole.
       const double cx = x + config.camera_forward_m * std::cos(robot.theta_rad);
       const double cy = y + config.camera_forward_m * std::sin(robot.theta_rad);

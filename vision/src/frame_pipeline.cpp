@@ -186,7 +186,7 @@ void FramePipeline::run(const hal::FrameView& frame, HeadAngles head, Percepts& 
   }
 
   for (std::size_t i = 0; i < poles_.size(); ++i) {
-    const PoleObservation o = poles_[i]->detect(clean_);
+    const PoleObservation o = poles_[i]->detect(clean_, view);  // sides refined on the luma
     if (!o.found) continue;
     auto& s = out.poles[out.pole_count++];
     s.field_index = static_cast<std::uint8_t>(config_.poles[i].field_index);
