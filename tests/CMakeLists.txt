@@ -132,3 +132,6 @@ add_dependencies(vision_train_test touchline)
 touchline_test(omni_range_test SOURCES vision/omni_range_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
 add_dependencies(omni_range_test touchline)
+# The omni camera's floor view (issue #8): the ERSOW robot's L corners on the floor, through its mirror.
+touchline_test(omni_floor_view_test SOURCES vision/omni_floor_view_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)

@@ -29,5 +29,6 @@ touchline_library(vision SOURCES
   src/ball_detector.cpp
   src/goal_corners.cpp
   src/frame_pipeline.cpp
+  src/omni_floor_view.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)
