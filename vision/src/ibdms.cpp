@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "touchline/vision/csv_numbers.hpp"
+
 namespace touchline::vision {
 
 double IbdmsAxis::distance_cm(double length_px, double d_op) const {
@@ -90,53 +92,12 @@ std::vector<IbdmsSample> checked(std::span<const IbdmsSample> samples, double fr
 }  // namespace
 
 IbdmsSamples read_ibdms_samples(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open");
   IbdmsSamples out;
-  std::string line;
-  int number = 0;
-  bool header = false;
-  auto fail = [&](const std::string& what) {
-    return std::runtime_error(path.string() + ":" + std::to_string(number) + ": " + what);
-  };
-  while (std::getline(in, line)) {
-    ++number;
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) {
-      const auto a = cell.find_first_not_of(" \t"), b = cell.find_last_not_of(" \t");
-      cells.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
-    }
-    if (line.back() == ',') cells.push_back("");
-    if (!header) {
-      if (cells != std::vector<std::string>{"distance_cm", "f_h", "f_v"})
-        throw fail("expected the header 'distance_cm,f_h,f_v', found '" + line + "'");
-      header = true;
-      continue;
-    }
-    if (cells.size() != 3) throw fail("expected 3 cells (distance_cm,f_h,f_v), found " + std::to_string(cells.size()));
-    double v[3] = {0, 0, 0};
-    for (int i = 0; i < 3; ++i) {
-      if (cells[i].empty()) {
-        if (i == 0) throw fail("the distance is missing");
-        v[i] = -1;
-        continue;
-      }
-      try {
-        std::size_t used = 0;
-        v[i] = std::stod(cells[i], &used);
-        if (used != cells[i].size() || !(v[i] > 0)) throw std::invalid_argument(cells[i]);
-      } catch (const std::exception&) {
-        throw fail("expected a positive number, found '" + cells[i] + "'");
-      }
-    }
-    if (v[1] > 0) out.horizontal.push_back({v[0], v[1]});
-    if (v[2] > 0) out.vertical.push_back({v[0], v[2]});
+  for (const auto& row : read_csv_numbers(path, {"distance_cm", "f_h", "f_v"})) {
+    if (!row.cells[0]) throw std::runtime_error(path.string() + ":" + std::to_string(row.line) + ": the distance is missing");
+    if (row.cells[1]) out.horizontal.push_back({*row.cells[0], *row.cells[1]});
+    if (row.cells[2]) out.vertical.push_back({*row.cells[0], *row.cells[2]});
   }
-  if (!header) throw fail("empty: expected the header 'distance_cm,f_h,f_v'");
   return out;
 }
 

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "touchline/vision/csv_numbers.hpp"
+
 namespace touchline::vision {
 
 std::string_view radial_form_name(RadialForm form) {
@@ -419,48 +421,13 @@ const RadialCurve* RadialDistanceFit::curve(RadialForm form) const {
 }
 
 std::vector<RadialSample> read_radial_samples(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open");
   std::vector<RadialSample> out;
-  std::string line;
-  int number = 0;
-  bool header = false;
-  auto fail = [&](const std::string& what) {
-    return std::runtime_error(path.string() + ":" + std::to_string(number) + ": " + what);
-  };
-  while (std::getline(in, line)) {
-    ++number;
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) {
-      const auto a = cell.find_first_not_of(" \t"), b = cell.find_last_not_of(" \t");
-      cells.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
+  for (const auto& row : read_csv_numbers(path, {"radius_px", "distance_m"})) {
+    if (!row.cells[0] || !row.cells[1]) {
+      throw std::runtime_error(path.string() + ":" + std::to_string(row.line) + ": expected a positive number, found ''");
     }
-    if (line.back() == ',') cells.push_back("");
-    if (!header) {
-      if (cells != std::vector<std::string>{"radius_px", "distance_m"}) {
-        throw fail("expected the header 'radius_px,distance_m', found '" + line + "'");
-      }
-      header = true;
-      continue;
-    }
-    if (cells.size() != 2) throw fail("expected 2 cells (radius_px,distance_m), found " + std::to_string(cells.size()));
-    double v[2] = {0, 0};
-    for (int i = 0; i < 2; ++i) {
-      try {
-        std::size_t used = 0;
-        v[i] = std::stod(cells[i], &used);
-        if (used != cells[i].size() || !(v[i] > 0) || !std::isfinite(v[i])) throw std::invalid_argument(cells[i]);
-      } catch (const std::exception&) {
-        throw fail("expected a positive number, found '" + cells[i] + "'");
-      }
-    }
-    out.push_back({v[0], v[1]});
+    out.push_back({*row.cells[0], *row.cells[1]});
   }
-  if (!header) throw fail("empty: expected the header 'radius_px,distance_m'");
   return out;
 }
 
