@@ -13,6 +13,7 @@
 
 #include "qr_frames.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/omni_camera.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/vision/omni_candidates.hpp"
 #include "touchline/vision/qr_landmark.hpp"
@@ -27,13 +28,8 @@ namespace {
 
 TEST(HybridRead, TheOmniCameraGuidesTheFrontCameraToTheRightCode) {
   const auto board = touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-sanbot.toml");
-  const auto& spec = board.devices.at("omni_camera");
-  auto number = [&](const char* key) {
-    return spec.backend_params.has(key) ? spec.backend_params.number(key) : spec.role_params.number(key);
-  };
-  const auto omni = hal::OmniIntrinsics::cone(static_cast<int>(number("width")), static_cast<int>(number("height")),
-                                              {hal::deg_to_rad(number("cone_half_angle_deg")), number("tip_radius_m"),
-                                               number("mirror_distance_m"), number("mirror_radius_m")});
+  const auto omni_model = touchline::boards::omni_camera_model(board);
+  const auto& omni = omni_model.intrinsics;
   const field::Field home = touchline::boards::load_field(TOUCHLINE_SOURCE_DIR "/boards/fields/sanbot-home.toml");
   const auto front = hal::CameraIntrinsics::from_fov(1280, 1024, hal::deg_to_rad(60.0));
   mocks::SceneRenderer omni_renderer(home, omni);
@@ -44,7 +40,7 @@ TEST(HybridRead, TheOmniCameraGuidesTheFrontCameraToTheRightCode) {
   // In room A, 2 m south of L3 (which faces south), turned away from it.
   const hal::Pose2 robot{0.9, -0.6, -0.4};
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(omni.width) * omni.height * 3);
-  omni_renderer.render(mocks::omni_camera_pose(robot, {0.0, number("mount_height_m")}), no_ball, rgb);
+  omni_renderer.render(mocks::omni_camera_pose(robot, {0.0, omni_model.viewpoint_height_m}), no_ball, rgb);
   const auto omni_frame = test::to_yuyv(rgb, omni.width, omni.height, 2.0, 1);
   vision::OmniCandidateFinder finder(omni, {});
   std::array<vision::OmniCandidate, 16> candidates;

@@ -10,6 +10,7 @@
 
 #include "qr_frames.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/omni_camera.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/vision/omni_candidates.hpp"
 
@@ -26,18 +27,10 @@ struct OmniCamera {
   double height_m = 0.0;
 };
 
+// The sim-sanbot board's cone-mirror camera, as its sim device renders through it.
 OmniCamera sanbot_omni_camera() {
-  const auto board = touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-sanbot.toml");
-  const auto& spec = board.devices.at("omni_camera");
-  auto number = [&](const char* key) {
-    return spec.backend_params.has(key) ? spec.backend_params.number(key) : spec.role_params.number(key);
-  };
-  OmniCamera c;
-  c.k = hal::OmniIntrinsics::cone(static_cast<int>(number("width")), static_cast<int>(number("height")),
-                                  {hal::deg_to_rad(number("cone_half_angle_deg")), number("tip_radius_m"),
-                                   number("mirror_distance_m"), number("mirror_radius_m")});
-  c.height_m = number("mount_height_m");
-  return c;
+  const auto model = touchline::boards::omni_camera_model(touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-sanbot.toml"));
+  return {model.intrinsics, model.viewpoint_height_m};
 }
 
 double angle_diff(double a, double b) { return std::remainder(a - b, 2.0 * std::numbers::pi); }
