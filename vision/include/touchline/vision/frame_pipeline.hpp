@@ -89,25 +89,27 @@ std::string_view to_string(FrameOutcome outcome);
 struct BallSighting {
   bool seen = false;
   bool touches_edge = false;  // cut by the frame: centre and size biased
-  bool on_floor = false;      // bearing and distance valid
+  bool on_floor = false;      // the ray meets the ball's plane ahead: distance and position valid
   double u = 0.0, v = 0.0, radius_px = 0.0;
-  double bearing_rad = 0.0;   // from the robot's centre, left of its heading positive
+  // Left of the robot's heading positive: from the robot's centre when on_floor, else the
+  // ray's direction from the camera.
+  double bearing_rad = 0.0;
   double distance_m = 0.0;
   double x_m = 0.0, y_m = 0.0;  // in the robot's frame
 };
 
 struct FloorPointSighting {  // a feature on the floor: a goal's corner
   bool seen = false;
-  bool on_floor = false;
+  bool on_floor = false;     // below the horizon: distance valid
   double u = 0.0, v = 0.0;
-  double bearing_rad = 0.0;
+  double bearing_rad = 0.0;  // as the ball's: from the robot's centre when on_floor
   double distance_m = 0.0;
 };
 
 struct GoalSighting {
   std::uint8_t field_index = 0;
   int pixels = 0;
-  double bearing_rad = 0.0;  // of the goal pixels' mean
+  double bearing_rad = 0.0;  // of the goal pixels' mean, from the camera
   FloorPointSighting left, right;
 };
 
