@@ -7,20 +7,23 @@
 // listed [[corners]] must be among them. The goals are left out of the scene: MSL goals are
 // white, and telling a goal's frame from a painted line is the rejection heuristics' job
 // (issue #8, item 3), not this detector's.
-// The class image comes from the test itself: each rendered pixel takes the nearest of the
-// field's colours (the renderer draws flat colours; the colour tables of issue #8 are
-// another engineer's and not needed for this).
+// The frames get the sim camera's noise and YUYV encoding, and are classified through the
+// sim-ersow board's colour table, as on the robot.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+#include <random>
 
 #include "field_junctions.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/colour_class.hpp"
+#include "touchline/vision/colour_space.hpp"
 #include "touchline/vision/l_corner.hpp"
 
 namespace hal = touchline::hal;
@@ -55,27 +58,18 @@ TEST(LCorner, TheListedCornersAreLJunctionsOfTheLines) {
 const hal::CameraIntrinsics kHead = hal::CameraIntrinsics::from_fov(320, 240, hal::deg_to_rad(60.0));
 const mocks::CameraMount kMount{0.05, 0.6};
 
-// Nearest of green and white (and the rest of the field's colours): the class per pixel.
-vision::ClassImage classify(const std::vector<std::uint8_t>& rgb) {
+// The class per pixel: the frame with the sim camera's noise (2 levels), as YUYV, through
+// the sim-ersow board's colour table (its [vision] H,S boxes), as the robot classifies it.
+vision::ClassImage classify(std::vector<std::uint8_t> rgb, std::uint64_t seed) {
+  static const vision::ColourTable table =
+      touchline::boards::vision_table(touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-ersow.toml"));
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  for (auto& b : rgb) b = static_cast<std::uint8_t>(std::clamp(std::lround(b + noise(rng)), 0L, 255L));
+  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(kHead.width) * kHead.height * 2);
+  vision::encode_yuyv(rgb, kHead.width, kHead.height, yuyv);
   vision::ClassImage out(kHead.width, kHead.height);
-  const auto& names = field::color_names();
-  for (int v = 0; v < kHead.height; ++v) {
-    for (int u = 0; u < kHead.width; ++u) {
-      const std::uint8_t* p = &rgb[(static_cast<std::size_t>(v) * kHead.width + u) * 3];
-      int best = -1;
-      long best_d = 1L << 40;
-      for (std::size_t i = 0; i < names.size(); ++i) {
-        const field::Rgb c = field::named_color(names[i]).value();
-        const long dr = p[0] - c.r, dg = p[1] - c.g, db = p[2] - c.b;
-        const long d = dr * dr + dg * dg + db * db;
-        if (d < best_d) {
-          best_d = d;
-          best = static_cast<int>(i);
-        }
-      }
-      out.set(u, v, static_cast<vision::ColourClass>(1 + best));
-    }
-  }
+  table.classify(vision::YuyvView(yuyv.data(), kHead.width, kHead.height, static_cast<std::size_t>(kHead.width) * 2), out);
   return out;
 }
 
@@ -104,7 +98,7 @@ View look(const hal::Pose2& robot, double tilt_rad) {
   }
   vision::LCornerDetector detector(kHead.width, kHead.height, {});
   std::array<vision::LCorner, 16> out;
-  const std::size_t n = detector.find(classify(rgb), vision::colour_class_named("white").value(), out);
+  const std::size_t n = detector.find(classify(rgb, static_cast<std::uint64_t>(1000.0 * (robot.x_m + 3.0 * robot.y_m))), vision::colour_class_named("white").value(), out);
   view.found.assign(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n));
   return view;
 }
@@ -122,6 +116,7 @@ TEST(LCorner, FindsTheGoalAreasCornersWithinThreePixels) {
       {{7.0, 2.8, -0.8}, -28.0}, {{6.5, -0.5, 0.8}, -20.0}, {{7.0, -2.6, 0.7}, -25.0},  // the (8.25, -1.5) corner
   };
   int corners = 0;
+  double worst = 0.0;
   for (const auto& c : cases) {
     const View v = look(c.robot, hal::deg_to_rad(c.tilt_deg));
     ASSERT_FALSE(v.l_corners.empty()) << "the case must see a corner";
@@ -131,6 +126,7 @@ TEST(LCorner, FindsTheGoalAreasCornersWithinThreePixels) {
       for (const auto& f : v.found) best = std::min(best, std::hypot(f.position[0] - truth[0], f.position[1] - truth[1]));
       EXPECT_LT(best, 3.0) << "robot (" << c.robot.x_m << ", " << c.robot.y_m << ") corner at (" << truth[0] << ", "
                            << truth[1] << ")";
+      worst = std::max(worst, best);
     }
     for (const auto& f : v.found) {
       double best = 1e9;
@@ -140,6 +136,7 @@ TEST(LCorner, FindsTheGoalAreasCornersWithinThreePixels) {
     }
   }
   EXPECT_GE(corners, 6);
+  std::printf("L corners: %d in view found, worst %.2f px\n", corners, worst);
 }
 
 TEST(LCorner, AStraightLineAndATJunctionAreNoL) {
