@@ -2,4 +2,6 @@
 # Depends on hal value types and Eigen; never on a driver or a mock.
 touchline_library(localization SOURCES
   src/wheel_odometry.cpp
+  src/geometry.cpp
+  src/pose_fix.cpp
   DEPENDS touchline::hal Eigen3::Eigen)

@@ -27,6 +27,10 @@ touchline_test(dxl_bus_test SOURCES unit/dxl_bus_test.cpp support/heap_counter.c
 touchline_test(image_test SOURCES unit/png_test.cpp DEPENDS touchline::image)
 touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
 touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchline::localization)
+# Geometry, the pose fix, SAURO and SanBot fixes: exact geometry on the papers' fields,
+# degenerate cases, and the percept oracle's noise against the fixes' covariances.
+touchline_test(localization_fixes_test SOURCES unit/localization_geometry_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::localization touchline::boards touchline::mocks)
 touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp unit/scene_renderer_test.cpp
                unit/sim_camera_test.cpp unit/sim_faults_test.cpp unit/percept_oracle_test.cpp
                DEPENDS touchline::mocks touchline::executive)
