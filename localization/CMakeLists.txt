@@ -4,4 +4,5 @@ touchline_library(localization SOURCES
   src/wheel_odometry.cpp
   src/geometry.cpp
   src/pose_fix.cpp
+  src/sauro.cpp
   DEPENDS touchline::hal Eigen3::Eigen)
