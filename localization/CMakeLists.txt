@@ -5,4 +5,5 @@ touchline_library(localization SOURCES
   src/geometry.cpp
   src/pose_fix.cpp
   src/sauro.cpp
+  src/sanbot.cpp
   DEPENDS touchline::hal Eigen3::Eigen)
