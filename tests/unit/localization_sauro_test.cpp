@@ -99,6 +99,38 @@ TEST(Sauro, ExactInTheLab) {
   }
 }
 
+TEST(Sauro, AtThePapersStops) {
+  // Table 1's eight real locations (mm, the paper's Xw, Zw), in the field's frame
+  // (x = Xw - 2.224 m, y = -Zw - 3.000 m; boards/fields/sauro-lab.toml), the robot facing
+  // the middle LED. Exact bearings give the stop back; with 0.3 degree bearings and a 1
+  // degree compass the least-squares standard deviation grows with the distance to the
+  // LEDs, as the paper observes (sec. 4: "the nearer landmarks, the less the error").
+  const auto lab = beacons(sauro_lab());
+  const std::array<std::array<double, 2>, 8> table1{{{-1821.94, -1407.02}, {-980.62, -3237.75}, {820.69, -1673.60},
+                                                     {1488.13, -2000.12}, {1493.37, -3356.80}, {3051.68, -2097.77},
+                                                     {4049.47, -3665.40}, {4581.36, -4811.84}}};
+  // Table 1's "landmark distances" row: the field file's L2 is where they meet.
+  const std::array<double, 8> distances{9163, 8200, 6515, 5800, 5736, 4244, 3249, 3236};
+  std::array<double, 8> sigma{};
+  for (std::size_t i = 0; i < table1.size(); ++i) {
+    const double x = table1[i][0] / 1000.0 - 2.224;
+    const double y = -table1[i][1] / 1000.0 - 3.000;
+    EXPECT_NEAR((lab[1] - Eigen::Vector2d(x, y)).norm(), distances[i] / 1000.0, 0.001) << "stop " << i + 1;
+    const hal::Pose2 truth{x, y, std::atan2(lab[1].y() - y, lab[1].x() - x)};
+    const double bearing_std = 0.3 * std::numbers::pi / 180.0;
+    const std::array<loc::LandmarkBearing, 3> seen{seen_from(truth, lab[0], bearing_std), seen_from(truth, lab[1], bearing_std),
+                                                   seen_from(truth, lab[2], bearing_std)};
+    const loc::CompassReading compass{truth.theta_rad, std::numbers::pi / 180.0};
+    const auto f = loc::sauro_least_squares(seen, compass, kStamp);
+    expect_pose(f, truth, "stop " + std::to_string(i + 1));
+    expect_pose(loc::sauro_three_landmarks(seen, compass, kStamp).fix, truth, "stop " + std::to_string(i + 1) + " three");
+    sigma[i] = std::sqrt(f.estimate.cov(0, 0) + f.estimate.cov(1, 1));
+    std::cout << "stop " << i + 1 << ": " << (lab[1] - Eigen::Vector2d(x, y)).norm() << " m from L2, position std "
+              << sigma[i] << " m\n";
+  }
+  EXPECT_GT(sigma[0], 2.0 * sigma[7]);  // 9.2 m from the LEDs against 3.2 m
+}
+
 TEST(Sauro, ExactInRandomLayouts) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-5.0, 5.0), ut(-std::numbers::pi, std::numbers::pi);
