@@ -100,6 +100,34 @@ TEST(Sanbot, ExactAtThePapersHome) {
   }
 }
 
+TEST(Sanbot, AtThePapersStops) {
+  // Table 2's seven true stops (cm, the paper's frame; heading alpha_R^g clockwise from
+  // +y), each reading its own landmark, in the field's frame (x = x/100 - 0.20,
+  // y = y/100 - 3.025, theta = 90 deg - alpha). Exact sightings give the stop back; the
+  // standard deviations the covariance predicts for the paper's noise (1.3 cm, 2 degrees,
+  // sec. 4.2; 1 degree of bearing) are printed beside the paper's measured ones.
+  const auto home = sanbot_home();
+  struct Stop { double x_cm, y_cm, alpha_deg, sx_cm, sy_cm, sa_deg; };
+  const std::array<Stop, 7> table2{{{97.0, 108.0, -65.0, 2.00, 3.63, 9.34},
+                                    {120.0, 160.0, 30.0, 2.55, 6.97, 5.06},
+                                    {110.0, 288.0, 5.0, 1.74, 4.42, 3.09},
+                                    {54.0, 442.0, 3.0, 1.35, 4.08, 2.98},
+                                    {18.0, 522.0, -85.0, 1.2, 6.90, 1.05},
+                                    {-78.0, 434.0, 98.0, 3.10, 5.70, 1.51},
+                                    {-128.0, 240.0, -85.0, 1.40, 4.92, 2.10}}};
+  for (std::size_t i = 0; i < table2.size(); ++i) {
+    const auto code = pose_of(home.coded_landmarks[i]);
+    const hal::Pose2 truth{table2[i].x_cm / 100.0 - 0.20, table2[i].y_cm / 100.0 - 3.025,
+                           hal::wrap_angle((90.0 - table2[i].alpha_deg) * kDeg)};
+    const auto f = loc::sanbot_fix(code, sight(truth, code), kStamp);
+    expect_pose(f, truth, "stop " + std::to_string(i + 1));
+    std::cout << "stop " << i + 1 << " (" << home.coded_landmarks[i].id << "): predicted std x "
+              << 100.0 * std::sqrt(f.estimate.cov(0, 0)) << " cm, y " << 100.0 * std::sqrt(f.estimate.cov(1, 1))
+              << " cm, theta " << std::sqrt(f.estimate.cov(2, 2)) / kDeg << " deg; paper measured " << table2[i].sx_cm
+              << ", " << table2[i].sy_cm << ", " << table2[i].sa_deg << "\n";
+  }
+}
+
 TEST(Sanbot, ExactInRandomLayouts) {
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<double> u(-10.0, 10.0), facing(-std::numbers::pi, std::numbers::pi),
