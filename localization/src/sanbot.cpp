@@ -11,7 +11,8 @@ bool finite_std(double s) { return std::isfinite(s) && s >= 0.0; }
 
 PoseFix sanbot_fix(const CodedLandmarkPose& landmark, const CodeSighting& s, hal::Timestamp stamp) {
   constexpr FixMethod kMethod = FixMethod::sanbot;
-  if (!landmark.center.allFinite() || !std::isfinite(landmark.facing_rad) || !std::isfinite(s.range_m) ||
+  if (!landmark.center.allFinite() || !std::isfinite(landmark.facing_rad) || !finite_std(landmark.center_std_m) ||
+      !finite_std(landmark.facing_std_rad) || !std::isfinite(s.range_m) ||
       !(s.range_m > 0.0) || !std::isfinite(s.bearing_rad) || !std::isfinite(s.orientation_rad) ||
       !finite_std(s.range_std_m) || !finite_std(s.bearing_std_rad) || !finite_std(s.orientation_std_rad)) {
     return invalid_fix(kMethod, FixStatus::bad_measurement, stamp, 1);
@@ -39,7 +40,16 @@ PoseFix sanbot_fix(const CodedLandmarkPose& landmark, const CodeSighting& s, hal
        0.0, 0.0, 1.0;
   const Eigen::Vector3d var(s.range_std_m * s.range_std_m, s.bearing_std_rad * s.bearing_std_rad,
                             s.orientation_std_rad * s.orientation_std_rad);
-  set_covariance(f.estimate, j * var.asDiagonal() * j.transpose());
+  // Jacobian in the code's pose (x_L, y_L, theta_L): a turn of the code swings the robot
+  // round it at the range r.
+  Eigen::Matrix3d k;
+  k << 1.0, 0.0, -s.range_m * sn,
+       0.0, 1.0, s.range_m * c,
+       0.0, 0.0, 1.0;
+  const Eigen::Vector3d code_var(landmark.center_std_m * landmark.center_std_m,
+                                 landmark.center_std_m * landmark.center_std_m,
+                                 landmark.facing_std_rad * landmark.facing_std_rad);
+  set_covariance(f.estimate, j * var.asDiagonal() * j.transpose() + k * code_var.asDiagonal() * k.transpose());
   return f;
 }
 

@@ -313,6 +313,45 @@ TEST(Sanbot, NoisyOracleSightingsMatchTheCovariance) {
             << std::sqrt(err2_theta / trials) / kDeg << " deg\n";
 }
 
+TEST(Sanbot, AnUncertainCodePoseWidensTheCovariance) {
+  // The code's pose as surveyed is off by 2 cm per coordinate and 2 degrees of facing;
+  // the sighting has its own noise. Declared, the covariance matches the errors; left out,
+  // the fix is overconfident and the band rejects it.
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> n01;
+  std::uniform_real_distribution<double> range(0.5, 2.5), off(-50.0 * kDeg, 50.0 * kDeg), look(-15.0 * kDeg, 15.0 * kDeg),
+      facing(-std::numbers::pi, std::numbers::pi);
+  const int trials = 1000;
+  double declared = 0.0, ignored = 0.0;
+  for (int i = 0; i < trials; ++i) {
+    const loc::CodedLandmarkPose truth_code{Eigen::Vector2d(0.3, -0.7), facing(rng)};
+    const auto truth = in_front(truth_code, range(rng), off(rng), look(rng));
+    auto s = sight(truth, truth_code);
+    s.range_m += s.range_std_m * n01(rng);
+    s.bearing_rad += s.bearing_std_rad * n01(rng);
+    s.orientation_rad += s.orientation_std_rad * n01(rng);
+    loc::CodedLandmarkPose surveyed = truth_code;
+    surveyed.center += 0.02 * Eigen::Vector2d(n01(rng), n01(rng));
+    surveyed.facing_rad += 2.0 * kDeg * n01(rng);
+    surveyed.center_std_m = 0.02;
+    surveyed.facing_std_rad = 2.0 * kDeg;
+    const auto f = loc::sanbot_fix(surveyed, s, kStamp);
+    ASSERT_TRUE(f.valid());
+    declared += loc::pose_nees(f.estimate, truth);
+    surveyed.center_std_m = 0.0;
+    surveyed.facing_std_rad = 0.0;
+    ignored += loc::pose_nees(loc::sanbot_fix(surveyed, s, kStamp).estimate, truth);
+  }
+  const double lo = loc::chi2_quantile(0.0005, 3 * trials), hi = loc::chi2_quantile(0.9995, 3 * trials);
+  std::cout << "SanBot with an uncertain code pose: mean NEES " << declared / trials << " declared, " << ignored / trials
+            << " ignored (band " << lo / trials << " .. " << hi / trials << ")\n";
+  EXPECT_GT(declared, lo);
+  EXPECT_LT(declared, hi);
+  EXPECT_GT(ignored, hi);
+  loc::CodedLandmarkPose bad{Eigen::Vector2d(0.0, 0.0), 0.0, -0.01, 0.0};
+  EXPECT_EQ(loc::sanbot_fix(bad, sight(in_front(bad, 1.0, 0.0, 0.0), bad), kStamp).status, loc::FixStatus::bad_measurement);
+}
+
 TEST(Sanbot, FixAllocatesNothing) {
   const loc::CodedLandmarkPose code{Eigen::Vector2d(1.0, 2.0), 0.5};
   const auto s = sight(in_front(code, 1.0, 0.2, 0.1), code);

@@ -26,7 +26,8 @@
 // for theta_R = +-90 deg. The camera sees the printed side when the direction from the
 // code to it, theta_L + alpha + beta, is within 90 degrees of theta_L.
 // The covariance is J diag(s_r^2, s_beta^2, s_alpha^2) J^T, J the Jacobian of
-// (x, y, theta) in (r, beta, alpha).
+// (x, y, theta) in (r, beta, alpha), plus K diag(s_c^2, s_c^2, s_L^2) K^T for the code's
+// own pose, K the Jacobian in (x_L, y_L, theta_L).
 // Nothing here allocates.
 
 #include <Eigen/Core>
@@ -40,6 +41,10 @@ namespace touchline::localization {
 struct CodedLandmarkPose {
   Eigen::Vector2d center = Eigen::Vector2d::Zero();  // field frame, floor plane (m)
   double facing_rad = 0.0;                           // direction the printed side faces
+  // How well the code's pose is known (surveyed, or printed in its payload): standard
+  // deviations of each coordinate of its centre and of its facing. Zero: exact.
+  double center_std_m = 0.0;
+  double facing_std_rad = 0.0;
 };
 
 struct CodeSighting {
