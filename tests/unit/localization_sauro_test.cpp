@@ -295,7 +295,7 @@ TEST(Sauro, NoisyOracleBearingsMatchTheCovariance) {
   std::uniform_real_distribution<double> ux(-4.0, 3.5), uy(-2.2, 2.2), ut(-std::numbers::pi, std::numbers::pi);
   const int trials = 600;
   double nees_least = 0.0, nees_pair = 0.0, nees_three_xy = 0.0, nees_overconfident = 0.0;
-  double err2_least = 0.0, err2_three = 0.0;
+  double err2_least = 0.0, err2_three = 0.0, err2_heading = 0.0, err2_compass = 0.0;
   int three_inside_95 = 0;
   for (int i = 0; i < trials; ++i) {
     const hal::Pose2 truth{ux(rng), uy(rng), ut(rng)};
@@ -317,6 +317,8 @@ TEST(Sauro, NoisyOracleBearingsMatchTheCovariance) {
     EXPECT_EQ(f.stamp, kStamp);
     nees_least += loc::pose_nees(f.estimate, truth);
     err2_least += std::pow(f.estimate.pose.x_m - truth.x_m, 2) + std::pow(f.estimate.pose.y_m - truth.y_m, 2);
+    err2_heading += std::pow(hal::wrap_angle(f.estimate.pose.theta_rad - truth.theta_rad), 2);
+    err2_compass += std::pow(hal::wrap_angle(compass.heading_rad - truth.theta_rad), 2);
     // The same fix told the noise is half what it is: the band below must reject it.
     auto halved = seen;
     for (auto& b : halved) b.std_rad *= 0.5;
@@ -344,6 +346,11 @@ TEST(Sauro, NoisyOracleBearingsMatchTheCovariance) {
   // together: measured, it holds the truth far less often than a covariance would (see
   // docs/localization.md). The least-squares fix is no worse on average.
   EXPECT_LT(three_inside_95, 0.8 * trials);
+  // Three bearings also carry the heading, weakly from 2 m of LEDs seen 3-9 m away:
+  // least squares is no worse than the compass alone (measured: 1.00 against 1.02 deg).
+  std::cout << "heading RMSE: least squares " << std::sqrt(err2_heading / trials) * 180.0 / std::numbers::pi
+            << " deg, compass " << std::sqrt(err2_compass / trials) * 180.0 / std::numbers::pi << " deg\n";
+  EXPECT_LE(err2_heading, err2_compass * 1.01);
   EXPECT_LE(err2_least, err2_three * 1.05);
 }
 
