@@ -354,6 +354,33 @@ TEST(Sauro, NoisyOracleBearingsMatchTheCovariance) {
   EXPECT_LE(err2_least, err2_three * 1.05);
 }
 
+TEST(Sauro, NoisyRandomLayoutsMatchTheCovariance) {
+  // 3 to 6 landmarks 1 to 6 m away in any direction, bearings with 0.5 degree noise, the
+  // compass with 2 degrees: least squares stays consistent away from the lab's layout.
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> n01;
+  std::uniform_real_distribution<double> dist(1.0, 6.0), ang(-std::numbers::pi, std::numbers::pi);
+  std::uniform_int_distribution<int> count(3, 6);
+  const double bearing_std = 0.5 * std::numbers::pi / 180.0, compass_std = 2.0 * std::numbers::pi / 180.0;
+  const int trials = 1000;
+  double nees = 0.0;
+  for (int i = 0; i < trials; ++i) {
+    const hal::Pose2 truth{0.5, -0.2, ang(rng)};
+    std::array<loc::LandmarkBearing, 6> seen{};
+    const auto n = static_cast<std::size_t>(count(rng));
+    for (std::size_t k = 0; k < n; ++k) {
+      const double a = ang(rng), d = dist(rng);
+      seen[k] = seen_from(truth, Eigen::Vector2d(truth.x_m + d * std::cos(a), truth.y_m + d * std::sin(a)), bearing_std);
+      seen[k].bearing_rad = hal::wrap_angle(seen[k].bearing_rad + bearing_std * n01(rng));
+    }
+    const loc::CompassReading compass{hal::wrap_angle(truth.theta_rad + compass_std * n01(rng)), compass_std};
+    const auto f = loc::sauro_least_squares(std::span(seen.data(), n), compass, kStamp);
+    ASSERT_TRUE(f.valid()) << i << ": " << loc::describe(f.status);
+    nees += loc::pose_nees(f.estimate, truth);
+  }
+  expect_consistent(nees, trials, 3, "SAURO least squares, random layouts");
+}
+
 TEST(Sauro, FixesAllocateNothing) {
   const auto lab = beacons(sauro_lab());
   const hal::Pose2 truth{-1.0, 0.5, 0.3};
