@@ -6,4 +6,5 @@ touchline_library(localization SOURCES
   src/pose_fix.cpp
   src/sauro.cpp
   src/sanbot.cpp
+  src/fusing_filter.cpp
   DEPENDS touchline::hal Eigen3::Eigen)

@@ -19,6 +19,7 @@ WheelOdometry::WheelOdometry(const WheelOdometryConfig& config)
 
 void WheelOdometry::reset(const PoseEstimate& start) {
   estimate_ = start;
+  increment_ = {};
   have_last_ = false;
   distance_m_ = 0.0;
 }
@@ -27,6 +28,8 @@ void WheelOdometry::update(const hal::EncoderSample& sample) {
   if (!have_last_) {
     last_ = sample;
     have_last_ = true;
+    increment_ = {};
+    increment_.stamp = sample.stamp;
     return;
   }
   const std::size_t n = kinematics_.wheel_count();
@@ -67,6 +70,19 @@ void WheelOdometry::update(const hal::EncoderSample& sample) {
   const Eigen::Matrix3d propagated =
       fp * sigma * fp.transpose() + fd * sigma_delta.asDiagonal() * fd.transpose();
   sigma = 0.5 * (propagated + propagated.transpose());  // keep it exactly symmetric
+
+  // The same step in the robot's frame, for the fusing filter: covariance A Sigma_delta A^T.
+  increment_.stamp = sample.stamp;
+  increment_.dx_m = d.dx_m;
+  increment_.dy_m = d.dy_m;
+  increment_.dtheta_rad = d.dtheta_rad;
+  for (std::size_t r = 0; r < 3; ++r) {
+    for (std::size_t col = 0; col < 3; ++col) {
+      double q = 0.0;
+      for (std::size_t i = 0; i < n; ++i) q += a[r][i] * sigma_delta(static_cast<Eigen::Index>(i)) * a[col][i];
+      increment_.covariance[r * 3 + col] = q;
+    }
+  }
 
   estimate_.pose.x_m += step_x;
   estimate_.pose.y_m += step_y;

@@ -21,6 +21,7 @@
 
 #include "touchline/hal/kinematics.hpp"
 #include "touchline/hal/wheel_drive.hpp"
+#include "touchline/localization/odometry_increment.hpp"
 #include "touchline/localization/pose_estimate.hpp"
 
 namespace touchline::localization {
@@ -43,6 +44,11 @@ class WheelOdometry {
   void update(const hal::EncoderSample& sample);
 
   const PoseEstimate& estimate() const { return estimate_; }
+  // The last update's step in the robot's frame with its covariance A Sigma_delta A^T
+  // (A: wheel travel to body motion), stamped with the sample's time: what the fusing
+  // filter predicts from. Predicting with it through the same mid-step model gives
+  // exactly estimate(). Zero motion before the second sample.
+  const OdometryIncrement& last_increment() const { return increment_; }
   // Distance travelled by the robot's centre since reset, in metres.
   double distance_m() const { return distance_m_; }
 
@@ -51,6 +57,7 @@ class WheelOdometry {
   hal::WheelKinematics kinematics_;
   double metres_per_count_;
   PoseEstimate estimate_;
+  OdometryIncrement increment_;
   hal::EncoderSample last_;
   bool have_last_ = false;
   double distance_m_ = 0.0;

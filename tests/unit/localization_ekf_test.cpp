@@ -1,0 +1,490 @@
+// The fusing filter (issue #9, item 3): exact updates, wrapping, gating, the guards
+// against bad input, the floor and ceiling, late measurements, health, no allocation.
+// The statistical tests (NEES) are in localization_ekf_nees_test.cpp.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "heap_counter.hpp"
+#include "touchline/localization/fusing_filter.hpp"
+#include "touchline/localization/wheel_odometry.hpp"
+
+namespace hal = touchline::hal;
+namespace loc = touchline::localization;
+using loc::FilterOutcome;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+hal::Timestamp ms(std::int64_t t) { return hal::Timestamp::from_ns(t * 1'000'000); }
+
+loc::PoseEstimate start_at(double x, double y, double theta, double var_xy = 0.01, double var_theta = 0.01) {
+  loc::PoseEstimate e;
+  e.pose = {x, y, theta};
+  e.covariance = {var_xy, 0, 0, 0, var_xy, 0, 0, 0, var_theta};
+  return e;
+}
+
+loc::OdometryIncrement step(std::int64_t t_ms, double dx, double dtheta, double var = 1e-6) {
+  loc::OdometryIncrement u;
+  u.stamp = ms(t_ms);
+  u.dx_m = dx;
+  u.dtheta_rad = dtheta;
+  u.covariance = {var, 0, 0, 0, var, 0, 0, 0, var};
+  return u;
+}
+
+loc::PoseFixMeasurement fix(std::int64_t t_ms, double x, double y, double theta, double var) {
+  loc::PoseFixMeasurement m;
+  m.stamp = ms(t_ms);
+  m.pose = {x, y, theta};
+  m.covariance = {var, 0, 0, 0, var, 0, 0, 0, var};
+  return m;
+}
+
+loc::RangeBearingMeasurement range_bearing(std::int64_t t_ms, double lx, double ly, double range, double bearing,
+                                           double var_r = 0.0025, double var_b = 4e-4) {
+  loc::RangeBearingMeasurement m;
+  m.stamp = ms(t_ms);
+  m.landmark_x_m = lx;
+  m.landmark_y_m = ly;
+  m.range_m = range;
+  m.bearing_rad = bearing;
+  m.covariance = {var_r, 0, 0, var_b};
+  return m;
+}
+
+// Symmetric, finite and positive definite.
+bool healthy_covariance(const Eigen::Matrix3d& p) {
+  if (!p.allFinite()) return false;
+  if ((p - p.transpose()).cwiseAbs().maxCoeff() > 1e-12 * p.cwiseAbs().maxCoeff()) return false;
+  return Eigen::LLT<Eigen::Matrix3d>(p).info() == Eigen::Success;
+}
+
+}  // namespace
+
+TEST(FusingFilter, PredictsExactlyAsWheelOdometryPropagates) {
+  hal::WheelGeometry g;
+  g.wheel_radius_m = 0.025;
+  g.wheel_base_m = 0.15;
+  g.counts_per_revolution = 1000;
+  g.max_wheel_speed_rad_s = 30;
+  loc::WheelOdometry odo({g, 0.0005});
+  const auto start = start_at(0.5, -1.0, 3.0, 1e-3, 1e-3);
+  odo.reset(start);
+  loc::FusingFilter filter;
+  ASSERT_EQ(filter.reset(start, ms(0)), FilterOutcome::accepted);
+
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<int> counts(-40, 60);
+  hal::EncoderSample s;
+  s.stamp = ms(0);
+  odo.update(s);
+  for (int i = 1; i <= 500; ++i) {
+    s.counts[0] += counts(rng);
+    s.counts[1] += counts(rng);
+    s.stamp = ms(10 * i);
+    odo.update(s);
+    ASSERT_EQ(filter.predict(odo.last_increment()), FilterOutcome::accepted) << i;
+  }
+  const auto& o = odo.estimate();
+  EXPECT_NEAR(filter.state()(0), o.pose.x_m, 1e-12);
+  EXPECT_NEAR(filter.state()(1), o.pose.y_m, 1e-12);
+  EXPECT_NEAR(hal::wrap_angle(filter.state()(2) - o.pose.theta_rad), 0.0, 1e-12);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(filter.covariance()(i, j), o.cov(i, j), 1e-15) << i << j;
+  }
+  EXPECT_GT(o.cov(0, 0), 1e-3);  // it did grow
+  EXPECT_EQ(filter.counters().predictions, 500u);
+}
+
+TEST(FusingFilter, PoseFixUpdateIsTheClosedFormKalmanUpdate) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(1.0, 2.0, 0.5, 0.04, 0.09), ms(0));
+  // Independent axes: x' = x + a / (a + b) (z - x), P' = a b / (a + b).
+  ASSERT_EQ(filter.update(fix(0, 1.3, 1.8, 0.2, 0.01)), FilterOutcome::accepted);
+  EXPECT_NEAR(filter.state()(0), 1.0 + 0.04 / 0.05 * 0.3, 1e-12);
+  EXPECT_NEAR(filter.state()(1), 2.0 - 0.04 / 0.05 * 0.2, 1e-12);
+  EXPECT_NEAR(filter.state()(2), 0.5 - 0.09 / 0.10 * 0.3, 1e-12);
+  EXPECT_NEAR(filter.covariance()(0, 0), 0.04 * 0.01 / 0.05, 1e-14);
+  EXPECT_NEAR(filter.covariance()(2, 2), 0.09 * 0.01 / 0.10, 1e-14);
+  EXPECT_NEAR(filter.covariance()(0, 1), 0.0, 1e-15);
+  EXPECT_EQ(filter.counters().accepted, 1u);
+}
+
+TEST(FusingFilter, RangeBearingUpdatePullsTowardsTheMeasuredGeometry) {
+  loc::FusingFilter filter;
+  // The estimate is at (0, 0) facing +x; the landmark at (3, 0) is measured at 2.8 m
+  // straight ahead: the robot is really 0.2 m further along +x.
+  filter.reset(start_at(0.0, 0.0, 0.0, 0.25, 1e-4), ms(0));
+  ASSERT_EQ(filter.update(range_bearing(0, 3.0, 0.0, 2.8, 0.0, 1e-4, 1e-4)), FilterOutcome::accepted);
+  // Range Jacobian (-1, 0, 0): x' = 0.2 * 0.25 / (0.25 + 1e-4).
+  EXPECT_NEAR(filter.state()(0), 0.2 * 0.25 / 0.2501, 1e-9);
+  EXPECT_NEAR(filter.state()(1), 0.0, 1e-12);
+  EXPECT_LT(filter.covariance()(0, 0), 1.01e-4);
+}
+
+TEST(FusingFilter, BearingUpdateMovesSideways) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0.0, 0.0, 0.0, 0.25, 1e-8), ms(0));
+  // The landmark at (2, 0) seen 0.1 rad to the left: the robot is to its right (y < 0),
+  // at y = -2 tan(0.1) for a heading known this well.
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(filter.predict(step(i + 1, 0.0, 0.0, 0.0)), FilterOutcome::accepted);  // standing still
+    loc::BearingMeasurement b{ms(i + 1), 2.0, 0.0, 0.1, 1e-6};
+    ASSERT_EQ(filter.update(b), FilterOutcome::accepted) << i;
+  }
+  EXPECT_NEAR(filter.state()(1), -2.0 * std::tan(0.1), 2e-3);
+}
+
+TEST(FusingFilter, InnovationsWrapAroundPi) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0.0, 0.0, hal::deg_to_rad(179.0), 0.01, 0.01), ms(0));
+  // A compass at -179 degrees is 2 degrees counter-clockwise, not 358 degrees clockwise.
+  ASSERT_EQ(filter.update(loc::CompassMeasurement{ms(0), hal::deg_to_rad(-179.0), 0.01}), FilterOutcome::accepted);
+  EXPECT_NEAR(std::abs(filter.state()(2)), std::numbers::pi, 1e-9);  // halfway: 180 degrees
+  // The same for the bearing: a landmark straight behind, seen at -179.
+  filter.reset(start_at(0.0, 0.0, 0.0, 1e-6, 0.01), ms(0));
+  loc::BearingMeasurement b{ms(0), -2.0, 0.0, hal::deg_to_rad(-179.0), 0.01};
+  ASSERT_EQ(filter.update(b), FilterOutcome::accepted);
+  EXPECT_NEAR(filter.state()(2), hal::deg_to_rad(-0.5), hal::deg_to_rad(0.6));
+  EXPECT_LT(filter.state()(2), 0.0);
+}
+
+TEST(FusingFilter, GatingRejectsAnOutlierThatWouldTeleportTheEstimate) {
+  loc::FusingFilterConfig open;
+  open.gate_chi2 = {1e300, 1e300, 1e300};  // no gate
+  loc::FusingFilter ungated(open);
+  loc::FusingFilter gated;
+  for (auto* f : {&ungated, &gated}) f->reset(start_at(1.0, 1.0, 0.0, 0.01, 0.01), ms(0));
+  // A false positive: a pose fix 4 m away that is far too sure of itself.
+  const auto outlier = fix(0, 4.0, -2.0, 0.0, 0.01);
+  ASSERT_EQ(ungated.update(outlier), FilterOutcome::accepted);
+  EXPECT_GT(std::hypot(ungated.state()(0) - 1.0, ungated.state()(1) - 1.0), 1.5);  // teleported
+  const Eigen::Vector3d before = gated.state();
+  EXPECT_EQ(gated.update(outlier), FilterOutcome::gated);
+  EXPECT_EQ(gated.state(), before);
+  // A landmark whose range is 3 m off, the same.
+  EXPECT_EQ(gated.update(range_bearing(0, 4.0, 1.0, 6.0, 0.0)), FilterOutcome::gated);
+  EXPECT_EQ(gated.state(), before);
+  EXPECT_EQ(gated.counters().gated, 2u);
+  // A consistent one still passes.
+  EXPECT_EQ(gated.update(range_bearing(0, 4.0, 1.0, 3.05, 0.01)), FilterOutcome::accepted);
+  EXPECT_EQ(gated.counters().accepted, 1u);
+}
+
+TEST(FusingFilter, BadInputIsRejectedByReasonAndLeavesTheStateAlone) {
+  loc::FusingFilter filter;
+  EXPECT_EQ(filter.predict(step(10, 0.1, 0)), FilterOutcome::not_started);
+  EXPECT_EQ(filter.update(fix(0, 0, 0, 0, 1)), FilterOutcome::not_started);
+  EXPECT_EQ(filter.health().state, hal::HealthState::failed);
+  EXPECT_EQ(filter.reset(start_at(kNaN, 0, 0), ms(0)), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.reset(start_at(0, 0, 0, -1.0), ms(0)), FilterOutcome::bad_covariance);
+  ASSERT_EQ(filter.reset(start_at(0.0, 0.0, 0.0), ms(0)), FilterOutcome::accepted);
+  const Eigen::Vector3d x0 = filter.state();
+  const Eigen::Matrix3d p0 = filter.covariance();
+
+  EXPECT_EQ(filter.predict(step(10, kNaN, 0)), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.predict(step(10, 0.1, kInf)), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.predict(step(10, 0.1, 0, kNaN)), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.predict(step(10, 0.1, 0, -1e-6)), FilterOutcome::bad_covariance);
+  auto asym = step(10, 0.1, 0);
+  asym.covariance[1] = 1e-7;  // and [3] stays 0
+  EXPECT_EQ(filter.predict(asym), FilterOutcome::bad_covariance);
+  auto indefinite = step(10, 0.1, 0);
+  indefinite.covariance[1] = indefinite.covariance[3] = 2e-6;  // |correlation| > 1
+  EXPECT_EQ(filter.predict(indefinite), FilterOutcome::bad_covariance);
+  EXPECT_EQ(filter.predict(step(10, 1e6, 0)), FilterOutcome::implausible);
+  EXPECT_EQ(filter.predict(step(0, 0.1, 0)), FilterOutcome::out_of_order);
+
+  EXPECT_EQ(filter.update(loc::CompassMeasurement{ms(0), kNaN, 0.01}), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.update(loc::CompassMeasurement{ms(0), 0.1, 0.0}), FilterOutcome::bad_covariance);
+  EXPECT_EQ(filter.update(loc::CompassMeasurement{ms(0), 0.1, -0.01}), FilterOutcome::bad_covariance);
+  EXPECT_EQ(filter.update(loc::BearingMeasurement{ms(0), kInf, 0, 0.1, 0.01}), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.update(loc::BearingMeasurement{ms(0), 0.0, 0.0, 0.1, 0.01}), FilterOutcome::degenerate);
+  EXPECT_EQ(filter.update(range_bearing(0, 1e200, 0, 1.0, 0.0)), FilterOutcome::degenerate);
+  EXPECT_EQ(filter.update(range_bearing(0, 2, 0, -1.0, 0.0)), FilterOutcome::degenerate);
+  EXPECT_EQ(filter.update(range_bearing(0, 2, 0, 2.0, 0.0, 0.0, 1e-4)), FilterOutcome::bad_covariance);
+  EXPECT_EQ(filter.update(fix(0, 0, 0, kNaN, 0.01)), FilterOutcome::non_finite);
+  EXPECT_EQ(filter.update(fix(0, 0, 0, 0, 0.0)), FilterOutcome::bad_covariance);
+  EXPECT_EQ(filter.update(fix(0, 1e300, 0, 0, 0.01)), FilterOutcome::gated);
+
+  EXPECT_EQ(filter.state(), x0);
+  EXPECT_EQ(filter.covariance(), p0);
+  const auto& c = filter.counters();
+  EXPECT_EQ(c.not_started, 2u);
+  EXPECT_EQ(c.non_finite, 3u + 4u);
+  EXPECT_EQ(c.bad_covariance, 1u + 3u + 4u);
+  EXPECT_EQ(c.implausible, 1u);
+  EXPECT_EQ(c.out_of_order, 1u);
+  EXPECT_EQ(c.degenerate, 3u);
+  EXPECT_EQ(c.gated, 1u);
+  EXPECT_EQ(c.accepted, 0u);
+  EXPECT_EQ(filter.health().state, hal::HealthState::degraded);  // 13 rejected in a row
+  EXPECT_EQ(filter.health().message, "measurements rejected in a row");
+  ASSERT_EQ(filter.update(fix(0, 0.01, 0, 0, 0.01)), FilterOutcome::accepted);
+  EXPECT_EQ(filter.health().state, hal::HealthState::ok);
+}
+
+TEST(FusingFilterConfig, ImpossibleSettingsAreRefused) {
+  loc::FusingFilterConfig c;
+  c.gate_chi2[1] = 0.0;
+  EXPECT_THROW(loc::FusingFilter{c}, std::invalid_argument);
+  c = {};
+  c.floor_std_xy_m = kNaN;
+  EXPECT_THROW(loc::FusingFilter{c}, std::invalid_argument);
+  c = {};
+  c.ceiling_std_theta_rad = c.floor_std_theta_rad / 2;
+  EXPECT_THROW(loc::FusingFilter{c}, std::invalid_argument);
+  c = {};
+  c.max_step_m = -1.0;
+  EXPECT_THROW(loc::FusingFilter{c}, std::invalid_argument);
+}
+
+TEST(FusingFilter, CovarianceStaysBetweenFloorAndCeiling) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0, 0, 0), ms(0));
+  // Ever surer pose fixes: the covariance never falls below the floor.
+  for (int i = 0; i < 200; ++i) {
+    ASSERT_EQ(filter.predict(step(i + 1, 0.0, 0.0, 0.0)), FilterOutcome::accepted);
+    ASSERT_EQ(filter.update(fix(i + 1, 0, 0, 0, 1e-30)), FilterOutcome::accepted) << i;
+  }
+  const Eigen::Vector3d floor_var(1e-8, 1e-8, 1e-10);
+  for (int i = 0; i < 3; ++i) EXPECT_GE(filter.covariance()(i, i), floor_var(i) * (1 - 1e-9)) << i;
+  const Eigen::Vector3d d = floor_var.cwiseSqrt().cwiseInverse();
+  const Eigen::Matrix3d scaled = d.asDiagonal() * filter.covariance() * d.asDiagonal();
+  EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scaled).eigenvalues().minCoeff(), 1.0 - 1e-9);
+  EXPECT_GT(filter.counters().floor_applied, 0u);
+  // And the filter still listens: a fix 1 mm away, as sure as the floor, moves it half way.
+  ASSERT_EQ(filter.update(fix(200, 1e-4, 0, 0, 1e-8)), FilterOutcome::accepted);
+  EXPECT_NEAR(filter.state()(0), 0.5e-4, 1e-6);
+
+  // Odometry with enormous noise and no measurement: the covariance stops at the ceiling.
+  for (int i = 201; i <= 300; ++i) ASSERT_EQ(filter.predict(step(i, 0.5, 0.1, 1e6)), FilterOutcome::accepted);
+  EXPECT_LE(filter.covariance()(0, 0), 100.0 * 100.0 * (1 + 1e-12));
+  EXPECT_LE(filter.covariance()(2, 2), 10.0 * 10.0 * (1 + 1e-12));
+  EXPECT_TRUE(healthy_covariance(filter.covariance()));
+  EXPECT_GT(filter.counters().ceiling_applied, 0u);
+  EXPECT_EQ(filter.health().state, hal::HealthState::degraded);
+  EXPECT_EQ(filter.health().message, "position uncertain beyond the healthy limit");
+}
+
+// Two filters see the same odometry and the same measurements; one gets each measurement
+// in the step it was captured in, the other up to 25 steps (250 ms) late. They end the same.
+TEST(FusingFilter, ALateMeasurementGivesTheSameResultAsOnTime) {
+  struct Timed {
+    int kind;
+    std::int64_t capture_ms;
+    int delay_steps;
+    double a, b, c;
+  };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> delay(1, 25);
+  std::uniform_int_distribution<int> kind(0, 3);
+  std::uniform_int_distribution<int> offset_ms(1, 9);
+  const int steps = 400;
+  std::vector<Timed> measurements;
+  for (int i = 0; i < steps; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      measurements.push_back({kind(rng), 10 * i + offset_ms(rng), delay(rng), u(rng), u(rng), u(rng)});
+    }
+  }
+  // On time is in capture order.
+  std::stable_sort(measurements.begin(), measurements.end(),
+                   [](const Timed& a, const Timed& b) { return a.capture_ms < b.capture_ms; });
+  // The robot drives a circle round (0, 0) at radius 1 m; the measurements are of that
+  // circle, with noise.
+  auto truth = [](std::int64_t t_ms) {
+    const double a = static_cast<double>(t_ms) * 1e-3 * 0.5;
+    return hal::Pose2{std::cos(a), std::sin(a), hal::wrap_angle(a + std::numbers::pi / 2)};
+  };
+  auto deliver = [&](loc::FusingFilter& f, const Timed& m) {
+    const hal::Pose2 p = truth(m.capture_ms);
+    const hal::Timestamp t = ms(m.capture_ms);
+    switch (m.kind) {
+      case 0: {
+        const double lx = 3.0, ly = 2.0;
+        const double bearing = std::atan2(ly - p.y_m, lx - p.x_m) - p.theta_rad + 0.02 * m.a;
+        return f.update(loc::BearingMeasurement{t, lx, ly, bearing, 4e-4});
+      }
+      case 1: {
+        const double lx = -3.0, ly = 1.0;
+        const double range = std::hypot(lx - p.x_m, ly - p.y_m) + 0.05 * m.b;
+        const double bearing = std::atan2(ly - p.y_m, lx - p.x_m) - p.theta_rad + 0.02 * m.a;
+        return f.update(range_bearing(m.capture_ms, lx, ly, range, bearing));
+      }
+      case 2: return f.update(loc::CompassMeasurement{t, p.theta_rad + 0.05 * m.c, 0.0025});
+      default: return f.update(fix(m.capture_ms, p.x_m + 0.1 * m.a, p.y_m + 0.1 * m.b, p.theta_rad + 0.05 * m.c, 0.01));
+    }
+  };
+  const double w = 0.5 * 0.01;  // rad per 10 ms step
+  const double chord = 2.0 * std::sin(w / 2.0);
+
+  loc::FusingFilter on_time, late;
+  for (auto* f : {&on_time, &late}) f->reset(start_at(1.0, 0.0, std::numbers::pi / 2, 0.01, 0.01), ms(0));
+  std::size_t next_on_time = 0;
+  std::vector<const Timed*> pending;
+  std::uint64_t late_applied = 0;
+  for (int i = 0; i <= steps; ++i) {
+    if (i > 0) {
+      // On a circle, the mid-step heading model is exact: a chord of the arc.
+      const auto inc = step(10 * i, chord * (1.0 + 0.01 * u(rng)), w, 1e-6);
+      ASSERT_EQ(on_time.predict(inc), FilterOutcome::accepted);
+      ASSERT_EQ(late.predict(inc), FilterOutcome::accepted);
+    }
+    // On time: every measurement captured before the next step.
+    while (next_on_time < measurements.size() && measurements[next_on_time].capture_ms < 10 * (i + 1)) {
+      deliver(on_time, measurements[next_on_time]);
+      pending.push_back(&measurements[next_on_time]);
+      ++next_on_time;
+    }
+    // Late: those whose delay has run out, in whatever order that gives.
+    for (auto it = pending.begin(); it != pending.end();) {
+      const Timed& m = **it;
+      if (m.capture_ms / 10 + m.delay_steps <= i || i == steps) {
+        deliver(late, m);
+        ++late_applied;
+        it = pending.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  ASSERT_EQ(late_applied, measurements.size());
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(late.state()(i), on_time.state()(i), 1e-9) << i;
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(late.covariance()(i, j), on_time.covariance()(i, j), 1e-9) << i << j;
+  }
+  EXPECT_EQ(late.counters().accepted, on_time.counters().accepted);
+  EXPECT_EQ(late.counters().gated, on_time.counters().gated);
+  EXPECT_EQ(late.counters().accepted + late.counters().gated, measurements.size());
+  EXPECT_GT(late.counters().late, measurements.size() / 2);
+  // The on-time filter replays only within a step, for measurements of equal capture time
+  // that arrive out of their canonical order.
+  EXPECT_LT(on_time.counters().late, late.counters().late / 4);
+  // It tracked the circle, too.
+  const hal::Pose2 end = truth(10 * steps);
+  EXPECT_NEAR(late.state()(0), end.x_m, 0.05);
+  EXPECT_NEAR(late.state()(1), end.y_m, 0.05);
+}
+
+TEST(FusingFilter, AMeasurementOlderThanTheHistoryIsRejected) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0, 0, 0), ms(0));
+  for (int i = 1; i <= 100; ++i) filter.predict(step(10 * i, 0.01, 0.0));
+  EXPECT_EQ(filter.stamp(), ms(1000));
+  // 32 steps kept: the oldest is the step that ended at 690 ms.
+  EXPECT_EQ(filter.oldest_stamp(), ms(1000 - 10 * (loc::FusingFilter::kHistory - 1)));
+  const Eigen::Vector3d before = filter.state();
+  EXPECT_EQ(filter.update(fix(689, 1.0, 0, 0, 0.01)), FilterOutcome::too_old);
+  EXPECT_EQ(filter.state(), before);
+  EXPECT_EQ(filter.counters().too_old, 1u);
+  EXPECT_EQ(filter.update(fix(690, 1.0, 0, 0, 0.01)), FilterOutcome::accepted);
+  EXPECT_EQ(filter.counters().late, 1u);
+}
+
+TEST(FusingFilter, AStepHoldsAtMostItsShareOfMeasurements) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0, 0, 0), ms(0));
+  for (std::size_t i = 0; i < loc::FusingFilter::kMeasurementsPerStep; ++i) {
+    ASSERT_EQ(filter.update(loc::CompassMeasurement{ms(0), 0.0, 1.0}), FilterOutcome::accepted);
+  }
+  EXPECT_EQ(filter.update(loc::CompassMeasurement{ms(0), 0.0, 1.0}), FilterOutcome::history_full);
+  EXPECT_EQ(filter.counters().history_full, 1u);
+  ASSERT_EQ(filter.predict(step(10, 0.01, 0)), FilterOutcome::accepted);
+  EXPECT_EQ(filter.update(loc::CompassMeasurement{ms(10), 0.0, 1.0}), FilterOutcome::accepted);
+}
+
+// 10^6 random operations, a fifth of them garbage: the state stays finite and the
+// covariance symmetric positive definite after every one.
+TEST(FusingFilter, SurvivesAMillionRandomStepsWithGarbage) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0, 0, 0), ms(0));
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 99);
+  const double garbage[] = {kNaN, kInf, -kInf, 1e300, -1e300, 0.0, -1.0, 1e-300, 1e30, -0.0};
+  std::uniform_int_distribution<std::size_t> pick_garbage(0, std::size(garbage) - 1);
+  // A value, or now and then (one in five) garbage.
+  auto value = [&](double scale) { return pick(rng) < 20 ? garbage[pick_garbage(rng)] : scale * u(rng); };
+  auto variance = [&](double scale) { return pick(rng) < 20 ? garbage[pick_garbage(rng)] : scale * (1.01 + u(rng)); };
+  std::int64_t now_ms = 0;
+  for (int i = 0; i < 1'000'000; ++i) {
+    const int op = pick(rng);
+    // Captured now, a little late, or long ago.
+    const std::int64_t capture = now_ms - (pick(rng) < 70 ? 0 : pick(rng) < 90 ? pick(rng) * 3 : 10'000);
+    if (op < 40) {
+      loc::OdometryIncrement inc;
+      now_ms += pick(rng) < 2 ? 0 : 10;  // sometimes a repeated stamp
+      inc.stamp = ms(now_ms);
+      inc.dx_m = value(0.05);
+      inc.dy_m = value(0.01);
+      inc.dtheta_rad = value(0.1);
+      const double vx = variance(1e-5), vy = variance(1e-5), vt = variance(1e-4);
+      const double cxy = pick(rng) < 5 ? value(1e-5) : 0.0;  // sometimes an impossible correlation
+      inc.covariance = {vx, cxy, 0, cxy, vy, 0, 0, 0, vt};
+      filter.predict(inc);
+    } else if (op < 55) {
+      filter.update(loc::BearingMeasurement{ms(capture), value(5.0), value(3.0), value(4.0), variance(1e-3)});
+    } else if (op < 75) {
+      loc::RangeBearingMeasurement m;
+      m.stamp = ms(capture);
+      m.landmark_x_m = value(5.0);
+      m.landmark_y_m = value(3.0);
+      m.range_m = std::abs(value(6.0));
+      m.bearing_rad = value(4.0);
+      const double c = pick(rng) < 5 ? value(1e-2) : 0.0;
+      m.covariance = {variance(1e-2), c, c, variance(1e-3)};
+      filter.update(m);
+    } else if (op < 85) {
+      filter.update(loc::CompassMeasurement{ms(capture), value(4.0), variance(1e-2)});
+    } else if (op < 99) {
+      loc::PoseFixMeasurement m;
+      m.stamp = ms(capture);
+      m.pose = {value(5.0), value(3.0), value(4.0)};
+      const double c = pick(rng) < 5 ? value(1e-2) : 0.0;
+      m.covariance = {variance(1e-2), c, 0, c, variance(1e-2), 0, 0, 0, variance(1e-2)};
+      filter.update(m);
+    } else if (pick(rng) < 10) {
+      filter.reset(start_at(value(5.0), value(3.0), value(4.0), variance(1.0), variance(1.0)), ms(now_ms));
+    }
+    ASSERT_TRUE(filter.state().allFinite()) << "step " << i;
+    ASSERT_LE(std::abs(filter.state()(2)), std::numbers::pi) << "step " << i;
+    ASSERT_TRUE(healthy_covariance(filter.covariance())) << "step " << i << "\n" << filter.covariance();
+  }
+  const auto& c = filter.counters();
+  EXPECT_GT(c.predictions, 100'000u);
+  EXPECT_GT(c.accepted, 20'000u);
+  EXPECT_GT(c.late, 10'000u);
+  for (auto n : {c.gated, c.non_finite, c.bad_covariance, c.degenerate, c.too_old, c.implausible, c.out_of_order}) {
+    EXPECT_GT(n, 100u);
+  }
+}
+
+TEST(FusingFilter, StepsAndLateMeasurementsAllocateNothing) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(1.0, 0.0, 0.0), ms(0));
+  const auto before = touchline::testing::heap_allocations();
+  for (int i = 1; i <= 2000; ++i) {
+    filter.predict(step(10 * i, 0.01, 0.01));
+    filter.update(range_bearing(10 * i, 4.0, 1.0, 3.0, 0.3));
+    filter.update(loc::BearingMeasurement{ms(10 * i - 95), -4.0, 1.0, 2.5, 1e-3});  // late
+    filter.update(loc::CompassMeasurement{ms(10 * i - 1000), 0.0, 1e-2});           // too old
+    filter.update(fix(10 * i, kNaN, 0, 0, 0.01));                                     // garbage
+    (void)filter.health();
+    (void)filter.estimate();
+  }
+  EXPECT_EQ(touchline::testing::heap_allocations(), before);
+  EXPECT_GT(filter.counters().late, 1000u);
+}
