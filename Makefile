@@ -36,7 +36,7 @@ test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 
 # Every benchmark, 10 repetitions, medians in build/bench/NAME.json; then the pairs compared.
-BENCHMARKS := executive_bench render_bench dxl_bench qr_bench vision_bench
+BENCHMARKS := executive_bench render_bench dxl_bench qr_bench vision_bench localization_bench
 bench: build
 	@mkdir -p $(BUILD_DIR)/bench
 	@for b in $(BENCHMARKS); do \

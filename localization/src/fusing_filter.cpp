@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <tuple>
 
 namespace touchline::localization {
 
@@ -310,15 +309,8 @@ FilterOutcome FusingFilter::update(const PoseFixMeasurement& m) {
   return submit(s);
 }
 
-// Capture order, and for equal capture times (the landmarks of one frame) an order by
-// content, so that the result does not depend on the order of arrival.
-bool FusingFilter::applied_after(const Stored& a, const Stored& b) {
-  if (a.stamp != b.stamp) return a.stamp > b.stamp;
-  return std::tie(a.kind, a.z, a.landmark, a.r) > std::tie(b.kind, b.z, b.landmark, b.r);
-}
-
 // Files the measurement in the step it was captured in (the newest step at or before its
-// capture time), in the order of applied_after() within the step, and applies it: at once when it is
+// capture time), in capture order within the step, and applies it: at once when it is
 // the newest, otherwise by replaying the history from that step to now.
 FilterOutcome FusingFilter::submit(const Stored& m) {
   FilterOutcome outcome = FilterOutcome::accepted;
@@ -340,8 +332,10 @@ FilterOutcome FusingFilter::submit(const Stored& m) {
   }
 
   Step& step = step_at_age(age);
+  // Capture order; equal capture times (the landmarks of one frame) keep their order of
+  // arrival, so a frame delivered late as a whole gives what it gives on time.
   std::size_t at = step.measurement_count;
-  while (at > 0 && applied_after(step.measurements[at - 1], m)) --at;
+  while (at > 0 && step.measurements[at - 1].stamp > m.stamp) --at;
   for (std::size_t i = step.measurement_count; i > at; --i) step.measurements[i] = step.measurements[i - 1];
   step.measurements[at] = m;
   ++step.measurement_count;

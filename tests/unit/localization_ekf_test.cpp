@@ -280,24 +280,37 @@ TEST(FusingFilter, CovarianceStaysBetweenFloorAndCeiling) {
 }
 
 // Two filters see the same odometry and the same measurements; one gets each measurement
-// in the step it was captured in, the other up to 25 steps (250 ms) late. They end the same.
+// in the step it was captured in, the other up to 25 steps (250 ms) late, in whatever order
+// the delays give. They end the same.
 TEST(FusingFilter, ALateMeasurementGivesTheSameResultAsOnTime) {
   struct Timed {
     int kind;
     std::int64_t capture_ms;
     int delay_steps;
     double a, b, c;
+    double landmark_x = -3.0, landmark_y = 1.0;  // for kind 1
   };
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::uniform_int_distribution<int> delay(1, 25);
   std::uniform_int_distribution<int> kind(0, 3);
-  std::uniform_int_distribution<int> offset_ms(1, 9);
   const int steps = 400;
   std::vector<Timed> measurements;
   for (int i = 0; i < steps; ++i) {
-    for (int k = 0; k < 3; ++k) {
-      measurements.push_back({kind(rng), 10 * i + offset_ms(rng), delay(rng), u(rng), u(rng), u(rng)});
+    // Two single measurements and (every third step) a frame of four landmarks, all at
+    // different capture times within the step; the frame's four share their capture time
+    // and travel together, so they arrive in the same order however late.
+    std::array<int, 9> offsets{1, 2, 3, 4, 5, 6, 7, 8, 9};
+    std::shuffle(offsets.begin(), offsets.end(), rng);
+    for (int k = 0; k < 2; ++k) {
+      measurements.push_back({kind(rng), 10 * i + offsets[static_cast<std::size_t>(k)], delay(rng), u(rng), u(rng), u(rng)});
+    }
+    if (i % 3 == 0) {
+      const int frame_delay = delay(rng);
+      for (int l = 0; l < 4; ++l) {
+        measurements.push_back({1, 10 * i + offsets[2], frame_delay, u(rng), u(rng), u(rng), l < 2 ? -3.0 : 3.0,
+                                l % 2 == 0 ? 2.0 : -2.0});
+      }
     }
   }
   // On time is in capture order.
@@ -319,7 +332,7 @@ TEST(FusingFilter, ALateMeasurementGivesTheSameResultAsOnTime) {
         return f.update(loc::BearingMeasurement{t, lx, ly, bearing, 4e-4});
       }
       case 1: {
-        const double lx = -3.0, ly = 1.0;
+        const double lx = m.landmark_x, ly = m.landmark_y;
         const double range = std::hypot(lx - p.x_m, ly - p.y_m) + 0.05 * m.b;
         const double bearing = std::atan2(ly - p.y_m, lx - p.x_m) - p.theta_rad + 0.02 * m.a;
         return f.update(range_bearing(m.capture_ms, lx, ly, range, bearing));
@@ -370,9 +383,7 @@ TEST(FusingFilter, ALateMeasurementGivesTheSameResultAsOnTime) {
   EXPECT_EQ(late.counters().gated, on_time.counters().gated);
   EXPECT_EQ(late.counters().accepted + late.counters().gated, measurements.size());
   EXPECT_GT(late.counters().late, measurements.size() / 2);
-  // The on-time filter replays only within a step, for measurements of equal capture time
-  // that arrive out of their canonical order.
-  EXPECT_LT(on_time.counters().late, late.counters().late / 4);
+  EXPECT_EQ(on_time.counters().late, 0u);
   // It tracked the circle, too.
   const hal::Pose2 end = truth(10 * steps);
   EXPECT_NEAR(late.state()(0), end.x_m, 0.05);

@@ -187,7 +187,6 @@ class FusingFilter {
     std::size_t measurement_count = 0;
   };
 
-  static bool applied_after(const Stored& a, const Stored& b);
   FilterOutcome submit(const Stored& m);
   FilterOutcome apply(const Stored& m);
   template <int M>
