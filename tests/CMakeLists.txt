@@ -143,7 +143,7 @@ touchline_test(omni_floor_view_test SOURCES vision/omni_floor_view_test.cpp supp
 # The fusing filter (issue #9, item 3): exact updates, guards, late measurements, 10^6
 # random steps, and NEES consistency over noisy runs.
 touchline_test(localization_ekf_test SOURCES unit/localization_ekf_test.cpp unit/localization_ekf_nees_test.cpp
-               support/heap_counter.cpp DEPENDS touchline::localization)
+               support/heap_counter.cpp DEPENDS touchline::localization touchline::mocks)
 # The fusing filter's step against the same filter with dynamic-size matrices (make bench).
 touchline_executable(localization_bench SOURCES benchmarks/localization_bench.cpp
   DEPENDS touchline::localization benchmark::benchmark)

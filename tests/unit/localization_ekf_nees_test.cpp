@@ -24,13 +24,19 @@
 #include <random>
 #include <vector>
 
+#include "sim_fixtures.hpp"
 #include "touchline/localization/fusing_filter.hpp"
 #include "touchline/localization/wheel_odometry.hpp"
+#include "touchline/mocks/percept_oracle.hpp"
+#include "touchline/mocks/sim_world.hpp"
 
 namespace hal = touchline::hal;
 namespace loc = touchline::localization;
 
 namespace {
+
+namespace mocks = touchline::mocks;
+namespace field = touchline::field;
 
 // The chi-square quantile by the Wilson-Hilferty approximation (good to 0.1% at 150
 // degrees of freedom); z is the standard normal quantile.
@@ -171,4 +177,142 @@ TEST(FusingFilterConsistency, NeesStaysInsideTheChiSquareBand) {
   EXPECT_GT(share, 0.85);
   EXPECT_GT(late, 1000u);
   EXPECT_LT(static_cast<double>(gated), 0.01 * static_cast<double>(accepted));
+}
+
+// The same on the simulated world: its wheels slip by the same model (and only by it:
+// no wandering slip, no radius error, which the odometry's covariance does not describe),
+// the encoders are whole counts read from the world's wheel angles, WheelOdometry turns
+// them into increments, and the percept oracle sees eight poles with its own noise (5% of
+// the range, 0.02 rad), recognition rate 0.9 and 2% false positives. Observations arrive
+// 60 ms after their capture, as a camera frame does. The robot drives a figure of two
+// circles round the field's centre.
+TEST(FusingFilterConsistency, NeesOnThePerceptOracleStaysInsideTheBand) {
+  constexpr int kRuns = 30;
+  constexpr int kTicks = 2000;  // 10 ms each: 20 s
+  constexpr std::int64_t kLatencyTicks = 6;
+  std::vector<double> mean_nees(kTicks, 0.0);
+  std::uint64_t accepted = 0, gated = 0, late = 0, observed = 0;
+  double worst_error_m = 0.0;
+
+  field::Field poles;
+  poles.length_m = 9.0;
+  poles.width_m = 6.0;
+  for (const auto& l : kLandmarks) {
+    field::Pole pole;
+    pole.position = {l[0], l[1]};
+    pole.segments = {field::Rgb{}};
+    poles.poles.push_back(pole);
+  }
+
+  for (int run = 0; run < kRuns; ++run) {
+    mocks::SimWorldConfig wc = touchline::testing::quiet_world(9.0, 6.0);
+    wc.robot.slip_k_m = 0.0005;
+    wc.robot.motor_time_constant_s = 0.05;
+    wc.seed = 500 + static_cast<std::uint64_t>(run);
+    wc.robot.start = {0.0, -1.2, 0.0};
+    mocks::SimWorld world(wc);
+    mocks::PerceptOracleConfig oc;
+    oc.use_head = false;
+    oc.max_range_m = 5.0;
+    oc.false_positive_rate = 0.02;
+    mocks::PerceptOracle oracle(world, poles, oc, 900 + static_cast<std::uint64_t>(run));
+
+    const hal::WheelGeometry& g = wc.robot.wheels;
+    loc::WheelOdometry odometry({g, 0.0005});
+    std::mt19937_64 rng(77 + static_cast<std::uint64_t>(run));
+    std::normal_distribution<double> n01(0.0, 1.0);
+    const double s0 = 0.1, st = 0.05;
+    loc::PoseEstimate start;
+    start.pose = {wc.robot.start.x_m + s0 * n01(rng), wc.robot.start.y_m + s0 * n01(rng),
+                  wc.robot.start.theta_rad + st * n01(rng)};
+    start.covariance = {s0 * s0, 0, 0, 0, s0 * s0, 0, 0, 0, st * st};
+    loc::FusingFilter filter;
+    ASSERT_EQ(filter.reset(start, hal::Timestamp{}), loc::FilterOutcome::accepted);
+    odometry.reset(start);
+
+    auto encoders = [&](hal::Timestamp t) {
+      const auto s = world.state_at(t);
+      hal::EncoderSample e;
+      e.stamp = t;
+      for (std::size_t w = 0; w < 2; ++w) {
+        e.counts[w] = static_cast<std::int64_t>(std::floor(s.wheel_angle_rad[w] / (2 * std::numbers::pi) * g.counts_per_revolution));
+      }
+      return e;
+    };
+    odometry.update(encoders(hal::Timestamp{}));
+    struct Pending {
+      int due;
+      field::LandmarkObservation o;
+    };
+    std::vector<Pending> queue;
+    std::array<field::LandmarkObservation, 16> seen{};
+    for (int tick = 1; tick <= kTicks; ++tick) {
+      const hal::Timestamp now = hal::Timestamp::from_ns(10'000'000LL * tick);
+      // Two circles of 1.2 m radius at 0.4 m/s, one each way (a figure eight).
+      const double v = 0.4, w = (tick / 1885) % 2 == 0 ? v / 1.2 : -v / 1.2;
+      const double left = (v - w * g.wheel_base_m / 2) / g.wheel_radius_m;
+      const double right = (v + w * g.wheel_base_m / 2) / g.wheel_radius_m;
+      world.command_wheel_speeds(now - std::chrono::milliseconds(10), left, right);
+      world.advance_to(now);
+      odometry.update(encoders(now));
+      ASSERT_EQ(filter.predict(odometry.last_increment()), loc::FilterOutcome::accepted);
+      if (tick % 5 == 0) {  // 20 frames a second
+        const std::size_t n = oracle.observe(now, seen);
+        for (std::size_t i = 0; i < n; ++i) queue.push_back({tick + static_cast<int>(kLatencyTicks), seen[i]});
+      }
+      for (auto it = queue.begin(); it != queue.end();) {
+        if (it->due > tick) {
+          ++it;
+          continue;
+        }
+        const field::LandmarkObservation& o = it->o;
+        const auto p = oracle.position(o.kind, o.index);
+        loc::RangeBearingMeasurement m;
+        m.stamp = o.stamp;
+        m.landmark_x_m = p[0];
+        m.landmark_y_m = p[1];
+        m.range_m = o.range_m;
+        m.bearing_rad = o.bearing_rad;
+        m.covariance = {o.range_std_m * o.range_std_m, 0, 0, o.bearing_std_rad * o.bearing_std_rad};
+        filter.update(m);
+        ++observed;
+        it = queue.erase(it);
+      }
+      const hal::Pose2 truth = world.state_at(now).pose;
+      mean_nees[static_cast<std::size_t>(tick - 1)] += nees(filter, truth) / kRuns;
+      if (tick > 200) {
+        worst_error_m = std::max(worst_error_m, std::hypot(filter.state()(0) - truth.x_m, filter.state()(1) - truth.y_m));
+      }
+    }
+    ASSERT_EQ(world.wall_contacts(), 0u);
+    accepted += filter.counters().accepted;
+    gated += filter.counters().gated;
+    late += filter.counters().late;
+  }
+
+  const double lo = chi2_quantile(3.0 * kRuns, -1.959964) / kRuns;
+  const double hi = chi2_quantile(3.0 * kRuns, 1.959964) / kRuns;
+  int inside = 0, counted = 0;
+  double average = 0.0;
+  for (int i = 200; i < kTicks; ++i) {
+    const double a = mean_nees[static_cast<std::size_t>(i)];
+    inside += a >= lo && a <= hi;
+    average += a;
+    ++counted;
+  }
+  average /= counted;
+  const double share = static_cast<double>(inside) / counted;
+  RecordProperty("average_nees", std::to_string(average));
+  RecordProperty("share_inside_95", std::to_string(share));
+  std::printf("oracle NEES: average %.3f, %.1f%% of instants inside [%.2f, %.2f]; observed %llu, accepted %llu, "
+              "gated %llu, late %llu; worst position error %.3f m\n",
+              average, 100.0 * share, lo, hi, static_cast<unsigned long long>(observed),
+              static_cast<unsigned long long>(accepted), static_cast<unsigned long long>(gated),
+              static_cast<unsigned long long>(late), worst_error_m);
+  EXPECT_GT(average, lo);
+  EXPECT_LT(average, hi);
+  EXPECT_GT(share, 0.85);
+  EXPECT_EQ(late, observed);  // every observation came 60 ms late
+  EXPECT_GT(gated, 0u);       // the false positives
+  EXPECT_LT(worst_error_m, 0.3);
 }
