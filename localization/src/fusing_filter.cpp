@@ -43,8 +43,9 @@ bool positive_definite(const std::array<double, static_cast<std::size_t>(N * N)>
     if (!(m[static_cast<std::size_t>(i * N + i)] > 0.0)) return false;
     for (int j = 0; j < N; ++j) a(i, j) = m[static_cast<std::size_t>(i * N + j)];
   }
+  // Eigen's Cholesky does not stop at a NaN pivot (an overflowed square): check the factor.
   const Eigen::LLT<Eigen::Matrix<double, N, N>> llt(a);
-  return llt.info() == Eigen::Success;
+  return llt.info() == Eigen::Success && llt.matrixLLT().allFinite();
 }
 
 // Positive semi-definite (odometry noise is singular for a differential drive, which has
@@ -171,7 +172,7 @@ void FusingFilter::count(FilterOutcome outcome, int delta) {
 //   P' = Fx P Fx^T + Fu Q Fu^T
 // Fx: the Jacobian with respect to the state, Fu with respect to (dx, dy, dtheta); the
 // heading moves by dtheta/2 before the step is taken, hence the halves in Fu's last column.
-void FusingFilter::propagate(const OdometryIncrement& u) {
+bool FusingFilter::propagate(const OdometryIncrement& u) {
   const double heading = x_(2) + u.dtheta_rad / 2.0;
   const double c = std::cos(heading);
   const double s = std::sin(heading);
@@ -185,11 +186,29 @@ void FusingFilter::propagate(const OdometryIncrement& u) {
       s, c, step_x / 2.0,      //
       0.0, 0.0, 1.0;
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> q(u.covariance.data());
-  p_ = fx * p_ * fx.transpose() + fu * q * fu.transpose();
+  const Mat3 p = fx * p_ * fx.transpose() + fu * q * fu.transpose();
+  if (!p.allFinite()) return false;  // cannot happen with Q and P under the ceiling; never committed
+  p_ = p;
   x_(0) += step_x;
   x_(1) += step_y;
   x_(2) = hal::wrap_angle(x_(2) + u.dtheta_rad);
   condition();
+  return true;
+}
+
+// No axis of the odometry's noise above the state's ceiling (the same congruence as in
+// condition()): a caller that marks an axis "unknown" with the largest double would
+// otherwise overflow the prediction; with it, that axis ends at the ceiling.
+void FusingFilter::bound_noise(std::array<double, 9>& q) const {
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double limit = ceiling_var_(static_cast<Eigen::Index>(i));
+    if (!(q[i * 3 + i] > limit)) continue;
+    const double f = std::sqrt(limit / q[i * 3 + i]);
+    for (std::size_t j = 0; j < 3; ++j) {
+      q[i * 3 + j] *= f;
+      q[j * 3 + i] *= f;
+    }
+  }
 }
 
 FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
@@ -206,16 +225,24 @@ FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
   } else if (u.stamp <= step_at_age(0).stamp) {
     outcome = FilterOutcome::out_of_order;
   }
+  OdometryIncrement bounded = u;
+  bound_noise(bounded.covariance);
+  const Vec3 x_before = x_;
+  const Mat3 p_before = p_;
+  if (outcome == FilterOutcome::accepted && !propagate(bounded)) {
+    x_ = x_before;
+    p_ = p_before;
+    outcome = FilterOutcome::non_finite;
+  }
   if (outcome != FilterOutcome::accepted) {
     count(outcome, 1);
     return outcome;
   }
-  propagate(u);
   newest_ = (newest_ + 1) % kHistory;
   count_ = std::min(count_ + 1, kHistory);
   Step& step = history_[newest_];
   step.stamp = u.stamp;
-  step.increment = u;
+  step.increment = bounded;
   step.prior_x = x_;
   step.prior_p = p_;
   step.measurement_count = 0;
@@ -364,7 +391,7 @@ void FusingFilter::replay_from(std::size_t age) {
       x_ = step.prior_x;
       p_ = step.prior_p;
     } else {
-      propagate(step.increment);
+      (void)propagate(step.increment);  // bounded Q and P: it succeeded once and cannot overflow now
       step.prior_x = x_;
       step.prior_p = p_;
     }
@@ -437,6 +464,7 @@ FilterOutcome FusingFilter::correct(const Eigen::Matrix<double, M, 1>& innovatio
   if (!s.allFinite()) return FilterOutcome::non_finite;
   const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(s);
   if (llt.info() != Eigen::Success) return FilterOutcome::bad_covariance;
+  if (!llt.matrixLLT().allFinite()) return FilterOutcome::non_finite;
   const Eigen::Matrix<double, M, 1> whitened = llt.matrixL().solve(innovation);
   const double d2 = whitened.squaredNorm();
   if (std::isnan(d2)) return FilterOutcome::non_finite;
@@ -460,7 +488,7 @@ FilterOutcome FusingFilter::correct(const Eigen::Matrix<double, M, 1>& innovatio
 // inverse standard deviations), raises the eigenvalues of D P D to at least 1 only when
 // some direction has fallen below it.
 void FusingFilter::condition() {
-  p_ = 0.5 * (p_ + p_.transpose()).eval();
+  p_ = (0.5 * p_ + 0.5 * p_.transpose()).eval();  // halves first: no overflow near the largest double
   for (int i = 0; i < 3; ++i) {
     if (p_(i, i) > ceiling_var_(i)) {
       const double f = std::sqrt(ceiling_var_(i) / p_(i, i));
@@ -477,7 +505,7 @@ void FusingFilter::condition() {
   const Mat3 raised = eig.eigenvectors() * values.asDiagonal() * eig.eigenvectors().transpose();
   const Vec3 unscale = floor_scale_.cwiseInverse();
   p_ = unscale.asDiagonal() * raised * unscale.asDiagonal();
-  p_ = 0.5 * (p_ + p_.transpose()).eval();
+  p_ = (0.5 * p_ + 0.5 * p_.transpose()).eval();  // halves first: no overflow near the largest double
   ++counters_.floor_applied;
 }
 

@@ -236,6 +236,29 @@ TEST(FusingFilter, BadInputIsRejectedByReasonAndLeavesTheStateAlone) {
   EXPECT_EQ(filter.health().state, hal::HealthState::ok);
 }
 
+// robot_localization's users fuse odometry that marks unused axes with the largest double as
+// their variance and get NaNs (e.g. yujinrobot/kobuki#383). Here such an axis is simply
+// not learnt from: the others update as usual, nothing overflows.
+TEST(FusingFilter, TheLargestDoubleAsAVarianceMeansUnknownNotPoison) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0.0, 0.0, 0.3, 0.04, 0.01), ms(0));
+  constexpr double kMax = std::numeric_limits<double>::max();
+  auto m = fix(0, 0.1, -0.1, -2.0, 0.01);
+  m.covariance[8] = kMax;
+  ASSERT_EQ(filter.update(m), FilterOutcome::accepted);
+  EXPECT_NEAR(filter.state()(0), 0.1 * 0.04 / 0.05, 1e-12);
+  EXPECT_NEAR(filter.state()(1), -0.1 * 0.04 / 0.05, 1e-12);
+  EXPECT_NEAR(filter.state()(2), 0.3, 1e-12);
+  EXPECT_NEAR(filter.covariance()(2, 2), 0.01, 1e-12);
+  EXPECT_TRUE(healthy_covariance(filter.covariance()));
+  // The same in odometry: an axis of unknown motion ends at the ceiling, finite.
+  auto u = step(10, 0.1, 0.0);
+  u.covariance[4] = kMax;
+  ASSERT_EQ(filter.predict(u), FilterOutcome::accepted);
+  EXPECT_LE(filter.covariance()(1, 1), 100.0 * 100.0 * (1 + 1e-12));
+  EXPECT_TRUE(healthy_covariance(filter.covariance()));
+}
+
 TEST(FusingFilterConfig, ImpossibleSettingsAreRefused) {
   loc::FusingFilterConfig c;
   c.gate_chi2[1] = 0.0;
@@ -425,7 +448,8 @@ TEST(FusingFilter, SurvivesAMillionRandomStepsWithGarbage) {
   std::mt19937_64 rng(2024);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::uniform_int_distribution<int> pick(0, 99);
-  const double garbage[] = {kNaN, kInf, -kInf, 1e300, -1e300, 0.0, -1.0, 1e-300, 1e30, -0.0};
+  const double garbage[] = {kNaN, kInf, -kInf, 1e300, -1e300, 0.0, -1.0, 1e-300, 1e30, -0.0,
+                            std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min()};
   std::uniform_int_distribution<std::size_t> pick_garbage(0, std::size(garbage) - 1);
   // A value, or now and then (one in five) garbage.
   auto value = [&](double scale) { return pick(rng) < 20 ? garbage[pick_garbage(rng)] : scale * u(rng); };

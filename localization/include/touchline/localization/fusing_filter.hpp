@@ -192,7 +192,8 @@ class FusingFilter {
   template <int M>
   FilterOutcome correct(const Eigen::Matrix<double, M, 1>& innovation, const Eigen::Matrix<double, M, 3>& h,
                         const Eigen::Matrix<double, M, M>& r);
-  void propagate(const OdometryIncrement& u);
+  bool propagate(const OdometryIncrement& u);
+  void bound_noise(std::array<double, 9>& q) const;
   void condition();
   void replay_from(std::size_t age);
   void count(FilterOutcome outcome, int delta);
