@@ -226,13 +226,9 @@ FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
     outcome = FilterOutcome::out_of_order;
   }
   OdometryIncrement bounded = u;
-  bound_noise(bounded.covariance);
-  const Vec3 x_before = x_;
-  const Mat3 p_before = p_;
-  if (outcome == FilterOutcome::accepted && !propagate(bounded)) {
-    x_ = x_before;
-    p_ = p_before;
-    outcome = FilterOutcome::non_finite;
+  if (outcome == FilterOutcome::accepted) {
+    bound_noise(bounded.covariance);
+    if (!propagate(bounded)) outcome = FilterOutcome::non_finite;
   }
   if (outcome != FilterOutcome::accepted) {
     count(outcome, 1);

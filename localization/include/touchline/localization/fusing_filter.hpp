@@ -67,7 +67,7 @@ struct CompassMeasurement {
 
 // A full pose fix from a localization method: pose and row-major covariance of
 // (x, y, theta). The filter's own measurement type until the methods' pose-fix type
-// exists; it converts from one field by field.
+// is on main: a valid fix converts as {stamp, estimate.pose, estimate.covariance}.
 struct PoseFixMeasurement {
   hal::Timestamp stamp;
   hal::Pose2 pose;
