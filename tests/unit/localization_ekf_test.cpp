@@ -413,6 +413,32 @@ TEST(FusingFilter, ALateMeasurementGivesTheSameResultAsOnTime) {
   EXPECT_NEAR(late.state()(1), end.y_m, 0.05);
 }
 
+// A late measurement changes what came after it: a fix that passed the gate before fails it
+// once the earlier, surer one is in, and the counters follow.
+TEST(FusingFilter, ReplayDecidesTheGateAgainAndMovesTheCounters) {
+  loc::FusingFilter late, on_time;
+  for (auto* f : {&late, &on_time}) {
+    f->reset(start_at(0.0, 0.0, 0.0, 0.01, 0.01), ms(0));
+    ASSERT_EQ(f->predict(step(10, 0.0, 0.0, 0.0)), FilterOutcome::accepted);
+  }
+  const auto sure = fix(5, -0.3, 0.0, 0.0, 1e-4);  // captured first
+  const auto loose = fix(12, 0.3, 0.0, 0.0, 0.01);
+  // Late: the loose fix first (d^2 = 0.09 / 0.02 = 4.5: accepted), then the sure one.
+  ASSERT_EQ(late.update(loose), FilterOutcome::accepted);
+  EXPECT_EQ(late.counters().accepted, 1u);
+  ASSERT_EQ(late.update(sure), FilterOutcome::accepted);
+  // Now the loose fix is 0.6 m from an estimate good to 1 cm: d^2 = 35, gated.
+  EXPECT_EQ(late.counters().accepted, 1u);
+  EXPECT_EQ(late.counters().gated, 1u);
+  EXPECT_EQ(late.counters().late, 1u);
+  EXPECT_NEAR(late.state()(0), -0.3 * 0.01 / 0.0101, 1e-12);
+  // On time, in capture order: the same.
+  ASSERT_EQ(on_time.update(sure), FilterOutcome::accepted);
+  ASSERT_EQ(on_time.update(loose), FilterOutcome::gated);
+  EXPECT_EQ(late.state(), on_time.state());
+  EXPECT_EQ(late.covariance(), on_time.covariance());
+}
+
 TEST(FusingFilter, AMeasurementOlderThanTheHistoryIsRejected) {
   loc::FusingFilter filter;
   filter.reset(start_at(0, 0, 0), ms(0));
@@ -441,7 +467,13 @@ TEST(FusingFilter, AStepHoldsAtMostItsShareOfMeasurements) {
 }
 
 // 10^6 random operations, a fifth of them garbage: the state stays finite and the
-// covariance symmetric positive definite after every one.
+// covariance symmetric positive definite after every one. Unoptimised builds (Debug and
+// the sanitizers, where unoptimised Eigen makes this take minutes) run the first 10^5.
+#ifdef NDEBUG
+constexpr int kRandomSteps = 1'000'000;
+#else
+constexpr int kRandomSteps = 100'000;
+#endif
 TEST(FusingFilter, SurvivesAMillionRandomStepsWithGarbage) {
   loc::FusingFilter filter;
   filter.reset(start_at(0, 0, 0), ms(0));
@@ -455,7 +487,7 @@ TEST(FusingFilter, SurvivesAMillionRandomStepsWithGarbage) {
   auto value = [&](double scale) { return pick(rng) < 20 ? garbage[pick_garbage(rng)] : scale * u(rng); };
   auto variance = [&](double scale) { return pick(rng) < 20 ? garbage[pick_garbage(rng)] : scale * (1.01 + u(rng)); };
   std::int64_t now_ms = 0;
-  for (int i = 0; i < 1'000'000; ++i) {
+  for (int i = 0; i < kRandomSteps; ++i) {
     const int op = pick(rng);
     // Captured now, a little late, or long ago.
     const std::int64_t capture = now_ms - (pick(rng) < 70 ? 0 : pick(rng) < 90 ? pick(rng) * 3 : 10'000);
@@ -499,11 +531,12 @@ TEST(FusingFilter, SurvivesAMillionRandomStepsWithGarbage) {
     ASSERT_TRUE(healthy_covariance(filter.covariance())) << "step " << i << "\n" << filter.covariance();
   }
   const auto& c = filter.counters();
-  EXPECT_GT(c.predictions, 100'000u);
-  EXPECT_GT(c.accepted, 20'000u);
-  EXPECT_GT(c.late, 10'000u);
+  const auto steps = static_cast<std::uint64_t>(kRandomSteps);
+  EXPECT_GT(c.predictions, steps / 10);
+  EXPECT_GT(c.accepted, steps / 50);
+  EXPECT_GT(c.late, steps / 100);
   for (auto n : {c.gated, c.non_finite, c.bad_covariance, c.degenerate, c.too_old, c.implausible, c.out_of_order}) {
-    EXPECT_GT(n, 100u);
+    EXPECT_GT(n, steps / 10'000);
   }
 }
 

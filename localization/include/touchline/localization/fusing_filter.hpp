@@ -20,7 +20,9 @@
 // steps after it are predicted again: the result is the one the filter would have had if
 // the measurement had come on time. A measurement older than the history is rejected.
 //
-// Fixed-size Eigen and fixed arrays only: nothing allocates after construction.
+// Fixed-size Eigen and fixed arrays only: nothing allocates after construction. The
+// history makes the filter about 72 KB: keep it in a task or on the heap, not on a small
+// thread stack.
 
 #include <Eigen/Core>
 #include <array>
