@@ -259,6 +259,20 @@ TEST(FusingFilter, TheLargestDoubleAsAVarianceMeansUnknownNotPoison) {
   EXPECT_TRUE(healthy_covariance(filter.covariance()));
 }
 
+TEST(FusingFilter, HealthSaysWhatIsWrong) {
+  loc::FusingFilter filter;
+  EXPECT_EQ(filter.health().state, hal::HealthState::failed);
+  filter.reset(start_at(0, 0, 0, 0.01, 0.01), ms(0));
+  EXPECT_EQ(filter.health().state, hal::HealthState::ok);
+  EXPECT_EQ(filter.health().message, "tracking");
+  filter.reset(start_at(0, 0, 0, 0.01, 1.0), ms(0));  // heading lost: 1 rad
+  EXPECT_EQ(filter.health().state, hal::HealthState::degraded);
+  EXPECT_EQ(filter.health().message, "heading uncertain beyond the healthy limit");
+  // A compass brings it back.
+  ASSERT_EQ(filter.update(loc::CompassMeasurement{ms(0), 0.1, 0.01}), FilterOutcome::accepted);
+  EXPECT_EQ(filter.health().state, hal::HealthState::ok);
+}
+
 TEST(FusingFilterConfig, ImpossibleSettingsAreRefused) {
   loc::FusingFilterConfig c;
   c.gate_chi2[1] = 0.0;
