@@ -77,6 +77,7 @@ std::string_view to_string(FilterOutcome outcome) {
     case FilterOutcome::implausible: return "implausible odometry step";
     case FilterOutcome::out_of_order: return "odometry out of order";
     case FilterOutcome::history_full: return "history step full";
+    case FilterOutcome::invalid_fix: return "invalid pose fix";
     case FilterOutcome::not_started: return "filter not started";
   }
   return "unknown";
@@ -162,6 +163,7 @@ void FusingFilter::count(FilterOutcome outcome, int delta) {
     case FilterOutcome::implausible: c = &counters_.implausible; break;
     case FilterOutcome::out_of_order: c = &counters_.out_of_order; break;
     case FilterOutcome::history_full: c = &counters_.history_full; break;
+    case FilterOutcome::invalid_fix: c = &counters_.invalid_fix; break;
     case FilterOutcome::not_started: c = &counters_.not_started; break;
   }
   if (c != nullptr) *c = delta > 0 ? *c + 1 : *c - 1;
@@ -330,6 +332,15 @@ FilterOutcome FusingFilter::update(const PoseFixMeasurement& m) {
     return outcome;
   }
   return submit(s);
+}
+
+FilterOutcome FusingFilter::update(const PoseFix& fix) {
+  if (!fix.valid()) {
+    count(FilterOutcome::invalid_fix, 1);
+    ++counters_.consecutive_rejections;
+    return FilterOutcome::invalid_fix;
+  }
+  return update(PoseFixMeasurement{fix.stamp, fix.estimate.pose, fix.estimate.covariance});
 }
 
 // Files the measurement in the step it was captured in (the newest step at or before its

@@ -26,6 +26,7 @@
 
 #include "sim_fixtures.hpp"
 #include "touchline/localization/fusing_filter.hpp"
+#include "touchline/localization/geometry.hpp"
 #include "touchline/localization/wheel_odometry.hpp"
 #include "touchline/mocks/percept_oracle.hpp"
 #include "touchline/mocks/sim_world.hpp"
@@ -37,13 +38,6 @@ namespace {
 
 namespace mocks = touchline::mocks;
 namespace field = touchline::field;
-
-// The chi-square quantile by the Wilson-Hilferty approximation (good to 0.1% at 150
-// degrees of freedom); z is the standard normal quantile.
-double chi2_quantile(double dof, double z) {
-  const double a = 2.0 / (9.0 * dof);
-  return dof * std::pow(1.0 - a + z * std::sqrt(a), 3.0);
-}
 
 constexpr std::array<std::array<double, 2>, 8> kLandmarks{{
     {4.5, 3.0}, {4.5, -3.0}, {-4.5, 3.0}, {-4.5, -3.0}, {0.0, 3.0}, {0.0, -3.0}, {4.5, 0.0}, {-4.5, 0.0}}};
@@ -153,8 +147,8 @@ TEST(FusingFilterConsistency, NeesStaysInsideTheChiSquareBand) {
     late += filter.counters().late;
   }
 
-  const double lo = chi2_quantile(3.0 * kRuns, -1.959964) / kRuns;
-  const double hi = chi2_quantile(3.0 * kRuns, 1.959964) / kRuns;
+  const double lo = loc::chi2_quantile(0.025, 3 * kRuns) / kRuns;
+  const double hi = loc::chi2_quantile(0.975, 3 * kRuns) / kRuns;
   // Leave out the first second, while the start's uncertainty is being replaced.
   int inside = 0, counted = 0;
   double average = 0.0;
@@ -290,8 +284,8 @@ TEST(FusingFilterConsistency, NeesOnThePerceptOracleStaysInsideTheBand) {
     late += filter.counters().late;
   }
 
-  const double lo = chi2_quantile(3.0 * kRuns, -1.959964) / kRuns;
-  const double hi = chi2_quantile(3.0 * kRuns, 1.959964) / kRuns;
+  const double lo = loc::chi2_quantile(0.025, 3 * kRuns) / kRuns;
+  const double hi = loc::chi2_quantile(0.975, 3 * kRuns) / kRuns;
   int inside = 0, counted = 0;
   double average = 0.0;
   for (int i = 200; i < kTicks; ++i) {

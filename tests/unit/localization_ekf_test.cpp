@@ -15,6 +15,7 @@
 
 #include "heap_counter.hpp"
 #include "touchline/localization/fusing_filter.hpp"
+#include "touchline/localization/geometry.hpp"
 #include "touchline/localization/wheel_odometry.hpp"
 
 namespace hal = touchline::hal;
@@ -162,6 +163,10 @@ TEST(FusingFilter, InnovationsWrapAroundPi) {
 }
 
 TEST(FusingFilter, GatingRejectsAnOutlierThatWouldTeleportTheEstimate) {
+  // The default gates are the 99.9% quantiles.
+  for (int k = 1; k <= 3; ++k) {
+    EXPECT_NEAR(loc::FusingFilterConfig{}.gate_chi2[static_cast<std::size_t>(k - 1)], loc::chi2_quantile(0.999, k), 1e-3);
+  }
   loc::FusingFilterConfig open;
   open.gate_chi2 = {1e300, 1e300, 1e300};  // no gate
   loc::FusingFilter ungated(open);
@@ -257,6 +262,24 @@ TEST(FusingFilter, TheLargestDoubleAsAVarianceMeansUnknownNotPoison) {
   ASSERT_EQ(filter.predict(u), FilterOutcome::accepted);
   EXPECT_LE(filter.covariance()(1, 1), 100.0 * 100.0 * (1 + 1e-12));
   EXPECT_TRUE(healthy_covariance(filter.covariance()));
+}
+
+TEST(FusingFilter, TakesAMethodsPoseFixWhenItIsValid) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(1.0, 2.0, 0.5, 0.04, 0.09), ms(0));
+  loc::PoseFix fix;
+  fix.method = loc::FixMethod::sanbot;
+  fix.status = loc::FixStatus::ok;
+  fix.stamp = ms(0);
+  fix.estimate = start_at(1.3, 1.8, 0.2, 0.01, 0.01);
+  ASSERT_EQ(filter.update(fix), FilterOutcome::accepted);
+  EXPECT_NEAR(filter.state()(0), 1.0 + 0.04 / 0.05 * 0.3, 1e-12);  // as PoseFixMeasurement
+  const Eigen::Vector3d after = filter.state();
+  const auto failed = loc::invalid_fix(loc::FixMethod::sauro_two_landmarks, loc::FixStatus::parallel_bearings, ms(0));
+  EXPECT_EQ(filter.update(failed), FilterOutcome::invalid_fix);
+  EXPECT_EQ(filter.state(), after);
+  EXPECT_EQ(filter.counters().invalid_fix, 1u);
+  EXPECT_EQ(loc::to_string(FilterOutcome::invalid_fix), "invalid pose fix");
 }
 
 TEST(FusingFilter, HealthSaysWhatIsWrong) {

@@ -35,6 +35,7 @@
 #include "touchline/hal/time.hpp"
 #include "touchline/localization/odometry_increment.hpp"
 #include "touchline/localization/pose_estimate.hpp"
+#include "touchline/localization/pose_fix.hpp"
 
 namespace touchline::localization {
 
@@ -67,9 +68,8 @@ struct CompassMeasurement {
   double variance_rad2 = 0.0;
 };
 
-// A full pose fix from a localization method: pose and row-major covariance of
-// (x, y, theta). The filter's own measurement type until the methods' pose-fix type
-// is on main: a valid fix converts as {stamp, estimate.pose, estimate.covariance}.
+// A full pose fix: pose and row-major covariance of (x, y, theta). The methods' PoseFix
+// goes in through update(const PoseFix&), which checks that it is valid and converts.
 struct PoseFixMeasurement {
   hal::Timestamp stamp;
   hal::Pose2 pose;
@@ -87,6 +87,7 @@ enum class FilterOutcome : std::uint8_t {
   implausible,     // an odometry step longer than the configured maximum
   out_of_order,    // an odometry increment not later than the one before it
   history_full,    // the step it belongs to already holds kMeasurementsPerStep measurements
+  invalid_fix,     // a PoseFix whose method failed (its status says why)
   not_started,     // before reset()
 };
 std::string_view to_string(FilterOutcome outcome);
@@ -126,6 +127,7 @@ struct FilterCounters {
   std::uint64_t implausible = 0;
   std::uint64_t out_of_order = 0;
   std::uint64_t history_full = 0;
+  std::uint64_t invalid_fix = 0;
   std::uint64_t not_started = 0;
   std::uint64_t late = 0;            // measurements applied in the past and replayed to now
   std::uint64_t floor_applied = 0;   // covariance raised to the floor
@@ -155,6 +157,8 @@ class FusingFilter {
   FilterOutcome update(const RangeBearingMeasurement& m);
   FilterOutcome update(const CompassMeasurement& m);
   FilterOutcome update(const PoseFixMeasurement& m);
+  // A localization method's fix, at its capture time; an invalid one is counted, not used.
+  FilterOutcome update(const PoseFix& fix);
 
   bool started() const { return count_ > 0; }
   // The current estimate, at time stamp().
