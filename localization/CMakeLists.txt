@@ -1,9 +1,13 @@
 # localization: geometry, odometry, and (issues #8, #9) vision and the papers' methods.
 # Depends on hal value types and Eigen; never on a driver or a mock.
+# AVBSLS (paper 000) also needs the field model (poles, grid), the IBDMS distance of vision
+# and toml++ for its calibration tables.
 touchline_library(localization SOURCES
   src/wheel_odometry.cpp
   src/geometry.cpp
   src/pose_fix.cpp
   src/sauro.cpp
   src/sanbot.cpp
-  DEPENDS touchline::hal Eigen3::Eigen)
+  src/avbsls.cpp
+  DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
+  PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

@@ -140,3 +140,6 @@ add_dependencies(omni_range_test touchline)
 # The omni camera's floor view (issue #8): the ERSOW robot's L corners on the floor, through its mirror.
 touchline_test(omni_floor_view_test SOURCES vision/omni_floor_view_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# AVBSLS (paper 000): modes, calibration tables from a file, eq 17 with its covariance, grid accuracy.
+touchline_test(avbsls_test SOURCES unit/avbsls_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::localization touchline::boards touchline::mocks)

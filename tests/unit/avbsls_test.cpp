@@ -1,0 +1,368 @@
+// AVBSLS (paper 000): the distance modes, the calibration tables and their file, the pose by
+// eq 17 with its covariance, and the paper's grid-block accuracy.
+
+#include "touchline/localization/avbsls.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <string>
+
+#include "heap_counter.hpp"
+#include "touchline/boards/board.hpp"
+
+namespace tl = touchline::localization;
+namespace hal = touchline::hal;
+namespace field = touchline::field;
+namespace vision = touchline::vision;
+
+namespace {
+
+constexpr double kWidth = 320.0, kHeight = 240.0;
+constexpr double kCx = kWidth / 2.0;
+const double kHalfFov = hal::deg_to_rad(30.0);
+const double kFocal = kCx / std::tan(kHalfFov);  // pixels, square
+constexpr double kForward = 0.05;                // the sim-avbsls head, m ahead of the centre
+
+// The sim-avbsls camera as a pinhole: IBDMS with D_OP = 0 and cot(theta/2) from the hfov
+// (horizontal: 320 px, the pole's 20 cm; vertical: 240 px, its 60 cm).
+tl::AvbslsCamera pinhole_camera() {
+  tl::AvbslsCamera c;
+  c.horizontal.cot_half_angle = 1.0 / std::tan(kHalfFov);
+  c.horizontal.angle_rad = 2.0 * kHalfFov;
+  c.horizontal.frame_px = kWidth;
+  c.horizontal.object_cm = 20.0;
+  c.vertical.cot_half_angle = kFocal / (kHeight / 2.0);
+  c.vertical.angle_rad = 2.0 * std::atan(kHeight / 2.0 / kFocal);
+  c.vertical.frame_px = kHeight;
+  c.vertical.object_cm = 60.0;
+  c.forward_m = kForward;
+  return c;
+}
+
+std::string temp_file(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("avbsls_test_" + name + ".toml");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+// The exact pan table of a pinhole: the angle right of the axis, atan((X_C - c_x) / f),
+// sampled every 2 px and interpolated linearly. The calibration tables are identity.
+std::string pinhole_tables_text(const std::string& f_v_scale = "") {
+  std::string xs, vs;
+  for (int x = 0; x <= 320; x += 2) {
+    xs += std::to_string(x) + ",";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.12f,", hal::rad_to_deg(std::atan((x - kCx) / kFocal)));
+    vs += buf;
+  }
+  return "[modes]\nnear_max_cm = 190.0\nmid_max_cm = 400.0\n[pan_offset]\ninterpolation = \"linear\"\nx_c = [" + xs +
+         "]\noffset_deg = [" + vs + "]\n" + f_v_scale;
+}
+
+// Perfect measurements of a pole at `pole` from the robot at `robot` with the head panned
+// by `pan`: the pinhole's F_H, F_V (the pole's size over its distance from the camera), X_C.
+// With `off_axis_growth` F_V grows as 1 / cos of the angle off the optical axis, as a
+// pinhole's image of an upright segment does (its depth along the axis is d cos a).
+tl::AvbslsInput measure(const hal::Pose2& robot, const field::Point2& pole, double pan, bool off_axis_growth = false) {
+  const double cx = robot.x_m + kForward * std::cos(robot.theta_rad);
+  const double cy = robot.y_m + kForward * std::sin(robot.theta_rad);
+  const double d_cm = 100.0 * std::hypot(pole[0] - cx, pole[1] - cy);
+  const double bearing = hal::wrap_angle(std::atan2(pole[1] - cy, pole[0] - cx) - robot.theta_rad);
+  const double off_axis = bearing - pan;  // left positive
+  tl::AvbslsInput in;
+  in.x_c_px = kCx - kFocal * std::tan(off_axis);
+  in.f_h_px = kFocal * 20.0 / d_cm;
+  in.f_v_px = kFocal * 60.0 / d_cm / (off_axis_growth ? std::cos(off_axis) : 1.0);
+  in.pan_rad = pan;
+  in.landmark = pole;
+  in.heading_rad = robot.theta_rad;
+  return in;
+}
+
+tl::AvbslsNoise default_noise() { return {0.5, 0.5, hal::deg_to_rad(0.3)}; }
+
+std::string paper_tables() { return std::string(TOUCHLINE_SOURCE_DIR) + "/localization/data/avbsls-paper.toml"; }
+
+// Poses that see `pole` between 40 and 400 cm, head panned up to 25 degrees, the pole up to
+// 25 degrees off the optical axis.
+struct Case {
+  hal::Pose2 robot;
+  double pan;
+};
+std::vector<Case> cases(const field::Point2& pole, int n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> dist(0.4, 4.0), around(-std::numbers::pi, std::numbers::pi),
+      pan(hal::deg_to_rad(-25.0), hal::deg_to_rad(25.0)), off(hal::deg_to_rad(-25.0), hal::deg_to_rad(25.0));
+  std::vector<Case> out;
+  while (static_cast<int>(out.size()) < n) {
+    const double d = dist(rng), at = around(rng);
+    const double cx = pole[0] + d * std::cos(at), cy = pole[1] + d * std::sin(at);
+    const double p = pan(rng), o = off(rng);
+    // The pole is at bearing p + o from the heading: heading = direction to the pole - bearing.
+    const double heading = hal::wrap_angle(at + std::numbers::pi - (p + o));
+    out.push_back({{cx - kForward * std::cos(heading), cy - kForward * std::sin(heading), heading}, p});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Avbsls, RecoversThePoseWithin1mmFromPerfectPinholeMeasurements) {
+  const tl::Avbsls avbsls(tl::load_avbsls_tables(temp_file("pinhole", pinhole_tables_text())), pinhole_camera(),
+                          default_noise());
+  const field::Point2 pole{0.0, 2.4};
+  double worst_m = 0.0, worst_deg = 0.0;
+  int near = 0, mid = 0;
+  for (const auto& c : cases(pole, 500, 1)) {
+    const auto in = measure(c.robot, pole, c.pan);
+    const auto fix = avbsls.locate(in);
+    ASSERT_TRUE(fix.valid) << fix.reason;
+    (fix.mode == tl::AvbslsMode::near ? near : mid)++;
+    worst_m = std::max(worst_m, std::hypot(fix.estimate.pose.x_m - c.robot.x_m, fix.estimate.pose.y_m - c.robot.y_m));
+    worst_deg = std::max(worst_deg, std::abs(hal::rad_to_deg(hal::wrap_angle(fix.estimate.pose.theta_rad - c.robot.theta_rad))));
+  }
+  EXPECT_GT(near, 20);
+  EXPECT_GT(mid, 20);
+  std::printf("exact pinhole: %d near, %d mid, worst %.4f mm, %.4f deg\n", near, mid, worst_m * 1000.0, worst_deg);
+  EXPECT_LT(worst_m, 0.001);
+  EXPECT_LT(worst_deg, 0.1);
+}
+
+// With F_V growing off-axis (a pinhole's upright segment), identity tables are wrong by up to
+// 1 / cos 25 = 10 % in the mid mode; the eq 19 scale table cos(atan((X_C - c_x) / f)), read
+// from the file, puts it right again.
+TEST(Avbsls, TheFileScaleTableOfEq19UndoesTheOffAxisGrowthOfFV) {
+  std::string xs, vs;
+  for (int x = 0; x <= 320; x += 2) {
+    xs += std::to_string(x) + ",";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.12f,", std::cos(std::atan((x - kCx) / kFocal)));
+    vs += buf;
+  }
+  const std::string scale = "[f_v.scale]\ninterpolation = \"linear\"\nx_c = [" + xs + "]\nvalue = [" + vs + "]\n";
+  const tl::Avbsls plain(tl::load_avbsls_tables(temp_file("plain", pinhole_tables_text())), pinhole_camera(),
+                         default_noise());
+  const tl::Avbsls scaled(tl::load_avbsls_tables(temp_file("scaled", pinhole_tables_text(scale))), pinhole_camera(),
+                          default_noise());
+  const field::Point2 pole{0.0, -2.4};
+  double worst_plain = 0.0, worst_scaled = 0.0;
+  int mid = 0;
+  for (const auto& c : cases(pole, 400, 2)) {
+    const auto in = measure(c.robot, pole, c.pan, true);
+    const auto a = plain.locate(in), b = scaled.locate(in);
+    if (b.mode != tl::AvbslsMode::mid) continue;
+    ASSERT_TRUE(b.valid) << b.reason;
+    ++mid;
+    if (a.valid)
+      worst_plain = std::max(worst_plain, std::hypot(a.estimate.pose.x_m - c.robot.x_m, a.estimate.pose.y_m - c.robot.y_m));
+    worst_scaled = std::max(worst_scaled, std::hypot(b.estimate.pose.x_m - c.robot.x_m, b.estimate.pose.y_m - c.robot.y_m));
+  }
+  EXPECT_GT(mid, 100);
+  std::printf("off-axis F_V, mid mode: without eq 19's scale worst %.1f mm, with it %.4f mm\n", worst_plain * 1000.0,
+              worst_scaled * 1000.0);
+  EXPECT_GT(worst_plain, 0.05);
+  EXPECT_LT(worst_scaled, 0.001);
+}
+
+TEST(Avbsls, ChoosesTheModeFromTheFirstEstimateAtTheBoundaries) {
+  const tl::Avbsls avbsls(tl::load_avbsls_tables(temp_file("modes", pinhole_tables_text())), pinhole_camera(),
+                          default_noise());
+  const field::Point2 pole{0.0, 2.4};
+  const auto at = [&](double d_cm) {
+    // The camera d_cm straight in front of the pole, head straight.
+    const hal::Pose2 robot{0.0, 2.4 - d_cm / 100.0 - kForward, std::numbers::pi / 2.0};
+    return measure(robot, pole, 0.0);
+  };
+  auto fix = avbsls.locate(at(189.5));
+  EXPECT_TRUE(fix.valid);
+  EXPECT_EQ(fix.mode, tl::AvbslsMode::near);
+  EXPECT_NEAR(fix.first_estimate_cm, 189.5, 1e-9);
+  EXPECT_NEAR(fix.distance_cm, 189.5, 1e-9);
+  fix = avbsls.locate(at(190.5));
+  EXPECT_TRUE(fix.valid);
+  EXPECT_EQ(fix.mode, tl::AvbslsMode::mid);
+  EXPECT_NEAR(fix.distance_cm, 190.5, 1e-9);
+  fix = avbsls.locate(at(399.5));
+  EXPECT_TRUE(fix.valid);
+  EXPECT_EQ(fix.mode, tl::AvbslsMode::mid);
+  fix = avbsls.locate(at(400.5));
+  EXPECT_FALSE(fix.valid);
+  EXPECT_EQ(fix.mode, tl::AvbslsMode::far);
+
+  // Near, the frame may cut F_V: still a fix. In the mid range F_V is needed.
+  auto in = at(100.0);
+  in.f_v_measured = false;
+  EXPECT_TRUE(avbsls.locate(in).valid);
+  in = at(300.0);
+  in.f_v_measured = false;
+  fix = avbsls.locate(in);
+  EXPECT_FALSE(fix.valid);
+  EXPECT_EQ(fix.mode, tl::AvbslsMode::mid);
+
+  in = at(100.0);
+  in.f_h_px = 0.0;
+  EXPECT_FALSE(avbsls.locate(in).valid);
+  in = at(100.0);
+  in.pan_rad = std::nan("");
+  EXPECT_FALSE(avbsls.locate(in).valid);
+}
+
+TEST(Avbsls, ThePapersTablesAreEq20AndTheLegibleRulesOfEq18And19) {
+  const auto t = tl::load_avbsls_tables(paper_tables());
+  EXPECT_DOUBLE_EQ(t.near_max_cm, 190.0);
+  EXPECT_DOUBLE_EQ(t.mid_max_cm, 400.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(5.0), -25.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(42.9), -25.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(43.0), -20.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(137.0), -5.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(150.0), 0.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(183.0), 10.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(255.9), 20.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(256.0), 25.0);
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(400.0), 25.0) << "the outer bands extend outwards";
+  EXPECT_DOUBLE_EQ(t.pan_offset_deg.slope(100.0), 0.0);
+  // Table 1's X_C at 25 degrees either side fall in eq 20's outer bands.
+  for (double x : {35.0, 33.0, 30.0}) EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(x), -25.0);
+  for (double x : {264.0, 261.0, 262.0, 263.0}) EXPECT_DOUBLE_EQ(t.pan_offset_deg.at(x), 25.0);
+  // Eq 18.
+  EXPECT_DOUBLE_EQ(t.f_h.apply(80.0, 30.0), 70.0);
+  EXPECT_DOUBLE_EQ(t.f_h.apply(72.0, 300.0), 62.0);
+  EXPECT_DOUBLE_EQ(t.f_h.apply(60.0, 30.0), 52.0);
+  EXPECT_DOUBLE_EQ(t.f_h.apply(75.0, 50.0), 65.0);
+  EXPECT_DOUBLE_EQ(t.f_h.apply(60.0, 240.0), 54.0);
+  EXPECT_DOUBLE_EQ(t.f_h.apply(40.0, 50.0), 36.0);
+  EXPECT_DOUBLE_EQ(t.f_h.apply(80.0, 150.0), 80.0) << "no correction at the centre";
+  // Eq 19.
+  EXPECT_DOUBLE_EQ(t.f_v.apply(60.0, 20.0), 59.0);
+  EXPECT_DOUBLE_EQ(t.f_v.apply(50.0, 20.0), 50.0);
+  EXPECT_DOUBLE_EQ(t.f_v.apply(60.0, 150.0), 60.0);
+
+  // The paper's step table with the pinhole camera: a pole at X_C 100 (pinhole: 12.2 degrees
+  // right) is read as 10 degrees, the step table's quantisation.
+  const tl::Avbsls avbsls(t, pinhole_camera(), default_noise());
+  tl::AvbslsInput in;
+  in.f_h_px = 60.0;
+  in.f_v_px = 180.0;
+  in.x_c_px = 100.0;
+  in.pan_rad = hal::deg_to_rad(5.0);
+  const auto fix = avbsls.locate(in);
+  ASSERT_TRUE(fix.valid);
+  EXPECT_NEAR(hal::rad_to_deg(fix.bearing_rad), 5.0 - (-10.0), 1e-9);
+}
+
+TEST(Avbsls, ABadTableFileNamesTheFileTheLineWhatWasExpectedAndWhatWasFound) {
+  const auto expect_error = [](const std::string& name, const std::string& text, const std::string& line,
+                               const std::string& what) {
+    const auto path = temp_file(name, text);
+    try {
+      (void)tl::load_avbsls_tables(path);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const std::runtime_error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(path + ":" + line + ":"), std::string::npos) << msg;
+      EXPECT_NE(msg.find(what), std::string::npos) << msg;
+    }
+  };
+  const std::string pan = "[pan_offset]\ninterpolation = \"step\"\nx_c = [0, 160, 320]\noffset_deg = [-5, 5]\n";
+  expect_error("not_toml", "[pan_offset\n", "1", "not valid TOML");
+  expect_error("no_pan", "[modes]\nnear_max_cm = 190.0\n", "1", "[pan_offset]: expected the table of eq 20, found nothing");
+  expect_error("kind", "[pan_offset]\ninterpolation = \"cubic\"\nx_c = [0]\noffset_deg = [0]\n", "2",
+               "expected \"step\" or \"linear\", found the string \"cubic\"");
+  expect_error("order", "[pan_offset]\ninterpolation = \"step\"\nx_c = [0, 160, 150]\noffset_deg = [-5, 5]\n", "3",
+               "expected increasing values, found 150.000000 after 160.000000");
+  expect_error("count", "[pan_offset]\ninterpolation = \"step\"\nx_c = [0, 160, 320]\noffset_deg = [-5, 5, 9]\n", "4",
+               "expected 2 values (one per band), found 3");
+  expect_error("number", "[pan_offset]\ninterpolation = \"linear\"\nx_c = [0, \"a\"]\noffset_deg = [1, 2]\n", "3",
+               "pan_offset.x_c[1]: expected a finite number, found the string \"a\"");
+  expect_error("modes", "[modes]\nnear_max_cm = 500.0\nmid_max_cm = 400.0\n" + pan, "1",
+               "expected 0 < near_max_cm < mid_max_cm");
+  expect_error("rule_f", pan + "[[f_h.rule]]\nx_c = [[0, 43]]\nf = [72, 10]\nsubtract = 10\n", "7",
+               "f_h.rule[0].f: expected a range [lo, hi] with lo < hi, found an array of 2");
+  expect_error("rule_band", pan + "[[f_v.rule]]\nx_c = [[0, 43, 5]]\nf = [0, 10]\nsubtract = 1\n", "6",
+               "f_v.rule[0].x_c: expected a range [lo, hi] with lo < hi, found an array of 3");
+  expect_error("rule_subtract", pan + "[[f_h.rule]]\nx_c = [[0, 43]]\nf = [0, 10]\nsubtract = \"ten\"\n", "8",
+               "f_h.rule[0].subtract: expected a finite number, found the string \"ten\"");
+  expect_error("scale", pan + "[f_h.scale]\ninterpolation = \"linear\"\nx_c = [0, 320]\nvalue = [1, -1]\n", "8",
+               "f_h.scale.value: expected positive factors, found -1");
+  try {
+    (void)tl::load_avbsls_tables("/nonexistent/avbsls.toml");
+    ADD_FAILURE() << "a missing file loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/avbsls.toml"), std::string::npos) << e.what();
+  }
+}
+
+// Noisy F, X_C, pan and heading, each with the sigma the method is told: the errors'
+// normalised squares (NEES, 3 degrees of freedom) average 3 within the chi-square band.
+TEST(Avbsls, TheCovarianceMatchesTheErrorsOfNoisyMeasurements) {
+  const auto noise = default_noise();
+  const tl::Avbsls avbsls(tl::load_avbsls_tables(temp_file("nees", pinhole_tables_text())), pinhole_camera(), noise);
+  const double heading_std = hal::deg_to_rad(1.0);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const field::Point2 pole{0.0, 2.4};
+  const auto all = cases(pole, 4000, 3);
+  double sum = 0.0;
+  int inside = 0, used = 0;
+  const std::uint64_t before = touchline::testing::heap_allocations();
+  for (const auto& c : all) {
+    auto in = measure(c.robot, pole, c.pan);
+    in.f_h_px += noise.length_px * n01(rng);
+    in.f_v_px += noise.length_px * n01(rng);
+    in.x_c_px += noise.x_c_px * n01(rng);
+    in.pan_rad += noise.pan_rad * n01(rng);
+    in.heading_rad += heading_std * n01(rng);
+    in.heading_std_rad = heading_std;
+    const auto fix = avbsls.locate(in);
+    if (!fix.valid) continue;  // a noisy F_V just past 400 cm
+    const auto& p = fix.estimate;
+    const double e[3] = {p.pose.x_m - c.robot.x_m, p.pose.y_m - c.robot.y_m,
+                         hal::wrap_angle(p.pose.theta_rad - c.robot.theta_rad)};
+    // e^T P^-1 e by the 3x3 inverse (adjugate over determinant).
+    const double a = p.cov(0, 0), b = p.cov(0, 1), cc = p.cov(0, 2), d = p.cov(1, 1), f = p.cov(1, 2), g = p.cov(2, 2);
+    const double det = a * (d * g - f * f) - b * (b * g - f * cc) + cc * (b * f - d * cc);
+    ASSERT_GT(det, 0.0);
+    const double inv[3][3] = {{(d * g - f * f) / det, (cc * f - b * g) / det, (b * f - cc * d) / det},
+                              {(cc * f - b * g) / det, (a * g - cc * cc) / det, (b * cc - a * f) / det},
+                              {(b * f - cc * d) / det, (b * cc - a * f) / det, (a * d - b * b) / det}};
+    double nees = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) nees += e[i] * inv[i][j] * e[j];
+    sum += nees;
+    if (nees < 7.815) ++inside;  // chi-square(3) 95 %
+    ++used;
+  }
+  EXPECT_EQ(touchline::testing::heap_allocations(), before) << "locate allocates";
+  ASSERT_GT(used, 3900);
+  const double mean = sum / used;
+  // N * mean is chi-square with 3N degrees of freedom: mean 3 +- 3.29 sqrt(6 / N) (99.9 %).
+  const double band = 3.29 * std::sqrt(6.0 / used);
+  std::printf("NEES over %d noisy fixes: mean %.3f (band 3 +- %.3f), %.1f %% inside the 95 %% bound\n", used, mean, band,
+              100.0 * inside / used);
+  EXPECT_NEAR(mean, 3.0, band);
+  EXPECT_NEAR(static_cast<double>(inside) / used, 0.95, 0.015);
+}
+
+TEST(Avbsls, GridBlockAccuracyIsTheShareOfFixesInTheTrueBlock) {
+  const auto board = touchline::boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml");
+  const auto& f = board.field.model;
+  ASSERT_TRUE(f.grid);
+  // Block edges: x = -4.35 + 0.3 k, y = -2.55 + 0.3 k; so 0.15 is an edge on both axes.
+  const std::vector<hal::Pose2> truth = {{0.0, 0.0, 0.0}, {0.14, 0.0, 0.0}, {1.0, 1.0, 0.0}, {-4.3, -2.5, 0.0}, {4.0, 2.6, 0.0}};
+  const std::vector<hal::Pose2> est = {{0.1, 0.1, 3.0}, {0.16, 0.0, 0.0}, {1.04, 1.04, 0.0}, {-4.4, -2.5, 0.0}, {4.0, 2.6, 0.0}};
+  // Same block; across x = 0.15; same block (0.75..1.05, 0.95..1.25); the estimate off the
+  // grid's end; both above the grid's top (y 2.55): off the grid counts as wrong.
+  EXPECT_DOUBLE_EQ(tl::grid_block_accuracy(f, est, truth), 2.0 / 5.0);
+  EXPECT_DOUBLE_EQ(tl::grid_block_accuracy(f, std::span(est).first(1), std::span(truth).first(1)), 1.0);
+  EXPECT_DOUBLE_EQ(tl::grid_block_accuracy(f, std::span(est).subspan(1, 1), std::span(truth).subspan(1, 1)), 0.0);
+  EXPECT_DOUBLE_EQ(tl::grid_block_accuracy(f, std::span<const hal::Pose2>{}, std::span<const hal::Pose2>{}), 0.0);
+  EXPECT_THROW((void)tl::grid_block_accuracy(f, est, std::span(truth).first(2)), std::invalid_argument);
+  field::Field no_grid = f;
+  no_grid.grid.reset();
+  EXPECT_THROW((void)tl::grid_block_accuracy(no_grid, est, truth), std::invalid_argument);
+}
