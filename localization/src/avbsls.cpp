@@ -212,6 +212,21 @@ AvbslsTables load_avbsls_tables(const std::filesystem::path& path) {
   return out;
 }
 
+std::optional<AvbslsInput> avbsls_input(const vision::PoleObservation& pole, double pan_rad, field::Point2 landmark,
+                                        double heading_rad, double heading_std_rad) {
+  if (!pole.found || !pole.f_h_measured) return std::nullopt;
+  AvbslsInput in;
+  in.f_h_px = pole.f_h;
+  in.f_v_measured = pole.f_v_measured;
+  in.f_v_px = pole.f_v_measured ? pole.f_v : 0.0;
+  in.x_c_px = pole.complete ? pole.centre.x : 0.5 * (pole.box_u0 + pole.box_u1);
+  in.pan_rad = pan_rad;
+  in.landmark = landmark;
+  in.heading_rad = heading_rad;
+  in.heading_std_rad = heading_std_rad;
+  return in;
+}
+
 // --- the fix --------------------------------------------------------------------------
 
 Avbsls::Avbsls(AvbslsTables tables, AvbslsCamera camera, AvbslsNoise noise)

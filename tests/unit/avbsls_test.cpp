@@ -14,6 +14,10 @@
 
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/vision_config.hpp"
+#include "touchline/mocks/scene_renderer.hpp"
+#include "touchline/vision/colour_space.hpp"
+#include "touchline/vision/frame_pipeline.hpp"
 
 namespace tl = touchline::localization;
 namespace hal = touchline::hal;
@@ -365,4 +369,217 @@ TEST(Avbsls, GridBlockAccuracyIsTheShareOfFixesInTheTrueBlock) {
   field::Field no_grid = f;
   no_grid.grid.reset();
   EXPECT_THROW((void)tl::grid_block_accuracy(no_grid, est, truth), std::invalid_argument);
+}
+
+// --- on rendered frames ----------------------------------------------------------------
+//
+// The sim-avbsls board's camera and pipeline (its colour table, the pole detector on its YUYV
+// frames) on the kid-size field as mocks::SceneRenderer draws it. Calibrated as on a robot:
+// IBDMS (eqs 8-11) from the pole straight ahead at known distances (what `touchline calibrate
+// ibdms` does), the eq 20 table from the camera's intrinsics, and the eq 18/19 tables the
+// paper's way (sec. 4.4, Table 3): the pole's length at each X_C over its length at the centre,
+// at known distances. Then fixes from poses all over the field against the true pose.
+
+namespace {
+
+namespace mocks = touchline::mocks;
+namespace boards = touchline::boards;
+
+hal::FrameView frame_of(const std::vector<std::uint8_t>& yuyv, int w, int h) {
+  hal::FrameView f;
+  f.data = std::as_bytes(std::span(yuyv));
+  f.width = static_cast<std::uint32_t>(w);
+  f.height = static_cast<std::uint32_t>(h);
+  f.stride_bytes = static_cast<std::uint32_t>(w * 2);
+  f.pixel_format = hal::PixelFormat::yuyv;
+  f.sequence = 1;
+  return f;
+}
+
+class RenderedPoles {
+ public:
+  RenderedPoles()
+      : board_(boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml")),
+        config_(boards::vision_pipeline_config(board_, "head_camera")),
+        pipeline_(boards::vision_table(board_), config_),
+        renderer_(board_.field.model, config_.camera),
+        rgb_(static_cast<std::size_t>(config_.camera.width) * config_.camera.height * 3),
+        yuyv_(static_cast<std::size_t>(config_.camera.width) * config_.camera.height * 2),
+        rng_(11) {
+    no_ball_.visible = false;
+  }
+
+  const field::Field& field() const { return board_.field.model; }
+  const vision::FramePipelineConfig& config() const { return config_; }
+
+  // Pole `index` as the pipeline sees it from `robot`, the head panned by `pan`, level.
+  std::optional<vision::PoleObservation> see(const hal::Pose2& robot, double pan, std::size_t index) {
+    renderer_.render(mocks::camera_pose(robot, {config_.camera_forward_m, config_.camera_height_m}, pan, 0.0), no_ball_,
+                     rgb_);
+    std::normal_distribution<double> noise(0.0, 2.0);  // the sim camera's sensor noise
+    for (auto& b : rgb_) b = static_cast<std::uint8_t>(std::clamp(std::lround(b + noise(rng_)), 0L, 255L));
+    vision::encode_yuyv(rgb_, config_.camera.width, config_.camera.height, yuyv_);
+    vision::Percepts p;
+    pipeline_.process(frame_of(yuyv_, config_.camera.width, config_.camera.height), vision::HeadAngles{pan, 0.0}, p);
+    for (std::size_t k = 0; k < p.pole_count; ++k)
+      if (p.poles[k].field_index == index) return p.poles[k].observation;
+    return std::nullopt;
+  }
+
+  // The robot facing pole `index` from `d_m` away (camera to the pole's axis), head panned.
+  hal::Pose2 facing(std::size_t index, double d_m, double from_rad) const {
+    const auto& at = field().poles[index].position;
+    const double cx = at[0] + d_m * std::cos(from_rad), cy = at[1] + d_m * std::sin(from_rad);
+    const double heading = from_rad + std::numbers::pi;
+    return {cx - config_.camera_forward_m * std::cos(heading), cy - config_.camera_forward_m * std::sin(heading),
+            hal::wrap_angle(heading)};
+  }
+
+ private:
+  boards::Board board_;
+  vision::FramePipelineConfig config_;
+  vision::FramePipeline pipeline_;
+  mocks::SceneRenderer renderer_;
+  mocks::SceneBall no_ball_;
+  std::vector<std::uint8_t> rgb_, yuyv_;
+  std::mt19937_64 rng_;
+};
+
+std::string table_text(const char* header, const char* value_key, const std::vector<std::pair<double, double>>& points) {
+  std::string xs, vs;
+  for (const auto& [x, v] : points) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6f,", x);
+    xs += buf;
+    std::snprintf(buf, sizeof buf, "%.9f,", v);
+    vs += buf;
+  }
+  return std::string(header) + "\ninterpolation = \"linear\"\nx_c = [" + xs + "]\n" + value_key + " = [" + vs + "]\n";
+}
+
+}  // namespace
+
+TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
+  RenderedPoles world;
+  const auto& k = world.config().camera;
+  const double from = -std::numbers::pi / 2.0;  // calibrate on pole 0 (+y), looking from the field
+
+  // IBDMS, pole centred: F_H from 70 to 190 cm, F_V from 190 to 400 cm.
+  std::vector<vision::IbdmsSample> h, v;
+  for (int d = 70; d <= 400; d += 10) {  // at 60 cm the frame cuts off the bottom segment: no pole
+    const auto obs = world.see(world.facing(0, d / 100.0, from), 0.0, 0);
+    ASSERT_TRUE(obs && obs->f_h_measured) << d;
+    if (d <= 190) h.push_back({static_cast<double>(d), obs->f_h});
+    if (d >= 190) {
+      ASSERT_TRUE(obs->f_v_measured) << d;
+      v.push_back({static_cast<double>(d), obs->f_v});
+    }
+  }
+  tl::AvbslsCamera camera;
+  camera.horizontal = vision::ibdms_axis_fit(h, k.width, 20.0);
+  camera.vertical = vision::ibdms_axis_fit(v, k.height, 60.0);
+  camera.forward_m = world.config().camera_forward_m;
+
+  // Eq 20 from the intrinsics: the angle right of the axis of each column, on the middle row.
+  std::vector<std::pair<double, double>> pan;
+  for (int x = 0; x < k.width; x += 4)
+    pan.push_back({double(x), hal::rad_to_deg(std::atan(hal::unproject(k, {double(x), k.cy})[0]))});
+
+  // Eqs 18, 19 the paper's way: at known distances, the head panned to put the pole at
+  // each X_C; the table holds length at the centre / length there, averaged over distances.
+  const auto scale_table = [&](std::initializer_list<int> distances, bool vertical) {
+    std::vector<std::pair<double, double>> out;
+    for (int target = 40; target <= 280; target += 20) {
+      const double off_right = std::atan((target - k.cx) / k.fx);
+      double sum_x = 0.0, sum_ratio = 0.0;
+      int n = 0;
+      for (int d : distances) {
+        const auto robot = world.facing(0, d / 100.0, from);
+        const auto centre = world.see(robot, 0.0, 0);
+        const auto there = world.see(robot, off_right, 0);  // pan left by a: the pole moves right
+        if (!centre || !there || !there->complete) continue;
+        sum_x += there->centre.x;
+        sum_ratio += vertical ? centre->f_v / there->f_v : centre->f_h / there->f_h;
+        ++n;
+      }
+      if (n > 0) out.push_back({sum_x / n, sum_ratio / n});
+    }
+    return out;
+  };
+  const auto fh_scale = scale_table({80, 130, 180}, false);
+  const auto fv_scale = scale_table({220, 300, 380}, true);
+  ASSERT_GE(fh_scale.size(), 8U);
+  ASSERT_GE(fv_scale.size(), 10U);
+  const std::string modes = "[modes]\nnear_max_cm = 190.0\nmid_max_cm = 400.0\n";
+  const std::string pan_text = table_text("[pan_offset]", "offset_deg", pan);
+  const tl::Avbsls calibrated(
+      tl::load_avbsls_tables(temp_file("rendered", modes + pan_text + table_text("[f_h.scale]", "value", fh_scale) +
+                                                       table_text("[f_v.scale]", "value", fv_scale))),
+      camera, default_noise());
+  const tl::Avbsls uncalibrated(tl::load_avbsls_tables(temp_file("rendered_plain", modes + pan_text)), camera,
+                                default_noise());
+
+  // Poses on the field (inside its 7.4 x 5.4 m area) that see either pole 70 to 400 cm away.
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> dist(0.7, 4.0), side(-std::numbers::pi, 0.0),
+      angle(hal::deg_to_rad(-25.0), hal::deg_to_rad(25.0));
+  std::vector<hal::Pose2> truth, fixes, plain_fixes;
+  double sum_sq = 0.0, worst = 0.0, sum_sq_plain = 0.0;
+  double sum_nees = 0.0, mode_sq[2] = {0.0, 0.0};
+  int mode_n[2] = {0, 0};
+  int tried = 0, no_fix = 0, inside = 0;
+  while (tried < 240) {
+    const std::size_t index = static_cast<std::size_t>(tried % 2);
+    const auto& pole = world.field().poles[index].position;
+    const double toward_field = index == 0 ? 0.0 : std::numbers::pi;  // pole 0 is at +y: look from -y
+    auto robot = world.facing(index, dist(rng), side(rng) + toward_field);
+    if (std::abs(robot.x_m) > 3.7 || std::abs(robot.y_m) > 2.7) continue;
+    ++tried;
+    const double p = angle(rng), off = angle(rng);  // head pan; the pole off the optical axis (left +)
+    robot.theta_rad = hal::wrap_angle(robot.theta_rad - (p + off));
+    const auto obs = world.see(robot, p, index);
+    const auto in = obs ? tl::avbsls_input(*obs, p, pole, robot.theta_rad, 0.0) : std::nullopt;
+    const auto fix = in ? calibrated.locate(*in) : tl::AvbslsFix{};
+    if (!fix.valid) {
+      ++no_fix;
+      continue;
+    }
+    const auto plain = uncalibrated.locate(*in);
+    truth.push_back(robot);
+    fixes.push_back(fix.estimate.pose);
+    plain_fixes.push_back(plain.valid ? plain.estimate.pose : hal::Pose2{99.0, 99.0, 0.0});
+    const double e = std::hypot(fix.estimate.pose.x_m - robot.x_m, fix.estimate.pose.y_m - robot.y_m);
+    sum_sq += e * e;
+    const int m = fix.mode == tl::AvbslsMode::near ? 0 : 1;
+    mode_sq[m] += e * e;
+    ++mode_n[m];
+    worst = std::max(worst, e);
+    // The position's NEES (2 degrees of freedom; the heading is given, not estimated).
+    const auto& c = fix.estimate;
+    const double ex = fix.estimate.pose.x_m - robot.x_m, ey = fix.estimate.pose.y_m - robot.y_m;
+    const double det = c.cov(0, 0) * c.cov(1, 1) - c.cov(0, 1) * c.cov(0, 1);
+    const double nees = (c.cov(1, 1) * ex * ex - 2.0 * c.cov(0, 1) * ex * ey + c.cov(0, 0) * ey * ey) / det;
+    sum_nees += nees;
+    if (nees < 5.991) ++inside;  // chi-square(2) 95 %
+    if (plain.valid)
+      sum_sq_plain += std::pow(std::hypot(plain.estimate.pose.x_m - robot.x_m, plain.estimate.pose.y_m - robot.y_m), 2);
+  }
+  const auto n = static_cast<double>(fixes.size());
+  const double accuracy = tl::grid_block_accuracy(world.field(), fixes, truth);
+  const double accuracy_plain = tl::grid_block_accuracy(world.field(), plain_fixes, truth);
+  std::printf("rendered: %zu fixes of %d poses (%d without: incomplete pole or far), grid-block accuracy %.1f %% "
+              "(without eqs 18/19 %.1f %%), RMSE %.1f mm (without %.1f mm), worst %.1f mm\n",
+              fixes.size(), tried, no_fix, 100.0 * accuracy, 100.0 * accuracy_plain, 1000.0 * std::sqrt(sum_sq / n),
+              1000.0 * std::sqrt(sum_sq_plain / n), 1000.0 * worst);
+  std::printf("rendered: position NEES mean %.2f (2 if the default noise of 0.5 px, 0.5 px, 0.3 deg were the whole "
+              "error), %.1f %% inside its 95 %% bound\n",
+              sum_nees / n, 100.0 * inside / n);
+  std::printf("rendered: near mode %d fixes RMSE %.1f mm, mid mode %d fixes RMSE %.1f mm\n", mode_n[0],
+              1000.0 * std::sqrt(mode_sq[0] / std::max(1, mode_n[0])), mode_n[1],
+              1000.0 * std::sqrt(mode_sq[1] / std::max(1, mode_n[1])));
+  EXPECT_GT(n, 150.0);
+  EXPECT_GT(mode_n[0], 30);
+  EXPECT_GT(mode_n[1], 30);
+  EXPECT_GT(accuracy, 0.8);  // measured 86.6 %; the paper reports 92.3 % with its BPN (Table 7)
+  EXPECT_GT(accuracy, accuracy_plain) << "the eq 18/19 tables must help";
 }

@@ -31,6 +31,7 @@
 #include "touchline/field/field.hpp"
 #include "touchline/localization/pose_estimate.hpp"
 #include "touchline/vision/ibdms.hpp"
+#include "touchline/vision/pole_detector.hpp"
 
 namespace touchline::localization {
 
@@ -108,6 +109,13 @@ struct AvbslsInput {
   double heading_rad = 0.0;    // the robot's heading, known (compass or filter)
   double heading_std_rad = 0.0;
 };
+
+// The input from a pole detector's observation: F_H, F_V (when the frame did not cut the
+// pole), and X_C: the centre of the five points, or the middle of the box when only F_H was
+// measured. nullopt when F_H was not measured (no pole, or within the 32-pixel side margin
+// of sec. 4.2: incomplete).
+std::optional<AvbslsInput> avbsls_input(const vision::PoleObservation& pole, double pan_rad, field::Point2 landmark,
+                                        double heading_rad, double heading_std_rad);
 
 struct AvbslsFix {
   bool valid = false;
