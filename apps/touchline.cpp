@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "calibrate_command.hpp"
+#include "localize_command.hpp"
 #include "camera_command.hpp"
 #include "devices_command.hpp"
 #include "dxl_command.hpp"
@@ -267,6 +268,9 @@ int main(int argc, char** argv) {
   touchline::apps::CalibrateArgs calibrate_args;
   touchline::apps::CalibrateCommands calibrate_commands;
   touchline::apps::add_calibrate_commands(app, calibrate_args, calibrate_commands);
+  touchline::apps::LocalizeArgs localize_args;
+  touchline::apps::LocalizeCommands localize_commands;
+  touchline::apps::add_localize_commands(app, localize_args, localize_commands);
   touchline::apps::VisionArgs vision_args;
   touchline::apps::VisionCommands vision_commands;
   touchline::apps::add_vision_commands(app, vision_args, vision_commands);
@@ -294,6 +298,8 @@ int main(int argc, char** argv) {
     if (touchline::apps::pid_command_chosen(pid_commands)) return touchline::apps::run_pid_command(pid_args, pid_commands);
     if (touchline::apps::calibrate_command_chosen(calibrate_commands))
       return touchline::apps::run_calibrate_command(calibrate_args, calibrate_commands);
+    if (touchline::apps::localize_command_chosen(localize_commands))
+      return touchline::apps::run_localize_command(localize_args, localize_commands);
     if (*devices) return touchline::apps::run_devices_command(devices_args);
     if (touchline::apps::vision_command_chosen(vision_commands)) {
       return touchline::apps::run_vision_command(vision_args, vision_commands);

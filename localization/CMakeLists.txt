@@ -9,5 +9,6 @@ touchline_library(localization SOURCES
   src/sauro.cpp
   src/sanbot.cpp
   src/avbsls.cpp
+  src/avbsls_bpn.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

@@ -263,6 +263,13 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
     return fix;
   }
   fix.distance_cm = axis.distance_cm(f, axis.d_op_cm);
+  // D_K + D_OP = F_max D_S cot(theta/2) / (2 F'), so dD_K/dF' = -(D_K + D_OP) / F'.
+  double dd_df_cal = -(fix.distance_cm + axis.d_op_cm) / f;  // cm per px
+  if (const auto& bpn = near ? bpns_.near : bpns_.mid) {
+    const auto g = bpn->gradient(f, fix.distance_cm);  // sec. 3.6: inputs F and the approximate D_K
+    dd_df_cal = g[0] + g[1] * dd_df_cal;
+    fix.distance_cm = bpn->refine(f, fix.distance_cm);
+  }
   if (!near && fix.distance_cm > tables_.mid_max_cm) {
     fix.mode = AvbslsMode::far;
     fix.reason = "far mode (beyond mid_max_cm): no fix";
@@ -292,8 +299,7 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
                        hal::wrap_angle(in.heading_rad)};
 
   // Covariance by J diag(sigma^2) J^T over u = (F, X_C, alpha, heading).
-  // D_K + D_OP = F_max D_S cot(theta/2) / (2 F'), so dD_K/dF' = -(D_K + D_OP) / F'.
-  const double dr_df_cal = -(fix.distance_cm + axis.d_op_cm) / f / 100.0;  // m per px
+  const double dr_df_cal = dd_df_cal / 100.0;  // m per px
   const double dr_df = dr_df_cal * cal.d_df(in.x_c_px);
   const double dr_dxc = dr_df_cal * cal.d_dxc(f_raw, in.x_c_px);
   const double dphi_dxc = -hal::deg_to_rad(tables_.pan_offset_deg.slope(in.x_c_px));

@@ -516,6 +516,19 @@ TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
       tl::load_avbsls_tables(temp_file("rendered", modes + pan_text + table_text("[f_h.scale]", "value", fh_scale) +
                                                        table_text("[f_v.scale]", "value", fv_scale))),
       camera, default_noise());
+  // The improved IBDMS (sec. 3.6): a BPN per mode trained on the same calibration samples.
+  tl::Avbsls refined(calibrated.tables(), camera, default_noise());
+  {
+    std::vector<tl::BpnSample> near_s, mid_s;
+    for (const auto& s : h) near_s.push_back({s.length_px, camera.horizontal.distance_cm(s.length_px, camera.horizontal.d_op_cm), s.distance_cm});
+    for (const auto& s : v) mid_s.push_back({s.length_px, camera.vertical.distance_cm(s.length_px, camera.vertical.d_op_cm), s.distance_cm});
+    tl::AvbslsBpns bpns;
+    bpns.near = tl::AvbslsBpn::train(near_s, 20000);
+    bpns.mid = tl::AvbslsBpn::train(mid_s, 20000);
+    refined.set_refinement(bpns);
+  }
+  std::vector<hal::Pose2> bpn_truth, bpn_fixes;
+  double sum_sq_bpn = 0.0;
   const tl::Avbsls uncalibrated(tl::load_avbsls_tables(temp_file("rendered_plain", modes + pan_text)), camera,
                                 default_noise());
 
@@ -545,6 +558,11 @@ TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
       continue;
     }
     const auto plain = uncalibrated.locate(*in);
+    if (const auto r = refined.locate(*in); r.valid) {
+      bpn_truth.push_back(robot);
+      bpn_fixes.push_back(r.estimate.pose);
+      sum_sq_bpn += std::pow(std::hypot(r.estimate.pose.x_m - robot.x_m, r.estimate.pose.y_m - robot.y_m), 2);
+    }
     truth.push_back(robot);
     fixes.push_back(fix.estimate.pose);
     plain_fixes.push_back(plain.valid ? plain.estimate.pose : hal::Pose2{99.0, 99.0, 0.0});
@@ -577,6 +595,10 @@ TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
   std::printf("rendered: near mode %d fixes RMSE %.1f mm, mid mode %d fixes RMSE %.1f mm\n", mode_n[0],
               1000.0 * std::sqrt(mode_sq[0] / std::max(1, mode_n[0])), mode_n[1],
               1000.0 * std::sqrt(mode_sq[1] / std::max(1, mode_n[1])));
+  std::printf("rendered: with the BPN refinement (trained on the %zu + %zu IBDMS samples): %zu fixes, grid-block "
+              "accuracy %.1f %%, RMSE %.1f mm\n",
+              h.size(), v.size(), bpn_fixes.size(), 100.0 * tl::grid_block_accuracy(world.field(), bpn_fixes, bpn_truth),
+              1000.0 * std::sqrt(sum_sq_bpn / static_cast<double>(std::max<std::size_t>(1, bpn_fixes.size()))));
   EXPECT_GT(n, 150.0);
   EXPECT_GT(mode_n[0], 30);
   EXPECT_GT(mode_n[1], 30);

@@ -8,7 +8,8 @@
 //  2. Calibration to the frame's centre (sec. 3.4, 4.4, eqs 18, 19): F_H and F_V depend on
 //     where the pole is in the frame (X_C); they are brought to their centre value by
 //     F' = F * scale(X_C) - subtract(X_C, F), both tables read from a file.
-//  3. Distance by IBDMS (eqs 8-11, vision::IbdmsAxis) from the calibrated length.
+//  3. Distance by IBDMS (eqs 8-11, vision::IbdmsAxis) from the calibrated length, refined
+//     by the mode's BPN when one is set (sec. 3.6, avbsls_bpn.hpp).
 //  4. Pan-angle correction (sec. 3.7, eq 20, Table 1): the landmark's direction is the pan
 //     angle alpha plus the landmark's angle off the optical axis, looked up by X_C: alpha'.
 //  5. Pose by eq 17 from the landmark's known position, D_K and alpha' (see avbsls.cpp for
@@ -29,6 +30,7 @@
 #include <vector>
 
 #include "touchline/field/field.hpp"
+#include "touchline/localization/avbsls_bpn.hpp"
 #include "touchline/localization/pose_estimate.hpp"
 #include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/pole_detector.hpp"
@@ -134,9 +136,12 @@ class Avbsls {
   // Does not allocate.
   AvbslsFix locate(const AvbslsInput& in) const;
   const AvbslsTables& tables() const { return tables_; }
+  // The improved IBDMS (sec. 3.6): each mode's distance refined by its network, when given.
+  void set_refinement(AvbslsBpns bpns) { bpns_ = std::move(bpns); }
 
  private:
   AvbslsTables tables_;
+  AvbslsBpns bpns_;
   AvbslsCamera camera_;
   AvbslsNoise noise_;
 };
