@@ -144,5 +144,5 @@ touchline_test(omni_floor_view_test SOURCES vision/omni_floor_view_test.cpp supp
 touchline_test(avbsls_test SOURCES unit/avbsls_test.cpp support/heap_counter.cpp
                DEPENDS touchline::localization touchline::boards touchline::mocks)
 # The AVBSLS BPN (sec. 3.6) and `touchline localize train-bpn`.
-touchline_test(avbsls_bpn_test SOURCES unit/avbsls_bpn_test.cpp DEPENDS touchline::localization)
+touchline_test(avbsls_bpn_test SOURCES unit/avbsls_bpn_test.cpp support/heap_counter.cpp DEPENDS touchline::localization)
 add_dependencies(avbsls_bpn_test touchline)

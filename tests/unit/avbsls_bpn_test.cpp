@@ -13,6 +13,7 @@
 #include <iterator>
 #include <sys/wait.h>
 
+#include "heap_counter.hpp"
 #include "touchline/localization/avbsls.hpp"
 #include "touchline/vision/ibdms.hpp"
 
@@ -102,7 +103,10 @@ TEST(AvbslsBpn, RefinesTheFixAndItsCovarianceFollows) {
     in.x_c_px = 160.0;
     in.landmark = {0.0, 0.0};
     in.heading_rad = 0.0;  // the pole straight ahead, along +x
-    const auto a = plain.locate(in), b = refined.locate(in);
+    const auto a = plain.locate(in);
+    const std::uint64_t before = touchline::testing::heap_allocations();
+    const auto b = refined.locate(in);
+    EXPECT_EQ(touchline::testing::heap_allocations(), before) << "locate with the BPN allocates";
     ASSERT_TRUE(a.valid && b.valid);
     EXPECT_EQ(b.mode, tl::AvbslsMode::near);
     worst_plain = std::max(worst_plain, std::abs(-a.estimate.pose.x_m * 100.0 - d));
