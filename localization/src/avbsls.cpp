@@ -207,6 +207,10 @@ AvbslsTables load_avbsls_tables(const std::filesystem::path& path) {
   if (pt == nullptr)
     r.fail(pan != nullptr ? pan : &root, "[pan_offset]: expected the table of eq 20, found " + TableReader::found(pan));
   out.pan_offset_deg = r.table(*pt, "pan_offset", "offset_deg");
+  out.pan_offset_std_deg = r.number(*pt, "std_deg", "pan_offset", 0.0);
+  if (!(out.pan_offset_std_deg >= 0.0))
+    r.fail(pt->get("std_deg"), "pan_offset.std_deg: expected a standard deviation >= 0, found " +
+                                   std::to_string(out.pan_offset_std_deg));
   out.f_h = r.calibration(root, "f_h");
   out.f_v = r.calibration(root, "f_v");
   return out;
@@ -309,8 +313,11 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
       {-sp * dr_df, -sp * dr_dxc - r * cp * dphi_dxc, -r * cp, -r * cp - camera_.forward_m * ch},
       {0.0, 0.0, 0.0, 1.0},
   };
+  // The pan-offset table's own error enters the bearing like the pan angle's (d phi / d offset = -1).
+  const double table_std = hal::deg_to_rad(tables_.pan_offset_std_deg);
   const double var[4] = {noise_.length_px * noise_.length_px, noise_.x_c_px * noise_.x_c_px,
-                         noise_.pan_rad * noise_.pan_rad, in.heading_std_rad * in.heading_std_rad};
+                         noise_.pan_rad * noise_.pan_rad + table_std * table_std,
+                         in.heading_std_rad * in.heading_std_rad};
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) {
       double s = 0.0;

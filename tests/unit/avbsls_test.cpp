@@ -257,6 +257,20 @@ TEST(Avbsls, ThePapersTablesAreEq20AndTheLegibleRulesOfEq18And19) {
   const auto fix = avbsls.locate(in);
   ASSERT_TRUE(fix.valid);
   EXPECT_NEAR(hal::rad_to_deg(fix.bearing_rad), 5.0 - (-10.0), 1e-9);
+
+  // The file's std_deg (the 5 degree bands' quantisation) widens the fix across the line of
+  // sight by r * sigma: here the pole is straight ahead along +x, so across is y.
+  EXPECT_DOUBLE_EQ(t.pan_offset_std_deg, 1.44);
+  auto no_std = t;
+  no_std.pan_offset_std_deg = 0.0;
+  const tl::Avbsls tight(no_std, pinhole_camera(), default_noise());
+  in.pan_rad = 0.0;
+  in.x_c_px = 150.0;  // band [138, 160): offset 0
+  const auto wide_fix = avbsls.locate(in), tight_fix = tight.locate(in);
+  ASSERT_TRUE(wide_fix.valid && tight_fix.valid);
+  const double r = wide_fix.distance_cm / 100.0;
+  EXPECT_NEAR(wide_fix.estimate.cov(1, 1) - tight_fix.estimate.cov(1, 1), std::pow(r * hal::deg_to_rad(1.44), 2), 1e-12);
+  EXPECT_DOUBLE_EQ(wide_fix.estimate.cov(0, 0), tight_fix.estimate.cov(0, 0));
 }
 
 TEST(Avbsls, ABadTableFileNamesTheFileTheLineWhatWasExpectedAndWhatWasFound) {
@@ -291,6 +305,8 @@ TEST(Avbsls, ABadTableFileNamesTheFileTheLineWhatWasExpectedAndWhatWasFound) {
                "f_v.rule[0].x_c: expected a range [lo, hi] with lo < hi, found an array of 3");
   expect_error("rule_subtract", pan + "[[f_h.rule]]\nx_c = [[0, 43]]\nf = [0, 10]\nsubtract = \"ten\"\n", "8",
                "f_h.rule[0].subtract: expected a finite number, found the string \"ten\"");
+  expect_error("std", "[pan_offset]\ninterpolation = \"step\"\nx_c = [0, 160, 320]\noffset_deg = [-5, 5]\nstd_deg = -1\n",
+               "5", "pan_offset.std_deg: expected a standard deviation >= 0, found -1");
   expect_error("scale", pan + "[f_h.scale]\ninterpolation = \"linear\"\nx_c = [0, 320]\nvalue = [1, -1]\n", "8",
                "f_h.scale.value: expected positive factors, found -1");
   try {

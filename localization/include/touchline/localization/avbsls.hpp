@@ -74,6 +74,9 @@ struct AvbslsTables {
   double near_max_cm = 190.0;  // sec. 4.3
   double mid_max_cm = 400.0;
   LookupTable1D pan_offset_deg;  // eq 20 / Table 1: X_C -> the pole's angle right of the optical axis
+  // The table's own 1-sigma error, added to the pan angle's noise: a step table of 5 degree
+  // bands (eq 20) is up to 2.5 degrees off inside a band, 5 / sqrt(12) = 1.44 degrees sigma.
+  double pan_offset_std_deg = 0.0;
   SizeCalibration f_h;           // eq 18
   SizeCalibration f_v;           // eq 19
 };
