@@ -32,6 +32,14 @@ double LookupTable1D::slope(double q) const {
   return (value[i + 1] - value[i]) / (x[i + 1] - x[i]);
 }
 
+bool LookupTable1D::consistent() const {
+  const std::size_t want = kind == Kind::step ? x.size() - 1 : x.size();
+  if (x.empty() || (kind == Kind::step && x.size() < 2) || value.size() != want) return false;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i]) || (i > 0 && !(x[i] > x[i - 1]))) return false;
+  return std::all_of(value.begin(), value.end(), [](double v) { return std::isfinite(v); });
+}
+
 double SizeCalibration::apply(double f_px, double x_c_px) const {
   double subtract = 0.0;
   for (const auto& r : rules) {
@@ -240,20 +248,28 @@ Avbsls::Avbsls(AvbslsTables tables, AvbslsCamera camera, AvbslsNoise noise)
       throw std::invalid_argument("Avbsls: an IBDMS axis is not calibrated (expected cot(theta/2), F_max and D_S > 0)");
   if (!(noise_.length_px > 0.0 && noise_.x_c_px > 0.0 && noise_.pan_rad > 0.0))
     throw std::invalid_argument("Avbsls: expected positive noise for the lengths, X_C and the pan angle");
-  if (tables_.pan_offset_deg.x.empty()) throw std::invalid_argument("Avbsls: no pan-offset table (eq 20)");
+  if (!tables_.pan_offset_deg.consistent())
+    throw std::invalid_argument("Avbsls: the pan-offset table (eq 20) is empty or inconsistent");
+  if (!tables_.f_h.scale.consistent() || !tables_.f_v.scale.consistent())
+    throw std::invalid_argument("Avbsls: an F_H or F_V scale table (eqs 18, 19) is inconsistent");
+  if (!(tables_.near_max_cm > 0.0 && tables_.mid_max_cm > tables_.near_max_cm) || !(tables_.pan_offset_std_deg >= 0.0))
+    throw std::invalid_argument("Avbsls: expected 0 < near_max_cm < mid_max_cm and pan_offset_std_deg >= 0");
 }
 
 AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
   AvbslsFix fix;
-  if (!(in.f_h_px > 0.0) || !std::isfinite(in.x_c_px) || !std::isfinite(in.pan_rad) || !std::isfinite(in.heading_rad)) {
-    fix.reason = "no F_H, or X_C, pan or heading not finite";
+  const bool finite = std::isfinite(in.f_h_px) && std::isfinite(in.x_c_px) && std::isfinite(in.pan_rad) &&
+                      std::isfinite(in.heading_rad) && std::isfinite(in.heading_std_rad) &&
+                      std::isfinite(in.landmark[0]) && std::isfinite(in.landmark[1]);
+  if (!finite || !(in.f_h_px > 0.0) || !(in.heading_std_rad >= 0.0)) {
+    fix.reason = "no F_H, or an input not finite, or a negative heading sigma";
     return fix;
   }
   // Sec. 3.3 / 4.3: the first estimate from the uncalibrated F_H picks the mode.
   fix.first_estimate_cm = camera_.horizontal.distance_cm(in.f_h_px, camera_.horizontal.d_op_cm);
   const bool near = fix.first_estimate_cm <= tables_.near_max_cm;
   fix.mode = near ? AvbslsMode::near : AvbslsMode::mid;
-  if (!near && !(in.f_v_measured && in.f_v_px > 0.0)) {
+  if (!near && !(in.f_v_measured && in.f_v_px > 0.0 && std::isfinite(in.f_v_px))) {
     fix.reason = "mid range but F_V not measured";
     return fix;
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
@@ -214,6 +215,28 @@ TEST(Avbsls, ChoosesTheModeFromTheFirstEstimateAtTheBoundaries) {
   in = at(100.0);
   in.pan_rad = std::nan("");
   EXPECT_FALSE(avbsls.locate(in).valid);
+  in = at(100.0);
+  in.f_h_px = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(avbsls.locate(in).valid);
+  in = at(100.0);
+  in.heading_std_rad = -0.1;
+  EXPECT_FALSE(avbsls.locate(in).valid);
+  in = at(100.0);
+  in.landmark[1] = std::nan("");
+  EXPECT_FALSE(avbsls.locate(in).valid);
+  in = at(300.0);
+  in.f_v_px = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(avbsls.locate(in).valid);
+
+  // Tables built in code are checked too.
+  auto bad = avbsls.tables();
+  bad.pan_offset_deg.value.pop_back();
+  EXPECT_THROW(tl::Avbsls(bad, pinhole_camera(), default_noise()), std::invalid_argument);
+  bad = avbsls.tables();
+  bad.f_v.scale = {tl::LookupTable1D::Kind::step, {0.0}, {}};
+  EXPECT_THROW(tl::Avbsls(bad, pinhole_camera(), default_noise()), std::invalid_argument);
+  EXPECT_THROW(tl::Avbsls(avbsls.tables(), tl::AvbslsCamera{}, default_noise()), std::invalid_argument);
+  EXPECT_THROW(tl::Avbsls(avbsls.tables(), pinhole_camera(), {0.0, 0.5, 0.01}), std::invalid_argument);
 }
 
 TEST(Avbsls, ThePapersTablesAreEq20AndTheLegibleRulesOfEq18And19) {

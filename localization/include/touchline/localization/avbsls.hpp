@@ -48,6 +48,8 @@ struct LookupTable1D {
 
   double at(double x) const;
   double slope(double x) const;  // d value / d x; 0 for a step table
+  // Sizes that fit the kind, edges or points strictly increasing, everything finite.
+  bool consistent() const;
   static LookupTable1D constant(double v) { return {Kind::linear, {0.0}, {v}}; }
 };
 
@@ -134,7 +136,8 @@ struct AvbslsFix {
 
 class Avbsls {
  public:
-  // Throws std::invalid_argument for an axis that is not calibrated or noise not positive.
+  // Throws std::invalid_argument for an axis that is not calibrated, noise not positive,
+  // or a table that is not consistent (LookupTable1D::consistent).
   Avbsls(AvbslsTables tables, AvbslsCamera camera, AvbslsNoise noise);
   // Does not allocate.
   AvbslsFix locate(const AvbslsInput& in) const;
