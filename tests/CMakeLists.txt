@@ -147,3 +147,9 @@ touchline_test(localization_ekf_test SOURCES unit/localization_ekf_test.cpp unit
 # The fusing filter's step against the same filter with dynamic-size matrices (make bench).
 touchline_executable(localization_bench SOURCES benchmarks/localization_bench.cpp
   DEPENDS touchline::localization benchmark::benchmark)
+# AVBSLS (paper 000): modes, calibration tables from a file, eq 17 with its covariance, grid accuracy.
+touchline_test(avbsls_test SOURCES unit/avbsls_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::localization touchline::boards touchline::mocks)
+# The AVBSLS BPN (sec. 3.6) and `touchline localize train-bpn`.
+touchline_test(avbsls_bpn_test SOURCES unit/avbsls_bpn_test.cpp support/heap_counter.cpp DEPENDS touchline::localization)
+add_dependencies(avbsls_bpn_test touchline)
