@@ -248,6 +248,16 @@ FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
   return outcome;
 }
 
+// A measurement that failed its input checks is counted and changes nothing.
+FilterOutcome FusingFilter::submit_if_sound(const Stored& s, FilterOutcome checks) {
+  if (checks != FilterOutcome::accepted) {
+    count(checks, 1);
+    ++counters_.consecutive_rejections;
+    return checks;
+  }
+  return submit(s);
+}
+
 FilterOutcome FusingFilter::update(const BearingMeasurement& m) {
   Stored s;
   s.kind = Kind::bearing;
@@ -262,12 +272,7 @@ FilterOutcome FusingFilter::update(const BearingMeasurement& m) {
   } else if (!(m.variance_rad2 > 0.0)) {
     outcome = FilterOutcome::bad_covariance;
   }
-  if (outcome != FilterOutcome::accepted) {
-    count(outcome, 1);
-    ++counters_.consecutive_rejections;
-    return outcome;
-  }
-  return submit(s);
+  return submit_if_sound(s, outcome);
 }
 
 FilterOutcome FusingFilter::update(const RangeBearingMeasurement& m) {
@@ -286,12 +291,7 @@ FilterOutcome FusingFilter::update(const RangeBearingMeasurement& m) {
   } else if (m.range_m < 0.0) {
     outcome = FilterOutcome::degenerate;
   }
-  if (outcome != FilterOutcome::accepted) {
-    count(outcome, 1);
-    ++counters_.consecutive_rejections;
-    return outcome;
-  }
-  return submit(s);
+  return submit_if_sound(s, outcome);
 }
 
 FilterOutcome FusingFilter::update(const CompassMeasurement& m) {
@@ -306,12 +306,7 @@ FilterOutcome FusingFilter::update(const CompassMeasurement& m) {
   } else if (!(m.variance_rad2 > 0.0)) {
     outcome = FilterOutcome::bad_covariance;
   }
-  if (outcome != FilterOutcome::accepted) {
-    count(outcome, 1);
-    ++counters_.consecutive_rejections;
-    return outcome;
-  }
-  return submit(s);
+  return submit_if_sound(s, outcome);
 }
 
 FilterOutcome FusingFilter::update(const PoseFixMeasurement& m) {
@@ -326,12 +321,7 @@ FilterOutcome FusingFilter::update(const PoseFixMeasurement& m) {
   } else if (!positive_definite<3>(m.covariance)) {
     outcome = FilterOutcome::bad_covariance;
   }
-  if (outcome != FilterOutcome::accepted) {
-    count(outcome, 1);
-    ++counters_.consecutive_rejections;
-    return outcome;
-  }
-  return submit(s);
+  return submit_if_sound(s, outcome);
 }
 
 FilterOutcome FusingFilter::update(const PoseFix& fix) {

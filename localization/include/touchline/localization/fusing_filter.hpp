@@ -194,6 +194,7 @@ class FusingFilter {
   };
 
   FilterOutcome submit(const Stored& m);
+  FilterOutcome submit_if_sound(const Stored& m, FilterOutcome checks);
   FilterOutcome apply(const Stored& m);
   template <int M>
   FilterOutcome correct(const Eigen::Matrix<double, M, 1>& innovation, const Eigen::Matrix<double, M, 3>& h,
