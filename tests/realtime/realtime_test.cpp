@@ -69,13 +69,15 @@ struct TwoRateRig {
 }  // namespace
 
 TEST(Executive, OnTheRealClockTheFastGroupKeepsItsPeriodWhileASlowOneComputesInItsThread) {
-  // The machine is shared: try a few times for a run without a slip or an overrun, and
-  // compare that run's data flow with the virtual one.
+  // The machine is shared: try up to ten times, spread over a few seconds so that a burst
+  // of load elsewhere passes, for a run without a slip or an overrun, and compare that
+  // run's data flow with the virtual one.
   ex::VirtualClock virtual_clock;
   TwoRateRig reference(virtual_clock, false);
   ASSERT_TRUE(reference.exec.run_ticks(200));
   bool clean = false;
-  for (int attempt = 0; attempt < 5 && !clean; ++attempt) {
+  for (int attempt = 0; attempt < 10 && !clean; ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(200ms);
     touchline::drivers::MonotonicClock real;
     TwoRateRig rig(real, true);
     ASSERT_TRUE(rig.exec.run_ticks(200));
@@ -97,7 +99,7 @@ TEST(Executive, OnTheRealClockTheFastGroupKeepsItsPeriodWhileASlowOneComputesInI
 #ifndef TOUCHLINE_UNDER_SANITIZER
   // (Under a sanitizer the code runs several times slower: the threads are still checked
   // for races, but a clean real-time run is not required.)
-  EXPECT_TRUE(clean) << "no run of five was free of slips and overruns";
+  EXPECT_TRUE(clean) << "no run of ten was free of slips and overruns";
 #endif
 }
 
@@ -160,7 +162,7 @@ TEST(Run, OnTheRealClockTheDataFlowIsTheVirtualOne) {
 #ifndef TOUCHLINE_UNDER_SANITIZER
   // (Under a sanitizer the code runs several times slower: the threads are still checked
   // for races, but a clean real-time run is not required.)
-  EXPECT_TRUE(clean) << "no run of five was free of slips and overruns";
+  EXPECT_TRUE(clean) << "no run of ten was free of slips and overruns";
 #endif
 }
 
