@@ -22,15 +22,11 @@ namespace test = touchline::test;
 
 namespace {
 
-struct OmniCamera {
-  hal::OmniIntrinsics k;
-  double height_m = 0.0;
-};
+using OmniCamera = touchline::boards::OmniCameraModel;
 
 // The sim-sanbot board's cone-mirror camera, as its sim device renders through it.
 OmniCamera sanbot_omni_camera() {
-  const auto model = touchline::boards::omni_camera_model(touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-sanbot.toml"));
-  return {model.intrinsics, model.viewpoint_height_m};
+  return touchline::boards::omni_camera_model(touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-sanbot.toml"));
 }
 
 double angle_diff(double a, double b) { return std::remainder(a - b, 2.0 * std::numbers::pi); }
@@ -58,25 +54,25 @@ test::YuyvFrame omni_frame(const OmniCamera& cam, const hal::Pose2& robot, const
     const double bx = x + 0.01 * nx, by = y + 0.01 * ny;
     f.walls.push_back({{bx - 0.4 * ny, by + 0.4 * nx}, {bx + 0.4 * ny, by - 0.4 * nx}, 2.6, {255, 255, 255}});
   }
-  mocks::SceneRenderer r(f, cam.k);
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(cam.k.width) * cam.k.height * 3);
+  mocks::SceneRenderer r(f, cam.intrinsics);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(cam.intrinsics.width) * cam.intrinsics.height * 3);
   mocks::SceneBall no_ball;
   no_ball.visible = false;
-  r.render(mocks::omni_camera_pose(robot, {0.0, cam.height_m}), no_ball, rgb);
-  return test::to_yuyv(rgb, cam.k.width, cam.k.height, 2.0, seed);
+  r.render(mocks::omni_camera_pose(robot, {0.0, cam.viewpoint_height_m}), no_ball, rgb);
+  return test::to_yuyv(rgb, cam.intrinsics.width, cam.intrinsics.height, 2.0, seed);
 }
 
 TEST(OmniCandidates, PanoramaSizeIsEquationFive) {
   const auto cam = sanbot_omni_camera();
-  const vision::OmniCandidateFinder finder(cam.k, {});
-  const int h = static_cast<int>(std::lround(cam.k.outer_radius_px - cam.k.inner_radius_px));
+  const vision::OmniCandidateFinder finder(cam.intrinsics, {});
+  const int h = static_cast<int>(std::lround(cam.intrinsics.outer_radius_px - cam.intrinsics.inner_radius_px));
   EXPECT_EQ(finder.panorama_height(), h);
   EXPECT_EQ(finder.panorama_width(), static_cast<int>(std::lround(std::numbers::pi * h)));
 }
 
 TEST(OmniCandidates, BearingOfAColumnIsEquationSix) {
   const auto cam = sanbot_omni_camera();
-  const vision::OmniCandidateFinder finder(cam.k, {});
+  const vision::OmniCandidateFinder finder(cam.intrinsics, {});
   const double w = finder.panorama_width(), wd = finder.duplicated_columns();
   EXPECT_NEAR(finder.bearing_of_column(wd + w / 2), 0.0, 1e-12);                          // the heading
   EXPECT_NEAR(finder.bearing_of_column(wd + w / 4), std::numbers::pi / 2, 1e-12);          // left
@@ -88,7 +84,7 @@ TEST(OmniCandidates, BearingOfAColumnIsEquationSix) {
 
 TEST(OmniCandidates, TheEndsAreDuplicated) {
   const auto cam = sanbot_omni_camera();
-  vision::OmniCandidateFinder finder(cam.k, {});
+  vision::OmniCandidateFinder finder(cam.intrinsics, {});
   const auto frame = omni_frame(cam, {0.0, 0.0, 0.0}, {{3.0, 1.5}}, 1);
   std::array<vision::OmniCandidate, 8> out;
   finder.find(frame.view(), out);
@@ -111,7 +107,7 @@ TEST(OmniCandidates, FindsEachCodeAtItsTrueBearing) {
   // 1 degree of its true bearing (the paper: better than 1 degree in most cases), and no
   // candidate may be far from every code.
   const auto cam = sanbot_omni_camera();
-  vision::OmniCandidateFinder finder(cam.k, {});
+  vision::OmniCandidateFinder finder(cam.intrinsics, {});
   const std::vector<std::vector<Placed>> scenes = {
       {{0.0, 1.5}, {1.2, 2.0}, {-2.0, 1.2}, {3.0, 2.5}},
       {{std::numbers::pi, 1.8}, {0.5, 3.0}, {-0.7, 1.6}},
@@ -141,7 +137,7 @@ TEST(OmniCandidates, FindsEachCodeAtItsTrueBearing) {
 
 TEST(OmniCandidates, AnEmptyRoomHasNoCandidates) {
   const auto cam = sanbot_omni_camera();
-  vision::OmniCandidateFinder finder(cam.k, {});
+  vision::OmniCandidateFinder finder(cam.intrinsics, {});
   const auto frame = omni_frame(cam, {0.5, 0.5, 1.0}, {}, 7);
   std::array<vision::OmniCandidate, 4> out;
   EXPECT_EQ(finder.find(frame.view(), out), 0u);
@@ -149,7 +145,7 @@ TEST(OmniCandidates, AnEmptyRoomHasNoCandidates) {
 
 TEST(OmniCandidates, RejectsFramesAndRingsItCannotUse) {
   const auto cam = sanbot_omni_camera();
-  vision::OmniCandidateFinder finder(cam.k, {});
+  vision::OmniCandidateFinder finder(cam.intrinsics, {});
   std::vector<std::byte> bytes(16);
   hal::FrameView v;
   v.data = bytes;
@@ -160,10 +156,10 @@ TEST(OmniCandidates, RejectsFramesAndRingsItCannotUse) {
   std::array<vision::OmniCandidate, 1> out;
   EXPECT_EQ(finder.find(v, out), 0u);
   EXPECT_EQ(finder.unreadable_frames(), 1u);
-  hal::OmniIntrinsics bad = cam.k;
+  hal::OmniIntrinsics bad = cam.intrinsics;
   bad.inner_radius_px = bad.outer_radius_px;
   EXPECT_THROW(vision::OmniCandidateFinder(bad, {}), std::invalid_argument);
-  bad = cam.k;
+  bad = cam.intrinsics;
   bad.cx = 100.0;  // the ring leaves the image
   EXPECT_THROW(vision::OmniCandidateFinder(bad, {}), std::invalid_argument);
 }

@@ -35,15 +35,11 @@ namespace test = touchline::test;
 
 namespace {
 
-struct OmniCamera {
-  hal::OmniIntrinsics k;
-  double height_m = 0.0;
-};
+using OmniCamera = touchline::boards::OmniCameraModel;
 
 // The omni camera of a board file, as its sim camera device renders through it.
 OmniCamera board_omni_camera(const char* board_file) {
-  const auto model = touchline::boards::omni_camera_model(touchline::boards::load_board(board_file));
-  return {model.intrinsics, model.viewpoint_height_m};
+  return touchline::boards::omni_camera_model(touchline::boards::load_board(board_file));
 }
 
 const OmniCamera& ersow() {
@@ -57,10 +53,12 @@ const OmniCamera& sanbot() {
 
 // A floor point `d` metres away at image azimuth `az` in the camera frame (z down to the floor).
 hal::Vec3 floor_point(const OmniCamera& cam, double d, double az) {
-  return {d * std::cos(az), d * std::sin(az), cam.height_m};
+  return {d * std::cos(az), d * std::sin(az), cam.viewpoint_height_m};
 }
 
-double radius_of(const OmniCamera& cam, const hal::Pixel& p) { return std::hypot(p[0] - cam.k.cx, p[1] - cam.k.cy); }
+double radius_of(const OmniCamera& cam, const hal::Pixel& p) {
+  return std::hypot(p[0] - cam.intrinsics.cx, p[1] - cam.intrinsics.cy);
+}
 
 // ---------------------------------------------------------------------------------------
 // The geometric model.
@@ -75,7 +73,7 @@ double check_against_projection(const OmniCamera& cam, const vision::OmniGroundM
   for (double d = near; d <= far; d *= 1.05) {
     for (double az = -3.0; az < 3.2; az += 0.7) {
       const hal::Vec3 p = floor_point(cam, d, az);
-      const auto px = hal::project(cam.k, p);
+      const auto px = hal::project(cam.intrinsics, p);
       if (!px) continue;
       ++checked;
       const double r = radius_of(cam, *px);
@@ -103,15 +101,15 @@ double check_against_projection(const OmniCamera& cam, const vision::OmniGroundM
 TEST(OmniGroundModel, ErsowFloorPointsAreAtTheirDistance) {
   // The unified model (xi 0.9), 0.6 m up: from 0.2 m (near the inner edge) to 30 m.
   // Measured: at most 4e-6 relative.
-  const vision::OmniGroundModel model(ersow().k, ersow().height_m);
+  const vision::OmniGroundModel model(ersow().intrinsics, ersow().viewpoint_height_m);
   EXPECT_NEAR(model.min_distance_m(), 0.6 * std::tan(std::atan2(40.0, 288.0) * 2.0), 0.05);  // about 0.17 m
   EXPECT_LT(check_against_projection(ersow(), model, 0.2, 30.0, 2e-3), 1e-5);
   // The board's rim is where the horizon is (gamma = xi * rim): every ring pixel meets the
   // floor, and the rim itself does not answer.
-  EXPECT_NEAR(model.floor_limit_radius_px(), ersow().k.outer_radius_px, 1e-6);
-  EXPECT_GT(model.distance_m(ersow().k.outer_radius_px - 0.5).value(), 30.0);
-  EXPECT_FALSE(model.distance_m(ersow().k.outer_radius_px).has_value());
-  EXPECT_FALSE(model.distance_m(ersow().k.inner_radius_px - 0.1).has_value());  // the robot's own reflection
+  EXPECT_NEAR(model.floor_limit_radius_px(), ersow().intrinsics.outer_radius_px, 1e-6);
+  EXPECT_GT(model.distance_m(ersow().intrinsics.outer_radius_px - 0.5).value(), 30.0);
+  EXPECT_FALSE(model.distance_m(ersow().intrinsics.outer_radius_px).has_value());
+  EXPECT_FALSE(model.distance_m(ersow().intrinsics.inner_radius_px - 0.1).has_value());  // the robot's own reflection
   EXPECT_FALSE(model.distance_m(std::nan("")).has_value());
   EXPECT_FALSE(model.radius_px(0.1).has_value());  // nearer than the ring sees
   EXPECT_FALSE(model.radius_px(std::numeric_limits<double>::infinity()).has_value());
@@ -122,10 +120,10 @@ TEST(OmniGroundModel, AHorizonInsideTheRingIsReportedAndNothingPastItAnswers) {
   // The same mirror with a shorter focal length: the horizon at gamma / xi = 256 px, inside
   // the 320 px ring; past it the rays look up.
   OmniCamera cam = ersow();
-  cam.k.gamma = 0.8 * cam.k.outer_radius_px * cam.k.xi;
-  const vision::OmniGroundModel model(cam.k, cam.height_m);
+  cam.intrinsics.gamma = 0.8 * cam.intrinsics.outer_radius_px * cam.intrinsics.xi;
+  const vision::OmniGroundModel model(cam.intrinsics, cam.viewpoint_height_m);
   EXPECT_TRUE(model.horizon_in_ring());
-  EXPECT_NEAR(model.floor_limit_radius_px(), cam.k.gamma / cam.k.xi, 1e-6);
+  EXPECT_NEAR(model.floor_limit_radius_px(), cam.intrinsics.gamma / cam.intrinsics.xi, 1e-6);
   for (double r = 40.0; r < 320.0; r += 0.37) {
     const auto d = model.distance_m(r);
     if (r < 256.0 - 1e-6) {
@@ -143,7 +141,7 @@ TEST(OmniGroundModel, SanbotConeMirrorFloorPointsAreAtTheirDistance) {
   // The traced cone (no single viewpoint; the model puts the rays on the axis, as the
   // renderer does), 0.35 m up. The tip masks the near floor: the ring sees it from about
   // 2 m. Measured: at most 3e-8 relative.
-  const vision::OmniGroundModel model(sanbot().k, sanbot().height_m);
+  const vision::OmniGroundModel model(sanbot().intrinsics, sanbot().viewpoint_height_m);
   EXPECT_GT(model.min_distance_m(), 1.8);
   EXPECT_LT(model.min_distance_m(), 2.2);
   EXPECT_LT(check_against_projection(sanbot(), model, model.min_distance_m() * 1.001, 40.0, 2e-3), 1e-5);
@@ -152,12 +150,12 @@ TEST(OmniGroundModel, SanbotConeMirrorFloorPointsAreAtTheirDistance) {
 TEST(OmniGroundModel, TheBoardsCameraIsTheRenderersCamera) {
   // sim-ersow's omni camera: xi 0.9 from the file, the rim at half the 640 px image and at
   // the horizon (gamma = xi * rim), 0.6 m up.
-  EXPECT_DOUBLE_EQ(ersow().k.xi, 0.9);
-  EXPECT_DOUBLE_EQ(ersow().k.outer_radius_px, 320.0);
-  EXPECT_DOUBLE_EQ(ersow().k.gamma, 288.0);
-  EXPECT_DOUBLE_EQ(ersow().height_m, 0.6);
-  EXPECT_EQ(sanbot().k.kind, hal::MirrorKind::traced);
-  EXPECT_DOUBLE_EQ(sanbot().height_m, 0.35);
+  EXPECT_DOUBLE_EQ(ersow().intrinsics.xi, 0.9);
+  EXPECT_DOUBLE_EQ(ersow().intrinsics.outer_radius_px, 320.0);
+  EXPECT_DOUBLE_EQ(ersow().intrinsics.gamma, 288.0);
+  EXPECT_DOUBLE_EQ(ersow().viewpoint_height_m, 0.6);
+  EXPECT_EQ(sanbot().intrinsics.kind, hal::MirrorKind::traced);
+  EXPECT_DOUBLE_EQ(sanbot().viewpoint_height_m, 0.35);
   const auto avbsls = touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-avbsls.toml");
   try {
     (void)touchline::boards::omni_camera_model(avbsls);
@@ -174,13 +172,13 @@ TEST(OmniGroundModel, TheBoardsCameraIsTheRenderersCamera) {
 }
 
 TEST(OmniGroundModel, BadInputIsRefused) {
-  EXPECT_THROW(vision::OmniGroundModel(ersow().k, 0.0), std::invalid_argument);
-  EXPECT_THROW(vision::OmniGroundModel(ersow().k, std::nan("")), std::invalid_argument);
-  EXPECT_THROW(vision::OmniGroundModel(ersow().k, 0.6, 0.0), std::invalid_argument);
-  hal::OmniIntrinsics empty = ersow().k;
+  EXPECT_THROW(vision::OmniGroundModel(ersow().intrinsics, 0.0), std::invalid_argument);
+  EXPECT_THROW(vision::OmniGroundModel(ersow().intrinsics, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(vision::OmniGroundModel(ersow().intrinsics, 0.6, 0.0), std::invalid_argument);
+  hal::OmniIntrinsics empty = ersow().intrinsics;
   empty.outer_radius_px = empty.inner_radius_px;
   EXPECT_THROW(vision::OmniGroundModel(empty, 0.6), std::invalid_argument);
-  hal::OmniIntrinsics up = ersow().k;  // the inner edge past the horizon: no floor
+  hal::OmniIntrinsics up = ersow().intrinsics;  // the inner edge past the horizon: no floor
   up.gamma = 30.0;
   try {
     vision::OmniGroundModel(up, 0.6);
@@ -191,12 +189,12 @@ TEST(OmniGroundModel, BadInputIsRefused) {
 }
 
 TEST(OmniGroundModel, LookupsDoNotAllocate) {
-  const vision::OmniGroundModel model(ersow().k, ersow().height_m);
+  const vision::OmniGroundModel model(ersow().intrinsics, ersow().viewpoint_height_m);
   double sum = 0.0;
   const auto before = touchline::testing::heap_allocations();
   for (double r = 0.0; r < 330.0; r += 0.5) {
     sum += model.distance_m(r).value_or(0.0) + model.radius_px(r / 50.0).value_or(0.0);
-    sum += model.floor_point({ersow().k.cx + r, ersow().k.cy}).value_or(std::array<double, 2>{})[0];
+    sum += model.floor_point({ersow().intrinsics.cx + r, ersow().intrinsics.cy}).value_or(std::array<double, 2>{})[0];
   }
   EXPECT_EQ(touchline::testing::heap_allocations(), before);
   EXPECT_GT(sum, 0.0);
@@ -240,23 +238,23 @@ double luma_of(field::Rgb c) { return 16 + 0.257 * c.r + 0.504 * c.g + 0.098 * c
 // (from the heading; the line's centre there is d / cos(phi) away).
 void measure(const OmniCamera& cam, const field::Field& f, const hal::Pose2& robot, double d,
              std::span<const double> phis, std::uint64_t seed, std::vector<vision::RadialSample>& out) {
-  mocks::SceneRenderer renderer(f, cam.k);
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(cam.k.width) * cam.k.height * 3);
+  mocks::SceneRenderer renderer(f, cam.intrinsics);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(cam.intrinsics.width) * cam.intrinsics.height * 3);
   mocks::SceneBall no_ball;
   no_ball.visible = false;
-  const auto pose = mocks::omni_camera_pose(robot, {0.0, cam.height_m});
+  const auto pose = mocks::omni_camera_pose(robot, {0.0, cam.viewpoint_height_m});
   renderer.render(pose, no_ball, rgb);
-  const auto frame = test::to_yuyv(rgb, cam.k.width, cam.k.height, 2.0, seed);
+  const auto frame = test::to_yuyv(rgb, cam.intrinsics.width, cam.intrinsics.height, 2.0, seed);
   const double threshold = 0.5 * (luma_of(f.carpet) + luma_of(field::named_color("white").value()));
   for (const double phi : phis) {
     const double dist = d / std::cos(phi);
     const double bearing = robot.theta_rad + phi;
     const hal::Vec3 world{robot.x_m + dist * std::cos(bearing), robot.y_m + dist * std::sin(bearing), 0.0};
     // The ray's direction in the image (where the bearing points), from the camera's pose.
-    const auto px = hal::project(cam.k, mocks::to_camera_frame(pose, world));
+    const auto px = hal::project(cam.intrinsics, mocks::to_camera_frame(pose, world));
     ASSERT_TRUE(px.has_value()) << "the line at " << dist << " m is not in the ring";
     const double rt = radius_of(cam, *px);
-    const auto r = line_radius(frame, cam.k, {((*px)[0] - cam.k.cx) / rt, ((*px)[1] - cam.k.cy) / rt}, threshold);
+    const auto r = line_radius(frame, cam.intrinsics, {((*px)[0] - cam.intrinsics.cx) / rt, ((*px)[1] - cam.intrinsics.cy) / rt}, threshold);
     ASSERT_TRUE(r.has_value()) << "no line found at " << dist << " m";
     EXPECT_NEAR(*r, rt, 1.5) << "the measured line centre at " << dist << " m";
     out.push_back({*r, dist});
@@ -294,7 +292,7 @@ double true_rmse(const OmniCamera& cam, const vision::RadialCurve& c, double nea
   double sum = 0.0;
   int n = 0;
   for (double d = near; d <= far; d += 0.0731) {
-    const auto px = hal::project(cam.k, floor_point(cam, d, 0.3));
+    const auto px = hal::project(cam.intrinsics, floor_point(cam, d, 0.3));
     const auto dm = c.distance_m(radius_of(cam, px.value()));
     if (!dm) {
       ADD_FAILURE() << vision::radial_form_name(c.form) << " has no distance at " << d << " m";
@@ -362,7 +360,7 @@ TEST(RadialDistanceFit, ErsowModelFitRecoversTheHeight) {
   // With the nominal mirror model but a wrong height (0.5 m; the board's is 0.6 m): the
   // model forms fit h, and the scale stays at 1. Measured: h 0.5999 m, 0.009 m held out;
   // with the scale h 0.6013 m, s 0.9995.
-  const auto nominal = std::make_shared<const vision::OmniGroundModel>(ersow().k, 0.5);
+  const auto nominal = std::make_shared<const vision::OmniGroundModel>(ersow().intrinsics, 0.5);
   const auto fit = vision::RadialDistanceFit::fit(ersow_samples(), {}, nominal);
   std::printf("ERSOW, with the nominal mirror:\n");
   print(fit);
@@ -370,14 +368,14 @@ TEST(RadialDistanceFit, ErsowModelFitRecoversTheHeight) {
   const auto* hs = fit.curve(vision::RadialForm::model_height_scale);
   ASSERT_NE(h, nullptr);
   ASSERT_NE(hs, nullptr);
-  EXPECT_NEAR(h->c[0], ersow().height_m, 0.005);
-  EXPECT_NEAR(hs->c[0], ersow().height_m, 0.01);
+  EXPECT_NEAR(h->c[0], ersow().viewpoint_height_m, 0.005);
+  EXPECT_NEAR(hs->c[0], ersow().viewpoint_height_m, 0.01);
   EXPECT_NEAR(hs->c[1], 1.0, 0.005);
   EXPECT_LT(fit.best().heldout_rmse_m, 0.03);
   EXPECT_GT(fit.curve(vision::RadialForm::linear)->heldout_rmse_m, 5.0 * fit.best().heldout_rmse_m);
   EXPECT_LT(true_rmse(ersow(), *h, 0.55, 4.2), 0.02);
   // The model form extrapolates where the samples did not reach; the empirical ones refuse.
-  const double far_r = radius_of(ersow(), hal::project(ersow().k, floor_point(ersow(), 6.0, 0.0)).value());
+  const double far_r = radius_of(ersow(), hal::project(ersow().intrinsics, floor_point(ersow(), 6.0, 0.0)).value());
   EXPECT_NEAR(h->distance_m(far_r).value(), 6.0, 0.1);
   EXPECT_FALSE(fit.curve(vision::RadialForm::linear)->distance_m(far_r).has_value());
 }
@@ -386,7 +384,7 @@ TEST(RadialDistanceFit, AMisScaledImageNeedsTheScale) {
   // The nominal mirror's focal length is 6% off what the camera has (a different crop or
   // lens): the height alone cannot absorb it, the height and a scale can. Measured held
   // out: model_height 0.16 m, model_height_scale 0.007 m with s = 0.9427 (1 / 1.06 = 0.9434).
-  hal::OmniIntrinsics wrong = ersow().k;
+  hal::OmniIntrinsics wrong = ersow().intrinsics;
   wrong.gamma *= 1.0 / 1.06;
   wrong.outer_radius_px *= 1.0 / 1.06;  // the same mirror, its image smaller
   wrong.inner_radius_px *= 1.0 / 1.06;
@@ -431,7 +429,7 @@ TEST(RadialDistanceFit, SanbotConeMirror) {
                                     hal::deg_to_rad(30.0)};
   std::uint64_t seed = 100;
   for (double d = 2.1; d <= 5.1 + 1e-9; d += 0.25) measure(sanbot(), f, {-d, 0.0, 0.0}, d, phis, ++seed, s);
-  const auto nominal = std::make_shared<const vision::OmniGroundModel>(sanbot().k, 0.3);
+  const auto nominal = std::make_shared<const vision::OmniGroundModel>(sanbot().intrinsics, 0.3);
   const auto fit = vision::RadialDistanceFit::fit(s, {}, nominal);
   std::printf("SanBot cone (%zu samples):\n", s.size());
   print(fit);
@@ -440,7 +438,7 @@ TEST(RadialDistanceFit, SanbotConeMirror) {
   EXPECT_NE(fit.best().form, vision::RadialForm::linear);
   EXPECT_GT(linear->heldout_rmse_m, 3.0 * fit.best().heldout_rmse_m);
   EXPECT_LT(fit.best().heldout_rmse_m, 0.03);
-  EXPECT_NEAR(fit.curve(vision::RadialForm::model_height)->c[0], sanbot().height_m, 0.005);
+  EXPECT_NEAR(fit.curve(vision::RadialForm::model_height)->c[0], sanbot().viewpoint_height_m, 0.005);
   // Without the mirror the polynomial is the best of the empirical forms, near the model.
   const auto* poly = fit.curve(vision::RadialForm::polynomial);
   ASSERT_NE(poly, nullptr);
@@ -522,7 +520,7 @@ TEST(RadialDistanceFit, TheHeldOutErrorLeavesOutEachDistanceWhole) {
   // Two bearings per distance (radii 0.4 px apart), the distances on the ERSOW mirror's
   // curve: the linear form's held-out RMSE is that of lines fitted by hand without each
   // distance's pair, and it exceeds the in-sample RMSE.
-  const vision::OmniGroundModel mirror(ersow().k, ersow().height_m);
+  const vision::OmniGroundModel mirror(ersow().intrinsics, ersow().viewpoint_height_m);
   std::vector<vision::RadialSample> s;
   for (double d = 0.5; d <= 3.0; d += 0.5) {
     const double r = mirror.radius_px(d).value();
@@ -609,7 +607,7 @@ TEST(CalibrateOmniCommand, FitsTheSamplesAndWritesTheChoice) {
     EXPECT_NE(log.find(std::string("  ") + form), std::string::npos) << form << " missing in\n" << log;
   }
   const auto library = vision::RadialDistanceFit::fit(
-      ersow_samples(), {}, std::make_shared<const vision::OmniGroundModel>(ersow().k, ersow().height_m));
+      ersow_samples(), {}, std::make_shared<const vision::OmniGroundModel>(ersow().intrinsics, ersow().viewpoint_height_m));
   EXPECT_NE(log.find(std::string("best: ") + std::string(vision::radial_form_name(library.best().form))),
             std::string::npos)
       << log;
