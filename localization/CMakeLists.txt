@@ -11,5 +11,6 @@ touchline_library(localization SOURCES
   src/fusing_filter.cpp
   src/avbsls.cpp
   src/avbsls_bpn.cpp
+  src/odometry_steps.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

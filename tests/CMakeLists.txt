@@ -144,6 +144,9 @@ touchline_test(omni_floor_view_test SOURCES vision/omni_floor_view_test.cpp supp
 # random steps, and NEES consistency over noisy runs.
 touchline_test(localization_ekf_test SOURCES unit/localization_ekf_test.cpp unit/localization_ekf_nees_test.cpp
                support/heap_counter.cpp DEPENDS touchline::localization touchline::mocks)
+# Odometry composed into the fusing filter's steps (issue #9): exact against every increment.
+touchline_test(odometry_steps_test SOURCES unit/odometry_steps_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::localization)
 # The fusing filter's step against the same filter with dynamic-size matrices (make bench).
 touchline_executable(localization_bench SOURCES benchmarks/localization_bench.cpp
   DEPENDS touchline::localization benchmark::benchmark)
