@@ -12,5 +12,7 @@ touchline_library(localization SOURCES
   src/avbsls.cpp
   src/avbsls_bpn.cpp
   src/odometry_steps.cpp
+  src/robot_localizer.cpp
+  src/error_statistics.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

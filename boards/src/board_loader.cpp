@@ -10,6 +10,7 @@
 
 #include "field_loader.hpp"
 #include "toml_schema.hpp"
+#include "touchline/boards/localization_config.hpp"
 #include "touchline/boards/vision_config.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/drive_geometry.hpp"
@@ -42,15 +43,6 @@ const std::vector<ParamSpec>& task_keys() {
                       {"tick", "own"}),
       optional_integer("inject_exec_us", 0, 0, 100'000'000,
                        "virtual time only: the execution time to assume, to test overrun policies"),
-  };
-  return keys;
-}
-
-const std::vector<ParamSpec>& localization_keys() {
-  static const std::vector<ParamSpec> keys = {
-      optional_string("method", "odometry", "how the robot knows where it is", {"odometry"}),
-      optional_number("odometry_k", 0.0005, 0.0, 10.0,
-                      "odometry error growth k, metres of wheel-travel variance per metre (see differential_odometry.hpp)"),
   };
   return keys;
 }

@@ -27,12 +27,16 @@
 #include "touchline/hal/pan_tilt.hpp"
 #include "touchline/hal/range_sensor.hpp"
 #include "touchline/hal/wheel_drive.hpp"
+#include "touchline/localization/error_statistics.hpp"
+#include "touchline/localization/odometry_steps.hpp"
+#include "touchline/localization/robot_localizer.hpp"
 #include "touchline/localization/wheel_odometry.hpp"
 #include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_world.hpp"
 #include "touchline/version.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 #include "touchline/vision/head_history.hpp"
+#include "touchline/boards/localization_config.hpp"
 #include "touchline/boards/vision_config.hpp"
 
 // Channel values are hashed into the trace through hash_append, found by argument-dependent
@@ -57,6 +61,19 @@ template <class H> void hash_append(H& h, const HeadHistory& history) {
 }
 }  // namespace touchline::vision
 
+namespace touchline::localization {
+// The steps travel in full (the localization task predicts with each one it has not
+// seen); the trace hashes the newest.
+template <class H> void hash_append(H& h, const OdometrySteps& steps) {
+  hash_append(h, steps.closed());
+  if (steps.size() == 0) return;
+  const auto& u = steps[steps.size() - 1].increment;
+  hash_append(h, u.dx_m);
+  hash_append(h, u.dy_m);
+  hash_append(h, u.dtheta_rad);
+}
+}  // namespace touchline::localization
+
 namespace touchline::boards {
 
 namespace {
@@ -68,10 +85,13 @@ constexpr auto kHeadReadTimeout = std::chrono::milliseconds(10);
 const std::vector<TaskInfo>& task_catalog() {
   static const std::vector<TaskInfo> catalog = {
       {"odometry", {"drive"}, {}, true, false, "reads the wheel encoders and integrates the pose"},
-      {"motion", {"drive"}, {}, true, false, "follows the [motion] path by pure pursuit on the odometry pose"},
+      {"motion", {"drive"}, {}, true, false, "follows the [motion] path by pure pursuit on the odometry pose, corrected by the fused estimate when "
+       "[localization] method = \"fused\""},
       {"wheels", {"drive"}, {}, false, false,
        "runs the drive's wheel-speed loops (a drive with loop = \"pid\" or the pid backend), in the fast rate group"},
-      {"localization", {}, {}, true, true, "publishes the pose estimate by the [localization] method"},
+      {"localization", {}, {}, true, true,
+       "publishes the pose estimate by the [localization] method: odometry alone, or the fusing filter of the "
+       "odometry's steps, the compass and the camera's goal corners"},
       {"compass", {"compass"}, {}, false, true, "reads the compass"},
       {"sensors", {}, {"ball_sensors", "sonar"}, false, false, "reads ball sensors (driving the roller) and sonar"},
       {"head", {"pan_tilt"}, {}, false, false, "sweeps the pan/tilt head across its pan range"},
@@ -95,10 +115,8 @@ T* as(std::map<std::string, std::unique_ptr<hal::Device>>& devices, const std::s
 }
 
 struct Truth {
-  std::uint64_t samples = 0;
-  double position_sq_sum = 0.0;
-  double heading_sq_sum = 0.0;
-  double position_max = 0.0;
+  localization::ErrorStatistics estimate;  // the estimate the robot acts on
+  localization::ErrorStatistics odometry;  // dead reckoning, when the estimate is something else
   double distance = 0.0;
   hal::Pose2 last;
   bool have_last = false;
@@ -257,9 +275,25 @@ class Robot::Impl {
     odometry_ = std::make_unique<localization::WheelOdometry>(
         localization::WheelOdometryConfig{wheels, board_.localization.number("odometry_k")});
     odometry_->reset(initial);
+    fused_ = board_.localization.string("method") == "fused";
+    if (fused_) {
+      try {
+        localizer_ = std::make_unique<localization::RobotLocalizer>(robot_localizer_config(board_, initial.pose),
+                                                                    board_.field.model);
+      } catch (const std::invalid_argument& e) {
+        throw RunError(e.what());
+      }
+      odometry_steps_ = localization::OdometrySteps(
+          std::chrono::milliseconds(board_.localization.integer("step_ms")));
+      odometry_steps_channel_ = &exec_->channel<localization::OdometrySteps>("odometry_steps");
+      correction_channel_ = &exec_->channel<hal::Pose2>("odometry_correction");
+    }
+    odometry_channel_ = &odom_pose;
 
     // Made before the tasks, which are built in name order (the camera's before the head's).
     if (board_.task("head") != nullptr) head_history_channel_ = &exec_->channel<vision::HeadHistory>("head_history");
+    if (board_.task("compass") != nullptr) compass_channel_ = &exec_->channel<hal::CompassSample>("compass_heading");
+    if (board_.task("camera") != nullptr) percepts_channel_ = &exec_->channel<vision::Percepts>("percepts");
     for (const auto& spec : board_.tasks) {
       const auto cfg = task_config(spec);
       if (spec.name == "odometry") {
@@ -268,8 +302,12 @@ class Robot::Impl {
           if (!sample) return;  // the drive's health has counted it; the pose keeps its last value
           odometry_->update(*sample);
           odom_writer_.write(odometry_->estimate(), sample->stamp);
+          if (odometry_steps_channel_ && odometry_steps_.add(odometry_->last_increment(), odometry_->estimate().pose)) {
+            steps_writer_.write(odometry_steps_, sample->stamp);
+          }
         });
         odom_writer_ = exec_->writes(id, odom_pose);
+        if (odometry_steps_channel_) steps_writer_ = exec_->writes(id, *odometry_steps_channel_);
       } else if (spec.name == "wheels") {
         exec_->add_task(cfg, [drive](const TickContext& ctx) {
           (void)drive->run_loops(ctx.release);  // a fault stops the wheels and shows in the drive's health
@@ -281,26 +319,34 @@ class Robot::Impl {
         pc.cruise_speed_m_s = board_.motion.number("cruise_speed_m_s");
         pc.wheels = wheels;
         follower_ = std::make_unique<control::PathFollower>(std::move(pc));
+        // It steers by the odometry's pose, fresh at its own rate; with the fused method,
+        // corrected by the filter's latest estimate (the filter runs slower, and later).
         const auto id = exec_->add_task(cfg, [this, drive](const TickContext&) {
           const auto& pose = motion_reader_.read();
           if (!pose.written()) return;
-          const hal::WheelSpeeds speeds = follower_->update(pose.value.pose);
+          hal::Pose2 at = pose.value.pose;
+          if (correction_channel_) at = hal::compose(correction_reader_.read().value, at);
+          const hal::WheelSpeeds speeds = follower_->update(at);
           (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
           command_writer_.write(speeds, pose.stamp);
         });
         motion_reader_ = exec_->reads(id, odom_pose);
+        if (correction_channel_) correction_reader_ = exec_->reads(id, *correction_channel_);
         command_writer_ = exec_->writes(id, wheel_command);
       } else if (spec.name == "localization") {
-        // Method "odometry": the estimate is dead reckoning alone (issue #9 brings the
-        // papers' methods and the filters that fuse them).
-        const auto id = exec_->add_task(cfg, [this](const TickContext&) {
-          const auto& odom = localization_reader_.read();
-          if (odom.written()) estimate_writer_.write(odom.value, odom.stamp);
-        });
-        localization_reader_ = exec_->reads(id, odom_pose);
-        estimate_writer_ = exec_->writes(id, estimate);
+        if (fused_) {
+          add_fused_localization_task(cfg, estimate);
+        } else {
+          // Method "odometry": the estimate is dead reckoning alone.
+          const auto id = exec_->add_task(cfg, [this](const TickContext&) {
+            const auto& odom = localization_reader_.read();
+            if (odom.written()) estimate_writer_.write(odom.value, odom.stamp);
+          });
+          localization_reader_ = exec_->reads(id, odom_pose);
+          estimate_writer_ = exec_->writes(id, estimate);
+        }
       } else if (spec.name == "compass") {
-        auto& heading = exec_->channel<hal::CompassSample>("compass_heading");
+        auto& heading = *compass_channel_;
         auto* compass = as<hal::Compass>(devices_, "compass");
         const auto id = exec_->add_task(cfg, [this, compass](const TickContext&) {
           auto sample = compass->read();
@@ -326,6 +372,33 @@ class Robot::Impl {
       }
       overrun_log_[overrun_log_count_++] = {task.c_str(), tick, count};
     });
+  }
+
+  // Method "fused": the odometry's new steps first (the filter's time moves to the
+  // newest), then the compass and the newest percepts, each at its capture time.
+  void add_fused_localization_task(const executive::TaskConfig& cfg, executive::Channel<PoseEstimate>& estimate) {
+    const bool compass = board_.task("compass") != nullptr && board_.localization.boolean("compass");
+    const bool camera = board_.task("camera") != nullptr;
+    const auto id = exec_->add_task(cfg, [this, compass, camera](const TickContext&) {
+      const auto& steps = steps_reader_.read();
+      if (!steps.written()) return;
+      localizer_->add_odometry(steps.value);
+      if (compass) {
+        const auto& heading = compass_reader_.read();
+        if (heading.written()) localizer_->add_compass(heading.value);
+      }
+      if (camera) {
+        const auto& p = percepts_reader_.read();
+        if (p.written()) localizer_->add_percepts(p.value);
+      }
+      estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
+      correction_writer_.write(localizer_->correction(), localizer_->stamp());
+    });
+    correction_writer_ = exec_->writes(id, *correction_channel_);
+    steps_reader_ = exec_->reads(id, *odometry_steps_channel_);
+    if (compass) compass_reader_ = exec_->reads(id, *compass_channel_);
+    if (camera) percepts_reader_ = exec_->reads(id, *percepts_channel_);
+    estimate_writer_ = exec_->writes(id, estimate);
   }
 
   // An overrun with policy `stop`: wheels to zero, the head holds where it is.
@@ -406,8 +479,7 @@ class Robot::Impl {
     } catch (const BoardError& e) {
       throw RunError(e.what());
     }
-    auto& percepts = exec_->channel<vision::Percepts>("percepts");
-    percepts_channel_ = &percepts;
+    auto& percepts = *percepts_channel_;
     const bool on_head = pipeline_->config().on_head && head_history_channel_ != nullptr;
     const auto id = exec_->add_task(cfg, [this, camera, on_head](const TickContext&) {
       auto frame = camera->acquire(std::chrono::milliseconds(5));
@@ -462,13 +534,12 @@ class Robot::Impl {
     const auto& est = estimate_channel_->peek();
     if (est.version == last_estimate_version_) return;
     last_estimate_version_ = est.version;
-    const hal::Pose2 truth = world_->state_at(est.stamp).pose;
-    const double dp = std::hypot(est.value.pose.x_m - truth.x_m, est.value.pose.y_m - truth.y_m);
-    const double dh = hal::wrap_angle(est.value.pose.theta_rad - truth.theta_rad);
-    ++truth_.samples;
-    truth_.position_sq_sum += dp * dp;
-    truth_.heading_sq_sum += dh * dh;
-    truth_.position_max = std::max(truth_.position_max, dp);
+    truth_.estimate.add(est.value, world_->state_at(est.stamp).pose);
+    // Dead reckoning at the same instants, for comparison.
+    if (fused_) {
+      const auto& odom = odometry_channel_->peek();
+      if (odom.written()) truth_.odometry.add(odom.value, world_->state_at(odom.stamp).pose);
+    }
   }
 
   // Each new percept against the world at the frame's capture time: was the ball in view
@@ -589,17 +660,7 @@ class Robot::Impl {
       }
       s.tasks.push_back(std::move(t));
     }
-    s.localization.method = board_.localization.string("method");
-    s.localization.samples = truth_.samples;
-    if (truth_.samples > 0) {
-      const auto n = static_cast<double>(truth_.samples);
-      s.localization.position_rmse_m = std::sqrt(truth_.position_sq_sum / n);
-      s.localization.position_error_max_m = truth_.position_max;
-      s.localization.heading_rmse_deg = hal::rad_to_deg(std::sqrt(truth_.heading_sq_sum / n));
-    }
-    const auto& final_estimate = estimate_channel_->peek().value;
-    s.localization.final_sigma_x_m = std::sqrt(std::max(0.0, final_estimate.cov(0, 0)));
-    s.localization.final_sigma_y_m = std::sqrt(std::max(0.0, final_estimate.cov(1, 1)));
+    summarize_localization(s.localization);
     for (const auto& [role, device] : devices_) {
       const auto& h = device->health();
       DeviceReport d{role, board_.device(role)->backend, std::string(hal::to_string(device->kind())),
@@ -646,6 +707,59 @@ class Robot::Impl {
     return s;
   }
 
+  void summarize_localization(LocalizationReport& l) const {
+    l.method = board_.localization.string("method");
+    const auto score = [](const std::string& name, const localization::ErrorStatistics& e) {
+      MethodScore m;
+      m.name = name;
+      m.samples = e.samples();
+      m.position_rmse_m = e.position_rmse_m();
+      m.position_error_max_m = e.position_error_max_m();
+      m.heading_rmse_deg = hal::rad_to_deg(e.heading_rmse_rad());
+      m.within_10cm = e.within_10cm();
+      m.within_30cm = e.within_30cm();
+      m.nees_samples = e.nees_samples();
+      m.nees_mean = e.nees_mean();
+      m.nees_within_95 = e.nees_within_95();
+      return m;
+    };
+    const MethodScore top = score(l.method, truth_.estimate);
+    l.samples = top.samples;
+    l.position_rmse_m = top.position_rmse_m;
+    l.position_error_max_m = top.position_error_max_m;
+    l.heading_rmse_deg = top.heading_rmse_deg;
+    l.within_10cm = top.within_10cm;
+    l.within_30cm = top.within_30cm;
+    l.nees_mean = top.nees_mean;
+    l.nees_within_95 = top.nees_within_95;
+    const auto& final_estimate = estimate_channel_->peek().value;
+    l.final_sigma_x_m = std::sqrt(std::max(0.0, final_estimate.cov(0, 0)));
+    l.final_sigma_y_m = std::sqrt(std::max(0.0, final_estimate.cov(1, 1)));
+    if (!world_) return;  // nothing to score against
+    l.methods.push_back(top);
+    if (fused_) l.methods.push_back(score("odometry", truth_.odometry));
+    if (localizer_) {
+      const auto& c = localizer_->counters();
+      const auto& f = localizer_->filter().counters();
+      FusedReport& r = l.fused;
+      r.enabled = true;
+      r.odometry_steps = c.odometry_steps;
+      r.odometry_steps_lost = c.odometry_steps_lost;
+      r.frames = c.frames;
+      r.frames_missed = c.frames_missed;
+      r.compass_offered = c.compass.offered;
+      r.compass_accepted = c.compass.accepted;
+      r.goal_corners_offered = c.goal_corners.offered;
+      r.goal_corners_accepted = c.goal_corners.accepted;
+      r.gated = f.gated;
+      r.late = f.late;
+      r.too_old = f.too_old;
+      const auto h = localizer_->filter().health();
+      r.health = std::string(hal::to_string(h.state));
+      r.health_message = std::string(h.message);
+    }
+  }
+
   const Board& board_;
   RunOptions options_;
   bool realtime_ = false;
@@ -657,6 +771,19 @@ class Robot::Impl {
   std::vector<std::string> adjustments_;
 
   std::unique_ptr<localization::WheelOdometry> odometry_;
+  bool fused_ = false;  // [localization] method = "fused"
+  std::unique_ptr<localization::RobotLocalizer> localizer_;
+  localization::OdometrySteps odometry_steps_;  // the odometry task's
+  executive::Channel<localization::OdometrySteps>* odometry_steps_channel_ = nullptr;
+  executive::Writer<localization::OdometrySteps> steps_writer_;
+  executive::Reader<localization::OdometrySteps> steps_reader_;
+  executive::Reader<hal::CompassSample> compass_reader_;
+  executive::Reader<vision::Percepts> percepts_reader_;
+  executive::Channel<PoseEstimate>* odometry_channel_ = nullptr;
+  executive::Channel<hal::CompassSample>* compass_channel_ = nullptr;
+  executive::Channel<hal::Pose2>* correction_channel_ = nullptr;  // fused: estimate = correction o odometry
+  executive::Writer<hal::Pose2> correction_writer_;
+  executive::Reader<hal::Pose2> correction_reader_;
   std::unique_ptr<control::PathFollower> follower_;
   std::size_t sweep_index_ = 0;
 

@@ -11,6 +11,49 @@ namespace touchline::boards {
 
 namespace {
 
+nlohmann::ordered_json localization_json(const LocalizationReport& l) {
+  using json = nlohmann::ordered_json;
+  json out = {{"method", l.method},
+              {"samples", l.samples},
+              {"position_rmse_m", l.position_rmse_m},
+              {"position_error_max_m", l.position_error_max_m},
+              {"heading_rmse_deg", l.heading_rmse_deg},
+              {"within_10cm", l.within_10cm},
+              {"within_30cm", l.within_30cm},
+              {"nees_mean", l.nees_mean},
+              {"nees_within_95", l.nees_within_95},
+              {"final_sigma_x_m", l.final_sigma_x_m},
+              {"final_sigma_y_m", l.final_sigma_y_m}};
+  json methods = json::object();
+  for (const auto& m : l.methods) {
+    methods[m.name] = {{"samples", m.samples},
+                       {"position_rmse_m", m.position_rmse_m},
+                       {"position_error_max_m", m.position_error_max_m},
+                       {"heading_rmse_deg", m.heading_rmse_deg},
+                       {"within_10cm", m.within_10cm},
+                       {"within_30cm", m.within_30cm},
+                       {"nees_samples", m.nees_samples},
+                       {"nees_mean", m.nees_mean},
+                       {"nees_within_95", m.nees_within_95}};
+  }
+  out["methods"] = methods;
+  if (l.fused.enabled) {
+    const auto& f = l.fused;
+    out["fused"] = {{"odometry_steps", f.odometry_steps},
+                    {"odometry_steps_lost", f.odometry_steps_lost},
+                    {"frames", f.frames},
+                    {"frames_missed", f.frames_missed},
+                    {"compass", {{"offered", f.compass_offered}, {"accepted", f.compass_accepted}}},
+                    {"goal_corners", {{"offered", f.goal_corners_offered}, {"accepted", f.goal_corners_accepted}}},
+                    {"gated", f.gated},
+                    {"late", f.late},
+                    {"too_old", f.too_old},
+                    {"health", f.health},
+                    {"health_message", f.health_message}};
+  }
+  return out;
+}
+
 nlohmann::ordered_json vision_json(const VisionReport& v) {
   using json = nlohmann::ordered_json;
   if (!v.enabled) return nullptr;
@@ -88,14 +131,7 @@ std::string summary_json(const RunSummary& s) {
         {"stopped_at_tick", s.stopped_at_tick},
         {"realtime_warnings", s.realtime_warnings},
         {"tasks", tasks}}},
-      {"localization",
-       {{"method", s.localization.method},
-        {"samples", s.localization.samples},
-        {"position_rmse_m", s.localization.position_rmse_m},
-        {"position_error_max_m", s.localization.position_error_max_m},
-        {"heading_rmse_deg", s.localization.heading_rmse_deg},
-        {"final_sigma_x_m", s.localization.final_sigma_x_m},
-        {"final_sigma_y_m", s.localization.final_sigma_y_m}}},
+      {"localization", localization_json(s.localization)},
       {"devices", devices},
       {"vision", vision_json(s.vision)},
       {"match",
@@ -145,6 +181,29 @@ std::string summary_text(const RunSummary& s) {
       << std::setprecision(2) << s.localization.heading_rmse_deg << " deg, over " << s.localization.samples
       << " estimates; own sigma at the end " << std::setprecision(3) << s.localization.final_sigma_x_m << " m x "
       << s.localization.final_sigma_y_m << " m\n";
+  for (const auto& m : s.localization.methods) {
+    char line[240];
+    std::snprintf(line, sizeof line,
+                  "  %-10s RMSE %6.3f m, max %6.3f m, heading %5.2f deg, within 10 cm %5.1f%%, 30 cm %5.1f%%", m.name.c_str(),
+                  m.position_rmse_m, m.position_error_max_m, m.heading_rmse_deg, 100.0 * m.within_10cm,
+                  100.0 * m.within_30cm);
+    out << line;
+    if (m.nees_samples > 0) {
+      std::snprintf(line, sizeof line, ", NEES mean %.2f (%.1f%% inside 95%%)", m.nees_mean, 100.0 * m.nees_within_95);
+      out << line;
+    }
+    out << "\n";
+  }
+  if (s.localization.fused.enabled) {
+    const auto& f = s.localization.fused;
+    out << "  fused      " << f.odometry_steps << " odometry steps (" << f.odometry_steps_lost << " lost), "
+        << f.goal_corners_accepted << " of " << f.goal_corners_offered << " goal corners and " << f.compass_accepted
+        << " of " << f.compass_offered << " compass headings accepted, " << f.gated << " gated, " << f.late
+        << " late, " << f.too_old << " too old; " << f.frames << " frames read, " << f.frames_missed
+        << " missed; health " << f.health;
+    if (!f.health_message.empty()) out << " (" << f.health_message << ")";
+    out << "\n";
+  }
   if (s.vision.enabled) {
     const auto& v = s.vision;
     out << "vision        " << v.processed << " of " << v.frames << " frames processed";

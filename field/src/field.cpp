@@ -34,6 +34,14 @@ const std::vector<std::string>& color_names() {
   return names;
 }
 
+GoalMouth goal_mouth(const Goal& g) {
+  // Looking into the goal is looking along -facing; the viewer's left is that direction
+  // turned a quarter counter-clockwise: (sin facing, -cos facing).
+  const double lx = std::sin(g.facing_rad), ly = -std::cos(g.facing_rad);
+  const double hw = g.width_m / 2.0;
+  return {{g.center[0] + lx * hw, g.center[1] + ly * hw}, {g.center[0] - lx * hw, g.center[1] - ly * hw}};
+}
+
 std::optional<std::array<int, 2>> grid_block(const Field& f, double x_m, double y_m) {
   if (!f.grid) return std::nullopt;
   const auto& g = *f.grid;

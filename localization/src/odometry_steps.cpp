@@ -56,7 +56,7 @@ OdometrySteps::OdometrySteps(hal::Duration length) : length_(length) {
   if (length.count() <= 0) throw std::invalid_argument("odometry steps: the step length must be positive");
 }
 
-bool OdometrySteps::add(const OdometryIncrement& increment) {
+bool OdometrySteps::add(const OdometryIncrement& increment, const hal::Pose2& pose_after) {
   if (!started_) {
     started_ = true;
     last_stamp_ = increment.stamp;
@@ -75,6 +75,7 @@ bool OdometrySteps::add(const OdometryIncrement& increment) {
   step.sequence = ++closed_;
   step.begin = open_begin_;
   step.increment = open_;
+  step.odometry_pose = pose_after;
   next_ = (next_ + 1) % kCapacity;
   if (size_ < kCapacity) ++size_;
   open_begin_ = increment.stamp;

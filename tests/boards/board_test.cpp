@@ -53,7 +53,7 @@ TEST(Board, TheDefaultBoardLoads) {
   EXPECT_DOUBLE_EQ(board.field.length_m, 1.83);
   EXPECT_EQ(board.base_period_us, 5000);
   ASSERT_NE(board.task("localization"), nullptr);
-  EXPECT_EQ(board.task("localization")->divisor, 20u);
+  EXPECT_EQ(board.task("localization")->divisor, 10u);
   EXPECT_EQ(board.task("localization")->offset, 3u);
   EXPECT_TRUE(board.all_simulated());
   const auto* drive = board.device("drive");
@@ -143,9 +143,9 @@ TEST(Board, AnUnknownRoleGetsASuggestion) {
 }
 
 TEST(Board, AStringOutsideItsChoices) {
-  const auto d = single(replaced(sim_board_text(), "method = \"odometry\"", "method = \"odometri\""));
-  EXPECT_EQ(d.message, "'method' in [localization] must be one of 'odometry', found 'odometri'");
-  EXPECT_EQ(d.hint, "did you mean 'odometry'?");
+  const auto d = single(replaced(sim_board_text(), "method = \"fused\"", "method = \"fusde\""));
+  EXPECT_EQ(d.message, "'method' in [localization] must be one of 'odometry', 'fused', found 'fusde'");
+  EXPECT_EQ(d.hint, "did you mean 'fused'?");
 }
 
 TEST(Board, InvalidTomlGivesTheParsersPosition) {
@@ -192,7 +192,7 @@ TEST(Board, OnlyTasksWithoutActuatorsMayRunInTheirOwnThread) {
 }
 
 TEST(Board, RequiredTasksMustBeThere) {
-  const auto d = single(replaced(sim_board_text(), "localization = { divisor = 20, offset = 3, thread = \"own\" }", ""));
+  const auto d = single(replaced(sim_board_text(), "localization = { divisor = 10, offset = 3, thread = \"own\" }", ""));
   EXPECT_EQ(d.message, "[executive.tasks] is missing the task 'localization'");
 }
 
@@ -338,7 +338,7 @@ TEST(Board, DescribeMarksDefaults) {
   const auto text = boards::describe_board(board);
   EXPECT_THAT(text, HasSubstr("wheel_count = 2  # default\n"));
   EXPECT_THAT(text, HasSubstr("wheel_radius_m = 0.025\n"));
-  EXPECT_THAT(text, HasSubstr("localization = { divisor = 20, offset = 3, budget_us = 0, overrun = \"skip\", thread = \"own\" }  # 10 Hz\n"));
+  EXPECT_THAT(text, HasSubstr("localization = { divisor = 10, offset = 3, budget_us = 0, overrun = \"skip\", thread = \"own\" }  # 20 Hz\n"));
   EXPECT_THAT(text, HasSubstr("channels = [\"ball_left\", \"ball_right\"]\n"));
 }
 

@@ -76,19 +76,20 @@ TEST(Run, CountsReleasesInVirtualTimeAndMeasuresTheTruth) {
   for (const auto& t : s.tasks) by_name[t.name] = t;
   EXPECT_EQ(by_name.at("odometry").releases, 2000u);
   EXPECT_EQ(by_name.at("motion").releases, 500u);
-  EXPECT_EQ(by_name.at("localization").releases, 100u);
-  EXPECT_EQ(by_name.at("localization").period_us, 100'000);
+  EXPECT_EQ(by_name.at("localization").releases, 200u);
+  EXPECT_EQ(by_name.at("localization").period_us, 50'000);
   // The writer of the odometry pose runs before its readers.
   std::vector<std::string> order;
   for (const auto& t : s.tasks) order.push_back(t.name);
   const auto pos = [&](const std::string& n) { return std::find(order.begin(), order.end(), n) - order.begin(); };
   EXPECT_LT(pos("odometry"), pos("motion"));
   EXPECT_LT(pos("odometry"), pos("localization"));
-  // Ground truth: one comparison per estimate; odometry alone drifts, but not wildly in 10 s.
-  // 100 estimates, of which the last is published after the run ends (LET: at its deadline).
-  EXPECT_EQ(s.localization.samples, 99u);
+  // Ground truth: one comparison per estimate. 200 releases: the first has no odometry
+  // step yet (the first closes at 20 ms), the last publishes after the run ends (LET: at
+  // its deadline).
+  EXPECT_EQ(s.localization.samples, 198u);
   EXPECT_GT(s.localization.position_rmse_m, 0.0);
-  EXPECT_LT(s.localization.position_rmse_m, 0.3);
+  EXPECT_LT(s.localization.position_rmse_m, 0.1);
   EXPECT_GT(s.distance_driven_m, 2.5);  // ~0.35 m/s, slower in the corners
   EXPECT_LT(s.distance_driven_m, 3.6);
   EXPECT_GT(s.ball_held_s, 0.0);         // the ball lies on the first leg
@@ -112,10 +113,24 @@ TEST(Run, TheJsonSummaryHasTheRequiredFields) {
   EXPECT_EQ(odo.at("releases"), 200);
   for (const char* k : {"overruns", "exec_us_mean", "exec_us_max"}) EXPECT_TRUE(odo.contains(k)) << k;
   const auto& l = j.at("localization");
-  EXPECT_EQ(l.at("method"), "odometry");
-  for (const char* k : {"position_rmse_m", "position_error_max_m", "heading_rmse_deg"}) {
+  EXPECT_EQ(l.at("method"), "fused");
+  for (const char* k : {"position_rmse_m", "position_error_max_m", "heading_rmse_deg", "within_10cm", "within_30cm",
+                        "nees_mean", "nees_within_95"}) {
     EXPECT_TRUE(l.at(k).is_number()) << k;
   }
+  // One entry per estimator, the method's first, as scripts compare them.
+  for (const char* m : {"fused", "odometry"}) {
+    for (const char* k : {"samples", "position_rmse_m", "within_10cm", "within_30cm", "nees_mean", "nees_within_95"}) {
+      EXPECT_TRUE(l.at("methods").at(m).at(k).is_number()) << m << " " << k;
+    }
+  }
+  EXPECT_DOUBLE_EQ(l.at("methods").at("fused").at("position_rmse_m").get<double>(),
+                   l.at("position_rmse_m").get<double>());
+  for (const char* k : {"odometry_steps", "odometry_steps_lost", "frames", "frames_missed", "gated", "late", "too_old"}) {
+    EXPECT_TRUE(l.at("fused").at(k).is_number_unsigned()) << k;
+  }
+  EXPECT_TRUE(l.at("fused").at("goal_corners").at("accepted").is_number_unsigned());
+  EXPECT_EQ(l.at("fused").at("health"), "ok");
   const auto& drive = j.at("devices").at("drive");
   EXPECT_EQ(drive.at("backend"), "sim");
   EXPECT_EQ(drive.at("health"), "ok");
@@ -270,4 +285,50 @@ TEST(Run, TheCameraTaskFindsTheBallWhereTheWorldHasIt) {
   const auto j = nlohmann::json::parse(boards::summary_json(s));
   EXPECT_EQ(j.at("vision").at("frames").get<std::uint64_t>(), 400u);
   EXPECT_EQ(j.at("vision").at("truth").at("ball_in_view").get<std::uint64_t>(), v.ball_in_view);
+}
+
+// The fused filter on the default board, a minute of laps: goal corners found by the real
+// pipeline on rendered frames, compass and odometry. It must beat dead reckoning by far,
+// and its covariance must say how far off it is (the NEES of a consistent filter averages
+// 3 with 95% of samples inside the bound; a little optimism is allowed, not a factor).
+TEST(Run, TheFusedFilterBeatsOdometryAndItsCovarianceIsHonest) {
+  const auto s = run(default_board(), 3, 60.0);
+  const auto& l = s.localization;
+  ASSERT_EQ(l.methods.size(), 2u);
+  const auto& fused = l.methods[0];
+  const auto& odometry = l.methods[1];
+  EXPECT_EQ(fused.name, "fused");
+  EXPECT_EQ(odometry.name, "odometry");
+  EXPECT_LT(fused.position_rmse_m, 0.03);
+  EXPECT_LT(fused.position_rmse_m, odometry.position_rmse_m / 4.0);
+  EXPECT_LT(fused.heading_rmse_deg, 2.5);
+  EXPECT_GT(fused.within_10cm, 0.99);
+  EXPECT_EQ(fused.nees_samples, fused.samples);
+  EXPECT_GT(fused.nees_mean, 1.0);
+  EXPECT_LT(fused.nees_mean, 4.5);
+  EXPECT_GT(fused.nees_within_95, 0.9);
+  // The motion task steers by the corrected pose: the robot keeps to its path, where
+  // steering by dead reckoning alone took it into the walls.
+  EXPECT_EQ(s.wall_contacts, 0u);
+  const auto& f = l.fused;
+  EXPECT_TRUE(f.enabled);
+  EXPECT_EQ(f.odometry_steps, 2998u);  // 60 s of 20 ms steps; the last two close after the task's last read
+  EXPECT_EQ(f.odometry_steps_lost, 0u);
+  EXPECT_EQ(f.frames_missed, 0u);      // 20 Hz, as the camera
+  EXPECT_GT(f.goal_corners_offered, 300u);
+  EXPECT_GT(f.goal_corners_accepted, f.goal_corners_offered * 95 / 100);
+  EXPECT_GT(f.late, 0u);  // a frame reaches the filter after odometry newer than its exposure
+  EXPECT_EQ(f.too_old, 0u);
+  EXPECT_EQ(f.health, "ok");
+}
+
+TEST(Run, MethodOdometryIsDeadReckoningAloneAndScoresOnlyItself) {
+  TempBoardDir dir;
+  const auto path = dir.write("b.toml", replaced(sim_board_text(), "method = \"fused\"", "method = \"odometry\""));
+  const auto s = run(boards::load_board(path), 3, 10.0);
+  ASSERT_EQ(s.localization.methods.size(), 1u);
+  EXPECT_EQ(s.localization.methods[0].name, "odometry");
+  EXPECT_FALSE(s.localization.fused.enabled);
+  EXPECT_GT(s.localization.position_rmse_m, 0.05);  // it drifts; the fused filter does not
+  EXPECT_GT(s.wall_contacts, 0u);                    // and steering by it finds the walls
 }

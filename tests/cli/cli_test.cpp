@@ -99,7 +99,7 @@ TEST(Cli, RunWritesTheSummaryAndExitsWithZero) {
   const auto summary = dir.path() / "summary.json";
   const auto r = touchline_cli("run --board boards/sim.toml --duration 2 --seed 4 --summary '" + summary.string() + "'");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("localization  method odometry"));
+  EXPECT_THAT(r.out, HasSubstr("localization  method fused"));
   EXPECT_THAT(r.out, HasSubstr("trace hash"));
   std::ifstream in(summary);
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

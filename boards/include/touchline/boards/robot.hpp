@@ -88,14 +88,51 @@ struct DeviceReport {
   std::string last_error;
 };
 
+// One estimator against the simulated world's truth, at the instants it published.
+struct MethodScore {
+  std::string name;  // "fused", "odometry", ...
+  std::uint64_t samples = 0;
+  double position_rmse_m = 0.0;
+  double position_error_max_m = 0.0;
+  double heading_rmse_deg = 0.0;
+  double within_10cm = 0.0;  // share of samples
+  double within_30cm = 0.0;
+  std::uint64_t nees_samples = 0;  // samples with a regular covariance
+  double nees_mean = 0.0;          // 3 for a consistent estimator
+  double nees_within_95 = 0.0;     // 0.95 for a consistent estimator
+};
+
+// What the fusing filter of method "fused" took in and made of it.
+struct FusedReport {
+  bool enabled = false;
+  std::uint64_t odometry_steps = 0;
+  std::uint64_t odometry_steps_lost = 0;
+  std::uint64_t frames = 0;
+  std::uint64_t frames_missed = 0;  // percepts overwritten before the task read them
+  std::uint64_t compass_offered = 0, compass_accepted = 0;
+  std::uint64_t goal_corners_offered = 0, goal_corners_accepted = 0;
+  std::uint64_t gated = 0;    // rejected by the Mahalanobis gate
+  std::uint64_t late = 0;     // applied at their capture time, in the history
+  std::uint64_t too_old = 0;  // older than the history
+  std::string health;
+  std::string health_message;
+};
+
 struct LocalizationReport {
   std::string method;
+  // The estimate the robot acts on (the method's), against the truth.
   std::uint64_t samples = 0;  // estimates compared with the truth
   double position_rmse_m = 0.0;
   double position_error_max_m = 0.0;
   double heading_rmse_deg = 0.0;
+  double within_10cm = 0.0;
+  double within_30cm = 0.0;
+  double nees_mean = 0.0;
+  double nees_within_95 = 0.0;
   double final_sigma_x_m = 0.0;  // the estimate's own uncertainty at the end
   double final_sigma_y_m = 0.0;
+  std::vector<MethodScore> methods;  // the method's first, then the others it is compared with
+  FusedReport fused;
 };
 
 // The camera task's vision: frames, what was found, and (on a simulated camera) the ball

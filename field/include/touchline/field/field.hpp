@@ -119,6 +119,15 @@ struct Field {
   double area_width_m() const { return width_m + 2.0 * border_m; }
 };
 
+// Where a goal's posts stand on its goal line, as a robot in the field sees them: the
+// left one and the right one (the goal's corner features of Ball Blaster 4.5, where the
+// post meets the wall and the floor).
+struct GoalMouth {
+  Point2 left{};
+  Point2 right{};
+};
+GoalMouth goal_mouth(const Goal& goal);
+
 // The 30 cm block of the AVBSLS grid that holds (x, y), as (column, row) from the
 // area's corner at (-x, -y); nullopt outside the grid.
 std::optional<std::array<int, 2>> grid_block(const Field& field, double x_m, double y_m);

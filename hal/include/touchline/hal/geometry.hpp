@@ -33,4 +33,11 @@ inline Pose2 compose(const Pose2& a, const Pose2& delta) {
           wrap_angle(a.theta_rad + delta.theta_rad)};
 }
 
+// The motion that undoes `a`: compose(a, inverse(a)) is the identity.
+inline Pose2 inverse(const Pose2& a) {
+  const double c = std::cos(a.theta_rad);
+  const double s = std::sin(a.theta_rad);
+  return {-c * a.x_m - s * a.y_m, s * a.x_m - c * a.y_m, wrap_angle(-a.theta_rad)};
+}
+
 }  // namespace touchline::hal

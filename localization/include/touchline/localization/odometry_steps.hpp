@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "touchline/hal/geometry.hpp"
 #include "touchline/hal/time.hpp"
 #include "touchline/localization/odometry_increment.hpp"
 
@@ -31,6 +32,7 @@ struct OdometryStep {
   std::uint64_t sequence = 0;  // 1 for the first step closed, then one more per step
   hal::Timestamp begin;        // the step covers (begin, increment.stamp]
   OdometryIncrement increment;
+  hal::Pose2 odometry_pose;    // dead reckoning's pose at the step's end (for the correction)
 };
 
 class OdometrySteps {
@@ -40,11 +42,12 @@ class OdometrySteps {
   // Throws std::invalid_argument for a length that is not positive.
   explicit OdometrySteps(hal::Duration length = std::chrono::milliseconds(20));
 
-  // Adds the increment that ends at increment.stamp. The first call only sets where the
-  // first step begins (an odometry's first increment is its latch: no motion). Closes the
-  // open step once it spans `length`; returns true when it did. An increment not later
-  // than the one before is ignored and counted.
-  bool add(const OdometryIncrement& increment);
+  // Adds the increment that ends at increment.stamp, where dead reckoning reached
+  // `pose_after`. The first call only sets where the first step begins (an odometry's
+  // first increment is its latch: no motion). Closes the open step once it spans
+  // `length`; returns true when it did. An increment not later than the one before is
+  // ignored and counted.
+  bool add(const OdometryIncrement& increment, const hal::Pose2& pose_after = {});
 
   // The closed steps held, oldest first: at most kCapacity.
   std::size_t size() const { return size_; }

@@ -1,0 +1,20 @@
+#pragma once
+// The [localization] section of a board file: the method the localization task runs
+// (dead reckoning alone, or the fusing filter of every measurement the board has), the
+// odometry's error model, and the noise the filter assumes for each kind of measurement.
+
+#include <vector>
+
+#include "touchline/boards/board.hpp"
+#include "touchline/boards/schema.hpp"
+#include "touchline/localization/robot_localizer.hpp"
+
+namespace touchline::boards {
+
+const std::vector<ParamSpec>& localization_keys();
+
+// The fused method's configuration, starting at `start` (the board's [world] start on a
+// simulated robot).
+localization::RobotLocalizerConfig robot_localizer_config(const Board& board, const hal::Pose2& start);
+
+}  // namespace touchline::boards

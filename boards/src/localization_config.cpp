@@ -1,0 +1,59 @@
+#include "touchline/boards/localization_config.hpp"
+
+#include "touchline/hal/geometry.hpp"
+
+namespace touchline::boards {
+
+namespace {
+ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
+  return ParamSpec{std::move(key), ParamType::boolean, false, ParamValue(fallback), std::nullopt, std::nullopt, 0, {},
+                   std::move(help)};
+}
+}  // namespace
+
+const std::vector<ParamSpec>& localization_keys() {
+  static const std::vector<ParamSpec> keys = {
+      optional_string("method", "odometry",
+                      "how the robot knows where it is: odometry (dead reckoning alone) or fused (the fusing filter "
+                      "of odometry, compass and the camera's goal corners; docs/localization.md)",
+                      {"odometry", "fused"}),
+      optional_number("odometry_k", 0.0005, 0.0, 10.0,
+                      "odometry error growth k, metres of wheel-travel variance per metre (see wheel_odometry.hpp)"),
+      optional_integer("step_ms", 20, 1, 200,
+                       "fused: the odometry steps the filter predicts with; its history holds 32 of them, the "
+                       "oldest measurement it can still apply"),
+      ParamSpec{"start_std", ParamType::number_array, false, ParamValue(std::vector<double>{0.05, 0.05, 5.0}), 0.0,
+                1000.0, 3, {}, "fused: the start pose's standard deviations [x_m, y_m, theta_deg]"},
+      optional_boolean("compass", true, "fused: use the compass task's headings, when the board has one"),
+      optional_number("compass_offset_deg", 0.0, -360.0, 360.0,
+                      "fused: what the compass reads when the robot faces the field's +x axis"),
+      optional_number("compass_min_std_deg", 0.0, 0.0, 180.0,
+                      "fused: the compass's standard deviation is taken as at least this (its bias and the motors' "
+                      "disturbance are not in its own noise figure)"),
+      optional_boolean("goal_corners", true, "fused: use the goal corners the camera task finds"),
+      optional_number("corner_range_rel_std", 0.05, 1e-4, 1.0,
+                      "fused: a goal corner's range standard deviation, as a share of the range"),
+      optional_number("corner_range_min_std_m", 0.02, 0.0, 10.0, "fused: ... and at least this"),
+      optional_number("corner_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a goal corner's bearing standard deviation"),
+  };
+  return keys;
+}
+
+localization::RobotLocalizerConfig robot_localizer_config(const Board& board, const hal::Pose2& start) {
+  const ParamSet& l = board.localization;
+  localization::RobotLocalizerConfig c;
+  const auto& sd = l.numbers("start_std");
+  c.start.pose = start;
+  const double st = hal::deg_to_rad(sd[2]);
+  c.start.covariance = {sd[0] * sd[0], 0.0, 0.0, 0.0, sd[1] * sd[1], 0.0, 0.0, 0.0, st * st};
+  c.use_compass = l.boolean("compass");
+  c.compass_offset_rad = hal::deg_to_rad(l.number("compass_offset_deg"));
+  c.compass_min_std_rad = hal::deg_to_rad(l.number("compass_min_std_deg"));
+  c.use_goal_corners = l.boolean("goal_corners");
+  c.corner_range_rel_std = l.number("corner_range_rel_std");
+  c.corner_range_min_std_m = l.number("corner_range_min_std_m");
+  c.corner_bearing_std_rad = hal::deg_to_rad(l.number("corner_bearing_std_deg"));
+  return c;
+}
+
+}  // namespace touchline::boards

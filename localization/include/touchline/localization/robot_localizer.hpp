@@ -1,0 +1,100 @@
+#pragma once
+// What the robot's localization task runs (method "fused"): the fusing filter, fed with
+// the odometry task's steps, the compass's headings and the camera's percepts, each at its
+// own capture time.
+//
+//   odometry   every OdometryStep not seen yet, in order; a gap in their sequence (the
+//              task fell behind the ring) is counted, since the motion in it is lost;
+//   compass    each new sample, turned into the field frame by the board's offset, its
+//              variance the sensor's own but no less than `compass_min_std_rad` (a
+//              compass's bias and the motors' disturbance are not white noise);
+//   percepts   each goal corner on the floor as a range and a bearing from the robot's
+//              centre (Ball Blaster 4.5 and 5.2.1: the pipeline triangulates it from the
+//              camera's height), matched to its field position by the goal's colour and
+//              its side; range noise relative with a floor, bearing noise absolute.
+//
+// Late measurements are the filter's business (its history); a measurement the filter
+// rejects is counted by kind. Nothing here allocates after construction.
+
+#include <array>
+#include <cstdint>
+
+#include "touchline/field/field.hpp"
+#include "touchline/hal/compass.hpp"
+#include "touchline/localization/fusing_filter.hpp"
+#include "touchline/localization/odometry_steps.hpp"
+#include "touchline/vision/frame_pipeline.hpp"
+
+namespace touchline::localization {
+
+struct RobotLocalizerConfig {
+  FusingFilterConfig filter;
+  PoseEstimate start;  // where the robot starts, and how sure of it
+  bool use_compass = true;
+  double compass_offset_rad = 0.0;  // the compass's reading when the robot faces the field's +x
+  double compass_min_std_rad = 0.0;
+  bool use_goal_corners = true;
+  double corner_range_rel_std = 0.05;
+  double corner_range_min_std_m = 0.02;
+  double corner_bearing_std_rad = 0.02;
+};
+
+struct MeasurementCounts {
+  std::uint64_t offered = 0;
+  std::uint64_t accepted = 0;
+  std::uint64_t rejected = 0;  // by the filter: gated, too old, bad input (its counters say which)
+};
+
+struct RobotLocalizerCounters {
+  std::uint64_t odometry_steps = 0;
+  std::uint64_t odometry_steps_lost = 0;  // closed by the odometry task, never seen here
+  std::uint64_t odometry_rejected = 0;
+  std::uint64_t frames = 0;         // percepts of processed frames read
+  std::uint64_t frames_missed = 0;  // percepts published but overwritten before they were read
+  MeasurementCounts compass;
+  MeasurementCounts goal_corners;
+};
+
+class RobotLocalizer {
+ public:
+  static constexpr std::size_t kMaxGoals = vision::Percepts::kMaxGoals;
+
+  // Throws std::invalid_argument for a configuration that is not finite and positive
+  // where it must be, or a field with more goals than the percepts can carry.
+  RobotLocalizer(const RobotLocalizerConfig& config, const field::Field& field);
+
+  // Predicts with every step of `steps` not seen yet. The first call starts the filter at
+  // the start pose, at the oldest step's begin.
+  void add_odometry(const OdometrySteps& steps);
+  // A compass sample; the same sample again (same stamp) is ignored.
+  void add_compass(const hal::CompassSample& sample);
+  // A frame's percepts; the same frame again (same sequence) is ignored.
+  void add_percepts(const vision::Percepts& percepts);
+
+  bool started() const { return filter_.started(); }
+  PoseEstimate estimate() const { return filter_.estimate(); }
+  // What turns dead reckoning into the estimate, at stamp(): compose(correction(), the
+  // odometry's pose) is the estimate now and, until the next estimate, the best pose a
+  // faster task (the motion's) can have without waiting for the filter.
+  hal::Pose2 correction() const;
+  hal::Timestamp stamp() const { return filter_.stamp(); }
+  const FusingFilter& filter() const { return filter_; }
+  const RobotLocalizerCounters& counters() const { return counters_; }
+
+ private:
+  void count(MeasurementCounts& c, FilterOutcome outcome);
+
+  RobotLocalizerConfig config_;
+  FusingFilter filter_;
+  std::array<field::GoalMouth, kMaxGoals> goals_{};
+  std::size_t goal_count_ = 0;
+  std::uint64_t last_step_ = 0;
+  hal::Pose2 odometry_pose_;  // at the newest step seen
+  hal::Timestamp last_compass_;
+  bool have_compass_ = false;
+  std::uint64_t last_frame_ = 0;
+  bool have_frame_ = false;
+  RobotLocalizerCounters counters_;
+};
+
+}  // namespace touchline::localization

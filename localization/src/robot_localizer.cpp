@@ -1,0 +1,104 @@
+#include "touchline/localization/robot_localizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace touchline::localization {
+
+namespace {
+bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+bool non_negative(double v) { return std::isfinite(v) && v >= 0.0; }
+}  // namespace
+
+RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::Field& field)
+    : config_(config), filter_(config.filter) {
+  if (!std::isfinite(config.compass_offset_rad) || !non_negative(config.compass_min_std_rad) ||
+      !positive(config.corner_range_rel_std) || !non_negative(config.corner_range_min_std_m) ||
+      !positive(config.corner_bearing_std_rad)) {
+    throw std::invalid_argument("localization: the compass offset and the measurement noises must be finite, the "
+                                "noises positive");
+  }
+  if (field.goals.size() > kMaxGoals) {
+    throw std::invalid_argument("localization: the field has " + std::to_string(field.goals.size()) +
+                                " goals; the percepts carry at most " + std::to_string(kMaxGoals));
+  }
+  goal_count_ = field.goals.size();
+  for (std::size_t i = 0; i < goal_count_; ++i) goals_[i] = field::goal_mouth(field.goals[i]);
+}
+
+void RobotLocalizer::count(MeasurementCounts& c, FilterOutcome outcome) {
+  ++c.offered;
+  if (outcome == FilterOutcome::accepted) {
+    ++c.accepted;
+  } else {
+    ++c.rejected;
+  }
+}
+
+void RobotLocalizer::add_odometry(const OdometrySteps& steps) {
+  if (steps.size() == 0) return;
+  if (!filter_.started()) {
+    // The odometry's first step begins where the robot starts.
+    (void)filter_.reset(config_.start, steps[0].begin);
+    odometry_pose_ = config_.start.pose;  // dead reckoning starts there too
+    last_step_ = steps[0].sequence - 1;
+  }
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const OdometryStep& s = steps[i];
+    if (s.sequence <= last_step_) continue;
+    counters_.odometry_steps_lost += s.sequence - last_step_ - 1;
+    last_step_ = s.sequence;
+    odometry_pose_ = s.odometry_pose;
+    ++counters_.odometry_steps;
+    if (filter_.predict(s.increment) != FilterOutcome::accepted) ++counters_.odometry_rejected;
+  }
+}
+
+hal::Pose2 RobotLocalizer::correction() const {
+  return hal::compose(filter_.estimate().pose, hal::inverse(odometry_pose_));
+}
+
+void RobotLocalizer::add_compass(const hal::CompassSample& sample) {
+  if (!config_.use_compass || !filter_.started()) return;
+  if (have_compass_ && !(sample.stamp > last_compass_)) return;
+  have_compass_ = true;
+  last_compass_ = sample.stamp;
+  CompassMeasurement m;
+  m.stamp = sample.stamp;
+  m.heading_rad = hal::wrap_angle(sample.heading_rad - config_.compass_offset_rad);
+  m.variance_rad2 = std::max(sample.variance_rad2, config_.compass_min_std_rad * config_.compass_min_std_rad);
+  count(counters_.compass, filter_.update(m));
+}
+
+void RobotLocalizer::add_percepts(const vision::Percepts& p) {
+  if (!filter_.started()) return;
+  if (have_frame_ && p.sequence <= last_frame_) return;
+  if (have_frame_) counters_.frames_missed += p.sequence - last_frame_ - 1;
+  have_frame_ = true;
+  last_frame_ = p.sequence;
+  if (p.outcome != vision::FrameOutcome::processed) return;
+  ++counters_.frames;
+  if (!config_.use_goal_corners) return;
+  const auto corner = [&](const vision::FloorPointSighting& c, const field::Point2& at) {
+    if (!c.seen || !c.on_floor) return;
+    const double range_std = std::max(config_.corner_range_rel_std * c.distance_m, config_.corner_range_min_std_m);
+    RangeBearingMeasurement m;
+    m.stamp = p.capture_time;
+    m.landmark_x_m = at[0];
+    m.landmark_y_m = at[1];
+    m.range_m = c.distance_m;
+    m.bearing_rad = c.bearing_rad;
+    m.covariance = {range_std * range_std, 0.0, 0.0, config_.corner_bearing_std_rad * config_.corner_bearing_std_rad};
+    count(counters_.goal_corners, filter_.update(m));
+  };
+  for (std::size_t i = 0; i < p.goal_count && i < p.goals.size(); ++i) {
+    const auto& g = p.goals[i];
+    if (g.field_index >= goal_count_) continue;  // the pipeline knows only the field's goals
+    corner(g.left, goals_[g.field_index].left);
+    corner(g.right, goals_[g.field_index].right);
+  }
+}
+
+}  // namespace touchline::localization
