@@ -11,6 +11,7 @@ std::string_view name(FixMethod method) {
     case FixMethod::sauro_three_landmarks: return "sauro-three-landmarks";
     case FixMethod::sauro_least_squares: return "sauro-least-squares";
     case FixMethod::sanbot: return "sanbot";
+    case FixMethod::ersow: return "ersow";
   }
   return "unknown";
 }
@@ -30,6 +31,11 @@ std::string_view describe(FixStatus status) {
       return "the coded landmark's sighting puts the camera behind its printed side";
     case FixStatus::ill_conditioned:
       return "the geometry is too close to degenerate for a reliable covariance";
+    case FixStatus::same_landmark_twice: return "two measurements name the same landmark";
+    case FixStatus::landmarks_too_close: return "the landmarks are too near each other for a usable geometry";
+    case FixStatus::degenerate_triangle:
+      return "the distances make no triangle with the landmarks, or the robot is on the line through them";
+    case FixStatus::outside_range_model: return "the distance model has no value at the measured pixel radius";
   }
   return "unknown status";
 }

@@ -22,6 +22,7 @@ enum class FixMethod : std::uint8_t {
   sauro_three_landmarks,  // paper 002, sec. 3: three pairwise fixes, the ellipse around them
   sauro_least_squares,    // beyond paper 002: every bearing and the compass, Gauss-Newton
   sanbot,                 // paper 003, sec. 4.4: one coded landmark with its own pose
+  ersow,                  // paper 001, sec. II.D-E: two L corners in the omni image, eqs 1-15
 };
 
 enum class FixStatus : std::uint8_t {
@@ -34,6 +35,10 @@ enum class FixStatus : std::uint8_t {
   not_converged,
   code_seen_from_behind,  // a coded landmark's sighting puts the camera behind its printed side
   ill_conditioned,        // the solution's covariance cannot be computed reliably
+  same_landmark_twice,    // two measurements name the same landmark
+  landmarks_too_close,    // the landmarks are too near each other for a usable geometry
+  degenerate_triangle,    // the distances make no triangle, or the robot is on the landmarks' line
+  outside_range_model,    // the distance model has no value at the measured pixel radius
 };
 
 std::string_view name(FixMethod method);
