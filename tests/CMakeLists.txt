@@ -157,6 +157,6 @@ touchline_test(avbsls_test SOURCES unit/avbsls_test.cpp support/heap_counter.cpp
 touchline_test(avbsls_bpn_test SOURCES unit/avbsls_bpn_test.cpp support/heap_counter.cpp DEPENDS touchline::localization)
 add_dependencies(avbsls_bpn_test touchline)
 # ERSOW (paper 001): two L corners in the omni image; exact geometry, pixel-noise NEES, eq. 3's
-# line against the better fits, every refusal.
+# line against the better fits, every refusal, and corners found in rendered omni frames.
 touchline_test(localization_ersow_test SOURCES unit/localization_ersow_test.cpp support/heap_counter.cpp
-               DEPENDS touchline::localization touchline::boards)
+               DEPENDS touchline::localization touchline::boards touchline::mocks touchline::vision)

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -18,8 +19,13 @@
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/omni_camera.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/localization/ersow.hpp"
 #include "touchline/localization/geometry.hpp"
+#include "touchline/mocks/scene_renderer.hpp"
+#include "touchline/vision/colour_space.hpp"
+#include "touchline/vision/l_corner.hpp"
+#include "touchline/vision/omni_floor_view.hpp"
 #include "touchline/vision/omni_ground_model.hpp"
 #include "touchline/vision/radial_distance_fit.hpp"
 
@@ -27,6 +33,7 @@ namespace hal = touchline::hal;
 namespace loc = touchline::localization;
 namespace field = touchline::field;
 namespace vision = touchline::vision;
+namespace mocks = touchline::mocks;
 
 namespace {
 constexpr double kMm = 0.001;
@@ -635,4 +642,118 @@ TEST(Ersow, TheFixDoesNotAllocate) {
   EXPECT_EQ(touchline::testing::heap_allocations(), before);
   EXPECT_EQ(valid, 400);
   EXPECT_EQ(refused, 200);
+}
+
+// ---------------------------------------------------------------------------------------
+// End to end: corners found in rendered omni frames.
+
+namespace {
+// The omni frame the robot sees at `robot` (the sim camera's noise, 2 levels, as YUYV), of the
+// field without its goals (MSL goals are white: telling them from lines is not the corner
+// detector's job).
+std::vector<std::uint8_t> omni_frame(const field::Field& f, const hal::Pose2& robot, std::uint64_t seed) {
+  const auto& k = camera().intrinsics;
+  mocks::SceneRenderer renderer(f, k);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) * 3);
+  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) * 2);
+  mocks::SceneBall no_ball;
+  no_ball.visible = false;
+  renderer.render(mocks::omni_camera_pose(robot, {0.0, camera().viewpoint_height_m}), no_ball, rgb);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  for (auto& v : rgb) v = static_cast<std::uint8_t>(std::clamp(std::lround(v + noise(rng)), 0L, 255L));
+  vision::encode_yuyv(rgb, k.width, k.height, yuyv);
+  return yuyv;
+}
+}  // namespace
+
+TEST(Ersow, CornersFoundInRenderedFramesGiveThePose) {
+  // The sim-ersow robot's omni frames of the msl-ersow field at random poses near the east goal
+  // (in front of line C and in the goal area behind it) with both of its corners within 2 m
+  // (the floor view's tested reach) and the triangle 20 degrees from flat. The corners are
+  // found by vision::OmniFloorView and vision::LCornerDetector, turned back into omni pixels,
+  // named by the truth (the paper's SSD would name them), and fixed through the mirror model
+  // with 1 px declared. Measured: the corners 0.67 px RMS (per coordinate) from their true
+  // pixels; 22 of 30 poses fixed, the other 8 within about 0.4 m of line C, where 1 px makes
+  // Heron's height too uncertain (ill_conditioned); position RMSE 15.2 mm (max 36.5 mm),
+  // heading RMSE 0.46 deg, mean NEES 0.63 (the declared 1 px is above the detector's error).
+  const auto board = touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-ersow.toml");
+  const auto table = touchline::boards::vision_table(board);
+  field::Field no_goals = ersow_field();
+  no_goals.goals.clear();
+  const vision::OmniFloorView view(camera().intrinsics, camera().viewpoint_height_m, {300, 0.02});
+  vision::ClassImage floor(view.cells(), view.cells());
+  vision::LCornerDetector detector(view.cells(), view.cells(), {});
+  const auto white = vision::colour_class_named("white").value();
+  const loc::MirrorRadialRange range(mirror());
+  const std::size_t ia = corner("L+x+y"), ib = corner("L+x-y");
+
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> ux(6.6, 8.9), uy(-1.2, 1.2), uth(-std::numbers::pi, std::numbers::pi);
+  int fixes = 0, poses = 0, behind = 0, too_flat = 0;
+  double se_pos = 0.0, se_head = 0.0, worst_m = 0.0, nees = 0.0, se_px = 0.0;
+  while (poses < 30) {
+    const hal::Pose2 robot{ux(rng), uy(rng), uth(rng)};
+    const double da = seen_from(robot, corner_position(ia)).distance_m;
+    const double db = seen_from(robot, corner_position(ib)).distance_m;
+    const double alpha = subtended(robot, ia, ib);
+    if (da > 2.0 || db > 2.0 || alpha < 20.0 * kDeg || alpha > 160.0 * kDeg) continue;
+    ++poses;
+    behind += behind_line(robot);
+    const auto yuyv = omni_frame(no_goals, robot, static_cast<std::uint64_t>(poses));
+    const vision::YuyvView frame(yuyv.data(), camera().intrinsics.width, camera().intrinsics.height,
+                                 static_cast<std::size_t>(camera().intrinsics.width) * 2);
+    ASSERT_TRUE(view.classify(frame, table, floor));
+    std::array<vision::LCorner, 16> found;
+    const std::size_t n = detector.find(floor, white, found);
+    // Each corner: the detection nearest its true place on the floor, within 10 cm.
+    std::array<std::optional<loc::LCornerSighting>, 2> sightings;
+    for (int k = 0; k < 2; ++k) {
+      const std::size_t index = k == 0 ? ia : ib;
+      const Seen truth = seen_from(robot, corner_position(index));
+      const double tx = truth.distance_m * std::cos(truth.bearing_rad), ty = truth.distance_m * std::sin(truth.bearing_rad);
+      double best = 0.1;
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto p = view.floor_point(found[i].position[0], found[i].position[1]);
+        const double d = std::hypot(p[0] - tx, p[1] - ty);
+        if (d >= best) continue;
+        const auto px = view.image_pixel(p[0], p[1]);
+        if (!px) continue;
+        best = d;
+        sightings[static_cast<std::size_t>(k)] = loc::l_corner_sighting(
+            ersow_field(), index, (*px)[0] - camera().intrinsics.cx, (*px)[1] - camera().intrinsics.cy, 1.0);
+      }
+    }
+    ASSERT_TRUE(sightings[0] && sightings[1]) << "robot (" << robot.x_m << ", " << robot.y_m << ", " << robot.theta_rad
+                                              << "): a corner not found";
+    // The detector's own error in the omni image, against the corners' true pixels.
+    for (int k = 0; k < 2; ++k) {
+      const auto truth = projected(robot, k == 0 ? ia : ib, 1.0).value();
+      const auto& seen = *sightings[static_cast<std::size_t>(k)];
+      se_px += std::pow(seen.u_px - truth.u_px, 2) + std::pow(seen.v_px - truth.v_px, 2);
+    }
+    const auto f = loc::ersow_fix(*sightings[0], *sightings[1], range, kStamp);
+    if (!f.valid()) {
+      // Near line C with 1 px declared, Heron's height is too uncertain for the covariance.
+      EXPECT_EQ(f.status, loc::FixStatus::ill_conditioned) << "at (" << robot.x_m << ", " << robot.y_m << ")";
+      ++too_flat;
+      continue;
+    }
+    ++fixes;
+    const Errors e = errors(f, robot);
+    se_pos += e.position_m * e.position_m;
+    se_head += e.heading_rad * e.heading_rad;
+    worst_m = std::max(worst_m, e.position_m);
+    nees += loc::pose_nees(f.estimate, robot);
+    EXPECT_LT(e.position_m, 0.05) << "robot (" << robot.x_m << ", " << robot.y_m << ")";
+    EXPECT_LT(e.heading_rad, 2.0 * kDeg);
+  }
+  std::printf("  rendered: corners found %.2f px RMS (per coordinate) from their true pixels; %d of %d poses fixed "
+              "(%d behind line C, %d too flat for 1 px): position RMSE %.1f mm (max %.1f), heading RMSE %.3f deg, "
+              "mean NEES %.2f\n",
+              std::sqrt(se_px / (4.0 * poses)), fixes, poses, behind, too_flat, std::sqrt(se_pos / fixes) / kMm,
+              worst_m / kMm, std::sqrt(se_head / fixes) / kDeg, nees / fixes);
+  EXPECT_GE(fixes, 2 * poses / 3);
+  EXPECT_GT(behind, 0);
+  EXPECT_LT(std::sqrt(se_px / (4.0 * poses)), 1.0);  // the declared 1 px is an upper bound
 }
