@@ -20,6 +20,7 @@
 // does not allocate.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 
