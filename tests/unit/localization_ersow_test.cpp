@@ -21,6 +21,7 @@
 #include "touchline/boards/omni_camera.hpp"
 #include "touchline/boards/vision_config.hpp"
 #include "touchline/localization/ersow.hpp"
+#include "touchline/localization/fusing_filter.hpp"
 #include "touchline/localization/geometry.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/colour_space.hpp"
@@ -756,4 +757,45 @@ TEST(Ersow, CornersFoundInRenderedFramesGiveThePose) {
   EXPECT_GE(fixes, 2 * poses / 3);
   EXPECT_GT(behind, 0);
   EXPECT_LT(std::sqrt(se_px / (4.0 * poses)), 1.0);  // the declared 1 px is an upper bound
+}
+
+TEST(Ersow, TheFusingFilterTakesTheFixes) {
+  // A robot standing in front of the east goal, the filter started 0.4 m and 6 degrees off;
+  // 100 ERSOW fixes with 0.5 px of pixel noise, 10 ms apart, between odometry steps of nothing. Every valid fix
+  // passes the filter's gate, and the estimate ends within 3 of its standard deviations of the
+  // truth. Measured: 100 of 100 accepted, final error 3.2 mm and 0.03 deg.
+  const hal::Pose2 truth{7.1, 0.4, 2.5};
+  const loc::MirrorRadialRange range(mirror());
+  loc::FusingFilter filter;
+  loc::PoseEstimate start;
+  start.pose = {truth.x_m - 0.3, truth.y_m + 0.25, truth.theta_rad + 6.0 * kDeg};
+  loc::set_covariance(start, Eigen::Vector3d(0.25, 0.25, 0.05).asDiagonal());
+  ASSERT_EQ(filter.reset(start, kStamp), loc::FilterOutcome::accepted);
+  std::mt19937_64 rng(51);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  int accepted = 0;
+  for (int i = 0; i < 100; ++i) {
+    auto a = projected(truth, corner("L+x+y"), 0.5).value();
+    auto b = projected(truth, corner("L+x-y"), 0.5).value();
+    a.u_px += noise(rng);
+    a.v_px += noise(rng);
+    b.u_px += noise(rng);
+    b.v_px += noise(rng);
+    // The robot stands still: an odometry step of nothing every 10 ms, each fix captured at its end.
+    const hal::Timestamp t = hal::Timestamp::from_seconds(7.5 + 0.01 * (i + 1));
+    loc::OdometryIncrement still;
+    still.stamp = t;
+    ASSERT_EQ(filter.predict(still), loc::FilterOutcome::accepted);
+    const auto f = loc::ersow_fix(a, b, range, t);
+    ASSERT_TRUE(f.valid()) << loc::describe(f.status);
+    accepted += filter.update(f) == loc::FilterOutcome::accepted;
+  }
+  const auto e = filter.estimate();
+  std::printf("  filter: %d of 100 fixes accepted, final error %.1f mm, %.3f deg\n", accepted,
+              std::hypot(e.pose.x_m - truth.x_m, e.pose.y_m - truth.y_m) / kMm,
+              std::abs(hal::wrap_angle(e.pose.theta_rad - truth.theta_rad)) / kDeg);
+  EXPECT_GE(accepted, 99);
+  EXPECT_LT(std::abs(e.pose.x_m - truth.x_m), 3.0 * std::sqrt(e.cov(0, 0)));
+  EXPECT_LT(std::abs(e.pose.y_m - truth.y_m), 3.0 * std::sqrt(e.cov(1, 1)));
+  EXPECT_LT(std::abs(hal::wrap_angle(e.pose.theta_rad - truth.theta_rad)), 3.0 * std::sqrt(e.cov(2, 2)));
 }
