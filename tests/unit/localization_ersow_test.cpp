@@ -57,7 +57,8 @@ const field::Field& ersow_field() {
 
 const touchline::boards::OmniCameraModel& camera() {
   static const auto c =
-      touchline::boards::omni_camera_model(touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-ersow.toml"));
+      touchline::boards::omni_camera_model(
+          touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-ersow.toml"));
   return c;
 }
 
@@ -456,7 +457,8 @@ TEST(Ersow, TheBetterFitBeatsThePapersLine) {
                  exact = accuracy(stations, by_mirror);
   print("eq. 3 line", l);
   print((std::string("best empirical: ") + std::string(vision::radial_form_name(empirical.best().form))).c_str(), b);
-  print((std::string("best with mirror: ") + std::string(vision::radial_form_name(with_mirror.best().form))).c_str(), m);
+  print((std::string("best with mirror: ") + std::string(vision::radial_form_name(with_mirror.best().form))).c_str(),
+        m);
   print("the true mirror model", exact);
   EXPECT_GE(b.fixes, 990);
   EXPECT_GE(l.fixes, 900);  // a line's distances may make no triangle: refused
@@ -712,7 +714,8 @@ TEST(Ersow, CornersFoundInRenderedFramesGiveThePose) {
     for (int k = 0; k < 2; ++k) {
       const std::size_t index = k == 0 ? ia : ib;
       const Seen truth = seen_from(robot, corner_position(index));
-      const double tx = truth.distance_m * std::cos(truth.bearing_rad), ty = truth.distance_m * std::sin(truth.bearing_rad);
+      const double tx = truth.distance_m * std::cos(truth.bearing_rad);
+      const double ty = truth.distance_m * std::sin(truth.bearing_rad);
       double best = 0.1;
       for (std::size_t i = 0; i < n; ++i) {
         const auto p = view.floor_point(found[i].position[0], found[i].position[1]);
