@@ -14,5 +14,6 @@ touchline_library(localization SOURCES
   src/odometry_steps.cpp
   src/robot_localizer.cpp
   src/error_statistics.cpp
+  src/ersow.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)
