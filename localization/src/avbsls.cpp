@@ -263,6 +263,7 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
                       std::isfinite(in.landmark[0]) && std::isfinite(in.landmark[1]);
   if (!finite || !(in.f_h_px > 0.0) || !(in.heading_std_rad >= 0.0)) {
     fix.reason = "no F_H, or an input not finite, or a negative heading sigma";
+    fix.status = FixStatus::bad_measurement;
     return fix;
   }
   // Sec. 3.3 / 4.3: the first estimate from the uncalibrated F_H picks the mode.
@@ -271,6 +272,7 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
   fix.mode = near ? AvbslsMode::near : AvbslsMode::mid;
   if (!near && !(in.f_v_measured && in.f_v_px > 0.0 && std::isfinite(in.f_v_px))) {
     fix.reason = "mid range but F_V not measured";
+    fix.status = FixStatus::feature_not_measured;
     return fix;
   }
   // Eqs 18, 19: the length brought to its value at the frame's centre; then eqs 8-11.
@@ -280,6 +282,7 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
   const double f = cal.apply(f_raw, in.x_c_px);
   if (!(f > 0.0)) {
     fix.reason = "calibrated length not positive";
+    fix.status = FixStatus::outside_range_model;
     return fix;
   }
   fix.distance_cm = axis.distance_cm(f, axis.d_op_cm);
@@ -293,10 +296,12 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
   if (!near && fix.distance_cm > tables_.mid_max_cm) {
     fix.mode = AvbslsMode::far;
     fix.reason = "far mode (beyond mid_max_cm): no fix";
+    fix.status = FixStatus::outside_range_model;
     return fix;
   }
   if (!(fix.distance_cm > 0.0)) {
     fix.reason = "distance not positive";
+    fix.status = FixStatus::outside_range_model;
     return fix;
   }
   // Eq 20 / Table 1: alpha' = alpha + offset(X_C), both right positive in the paper; left
@@ -341,7 +346,19 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
       fix.estimate.covariance[static_cast<std::size_t>(a * 3 + b)] = s;
     }
   fix.valid = true;
+  fix.status = FixStatus::ok;
   return fix;
+}
+
+PoseFix AvbslsFix::pose_fix(hal::Timestamp stamp) const {
+  if (!valid) return invalid_fix(FixMethod::avbsls, status, stamp, 1);
+  PoseFix f;
+  f.estimate = estimate;
+  f.method = FixMethod::avbsls;
+  f.status = FixStatus::ok;
+  f.landmarks = 1;
+  f.stamp = stamp;
+  return f;
 }
 
 double grid_block_accuracy(const field::Field& field, std::span<const hal::Pose2> estimates,

@@ -12,6 +12,7 @@ std::string_view name(FixMethod method) {
     case FixMethod::sauro_least_squares: return "sauro-least-squares";
     case FixMethod::sanbot: return "sanbot";
     case FixMethod::ersow: return "ersow";
+    case FixMethod::avbsls: return "avbsls";
   }
   return "unknown";
 }
@@ -36,6 +37,7 @@ std::string_view describe(FixStatus status) {
     case FixStatus::degenerate_triangle:
       return "the distances make no triangle with the landmarks, or the robot is on the line through them";
     case FixStatus::outside_range_model: return "the distance model has no value at the measured pixel radius";
+    case FixStatus::feature_not_measured: return "the method needs a feature the frame did not give";
   }
   return "unknown status";
 }

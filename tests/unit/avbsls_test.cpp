@@ -2,6 +2,7 @@
 // eq 17 with its covariance, and the paper's grid-block accuracy.
 
 #include "touchline/localization/avbsls.hpp"
+#include "touchline/localization/fusing_filter.hpp"
 
 #include <gtest/gtest.h>
 
@@ -198,6 +199,7 @@ TEST(Avbsls, ChoosesTheModeFromTheFirstEstimateAtTheBoundaries) {
   fix = avbsls.locate(at(400.5));
   EXPECT_FALSE(fix.valid);
   EXPECT_EQ(fix.mode, tl::AvbslsMode::far);
+  EXPECT_EQ(fix.status, tl::FixStatus::outside_range_model);
 
   // Near, the frame may cut F_V: still a fix. In the mid range F_V is needed.
   auto in = at(100.0);
@@ -208,10 +210,16 @@ TEST(Avbsls, ChoosesTheModeFromTheFirstEstimateAtTheBoundaries) {
   fix = avbsls.locate(in);
   EXPECT_FALSE(fix.valid);
   EXPECT_EQ(fix.mode, tl::AvbslsMode::mid);
+  EXPECT_EQ(fix.status, tl::FixStatus::feature_not_measured);
+  const auto refused = fix.pose_fix(hal::Timestamp::from_ns(5));
+  EXPECT_FALSE(refused.valid());
+  EXPECT_EQ(refused.method, tl::FixMethod::avbsls);
+  EXPECT_EQ(refused.status, tl::FixStatus::feature_not_measured);
 
   in = at(100.0);
   in.f_h_px = 0.0;
   EXPECT_FALSE(avbsls.locate(in).valid);
+  EXPECT_EQ(avbsls.locate(in).status, tl::FixStatus::bad_measurement);
   in = at(100.0);
   in.pan_rad = std::nan("");
   EXPECT_FALSE(avbsls.locate(in).valid);
@@ -237,6 +245,39 @@ TEST(Avbsls, ChoosesTheModeFromTheFirstEstimateAtTheBoundaries) {
   EXPECT_THROW(tl::Avbsls(bad, pinhole_camera(), default_noise()), std::invalid_argument);
   EXPECT_THROW(tl::Avbsls(avbsls.tables(), tl::AvbslsCamera{}, default_noise()), std::invalid_argument);
   EXPECT_THROW(tl::Avbsls(avbsls.tables(), pinhole_camera(), {0.0, 0.5, 0.01}), std::invalid_argument);
+}
+
+TEST(Avbsls, AFixIsAPoseFixTheFusingFilterTakes) {
+  const tl::Avbsls avbsls(tl::load_avbsls_tables(temp_file("as-fix", pinhole_tables_text())), pinhole_camera(),
+                          default_noise());
+  const field::Point2 pole{0.0, 2.4};
+  const hal::Pose2 robot{0.3, 1.0, 1.4};
+  auto in = measure(robot, pole, 0.1);
+  in.heading_std_rad = 0.02;  // a compass's; with 0 the fix's covariance is singular (below)
+  const auto fix = avbsls.locate(in);
+  ASSERT_TRUE(fix.valid);
+  EXPECT_EQ(fix.status, tl::FixStatus::ok);
+  const auto stamp = hal::Timestamp::from_ns(1'000'000);
+  const auto p = fix.pose_fix(stamp);
+  ASSERT_TRUE(p.valid());
+  EXPECT_EQ(p.method, tl::FixMethod::avbsls);
+  EXPECT_EQ(tl::name(p.method), "avbsls");
+  EXPECT_EQ(p.landmarks, 1u);
+  EXPECT_EQ(p.stamp, stamp);
+  EXPECT_EQ(p.estimate.pose, fix.estimate.pose);
+  EXPECT_EQ(p.estimate.covariance, fix.estimate.covariance);
+  // The filter, started a little off, takes it and moves to the fix.
+  tl::FusingFilter filter;
+  tl::PoseEstimate start;
+  start.pose = {robot.x_m + 0.1, robot.y_m - 0.1, robot.theta_rad};
+  start.covariance = {0.04, 0, 0, 0, 0.04, 0, 0, 0, 0.01};
+  ASSERT_EQ(filter.reset(start, hal::Timestamp::from_ns(0)), tl::FilterOutcome::accepted);
+  EXPECT_EQ(filter.update(p), tl::FilterOutcome::accepted);
+  EXPECT_LT(std::hypot(filter.state()(0) - robot.x_m, filter.state()(1) - robot.y_m), 0.02);
+  // A heading taken as exact makes the fix's covariance singular: the filter refuses it
+  // rather than divide by zero.
+  in.heading_std_rad = 0.0;
+  EXPECT_EQ(filter.update(avbsls.locate(in).pose_fix(stamp)), tl::FilterOutcome::bad_covariance);
 }
 
 TEST(Avbsls, ThePapersTablesAreEq20AndTheLegibleRulesOfEq18And19) {

@@ -32,6 +32,7 @@
 #include "touchline/field/field.hpp"
 #include "touchline/localization/avbsls_bpn.hpp"
 #include "touchline/localization/pose_estimate.hpp"
+#include "touchline/localization/pose_fix.hpp"
 #include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/pole_detector.hpp"
 
@@ -128,10 +129,14 @@ struct AvbslsFix {
   bool valid = false;
   AvbslsMode mode = AvbslsMode::far;
   const char* reason = "";         // why there is no fix, when !valid
+  FixStatus status = FixStatus::no_measurement;  // the same, as every method says it
   double first_estimate_cm = 0.0;  // D_K from the uncalibrated F_H, which picks the mode
   double distance_cm = 0.0;        // D_K, calibrated
   double bearing_rad = 0.0;        // alpha' (left positive), the pole from the heading
   PoseEstimate estimate;           // the robot's pose and covariance (x, y in m, theta)
+
+  // As every method's fix, for the fusing filter: captured at `stamp`, one landmark.
+  PoseFix pose_fix(hal::Timestamp stamp) const;
 };
 
 class Avbsls {

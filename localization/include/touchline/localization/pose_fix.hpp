@@ -23,6 +23,7 @@ enum class FixMethod : std::uint8_t {
   sauro_least_squares,    // beyond paper 002: every bearing and the compass, Gauss-Newton
   sanbot,                 // paper 003, sec. 4.4: one coded landmark with its own pose
   ersow,                  // paper 001, sec. II.D-E: two L corners in the omni image, eqs 1-15
+  avbsls,                 // paper 000, sec. 3: one landmark pole's distance and bearing, eq 17
 };
 
 enum class FixStatus : std::uint8_t {
@@ -39,6 +40,7 @@ enum class FixStatus : std::uint8_t {
   landmarks_too_close,    // the landmarks are too near each other for a usable geometry
   degenerate_triangle,    // the distances make no triangle, or the robot is on the landmarks' line
   outside_range_model,    // the distance model has no value at the measured pixel radius
+  feature_not_measured,   // the method needs a feature the frame did not give (cut by its edge)
 };
 
 std::string_view name(FixMethod method);
