@@ -213,20 +213,21 @@ void FusingFilter::bound_noise(std::array<double, 9>& q) const {
   }
 }
 
-FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
-  FilterOutcome outcome = FilterOutcome::accepted;
-  if (!started()) {
-    outcome = FilterOutcome::not_started;
-  } else if (!std::isfinite(u.dx_m) || !std::isfinite(u.dy_m) || !std::isfinite(u.dtheta_rad) ||
-             !all_finite(u.covariance.data(), 9)) {
-    outcome = FilterOutcome::non_finite;
-  } else if (!positive_semidefinite(u.covariance)) {
-    outcome = FilterOutcome::bad_covariance;
-  } else if (std::hypot(u.dx_m, u.dy_m) > config_.max_step_m || std::abs(u.dtheta_rad) > config_.max_step_rad) {
-    outcome = FilterOutcome::implausible;
-  } else if (u.stamp <= step_at_age(0).stamp) {
-    outcome = FilterOutcome::out_of_order;
+FilterOutcome FusingFilter::check(const OdometryIncrement& u, const FusingFilterConfig& config) {
+  if (!std::isfinite(u.dx_m) || !std::isfinite(u.dy_m) || !std::isfinite(u.dtheta_rad) ||
+      !all_finite(u.covariance.data(), 9)) {
+    return FilterOutcome::non_finite;
   }
+  if (!positive_semidefinite(u.covariance)) return FilterOutcome::bad_covariance;
+  if (std::hypot(u.dx_m, u.dy_m) > config.max_step_m || std::abs(u.dtheta_rad) > config.max_step_rad) {
+    return FilterOutcome::implausible;
+  }
+  return FilterOutcome::accepted;
+}
+
+FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
+  FilterOutcome outcome = started() ? check(u, config_) : FilterOutcome::not_started;
+  if (outcome == FilterOutcome::accepted && u.stamp <= step_at_age(0).stamp) outcome = FilterOutcome::out_of_order;
   OdometryIncrement bounded = u;
   if (outcome == FilterOutcome::accepted) {
     bound_noise(bounded.covariance);
@@ -250,6 +251,7 @@ FilterOutcome FusingFilter::predict(const OdometryIncrement& u) {
 
 // A measurement that failed its input checks is counted and changes nothing.
 FilterOutcome FusingFilter::submit_if_sound(const Stored& s, FilterOutcome checks) {
+  last_innovation_ = {};
   if (checks != FilterOutcome::accepted) {
     count(checks, 1);
     ++counters_.consecutive_rejections;
@@ -326,6 +328,7 @@ FilterOutcome FusingFilter::update(const PoseFixMeasurement& m) {
 
 FilterOutcome FusingFilter::update(const PoseFix& fix) {
   if (!fix.valid()) {
+    last_innovation_ = {};
     count(FilterOutcome::invalid_fix, 1);
     ++counters_.consecutive_rejections;
     return FilterOutcome::invalid_fix;
@@ -365,13 +368,15 @@ FilterOutcome FusingFilter::submit(const Stored& m) {
   ++step.measurement_count;
 
   if (age == 0 && at + 1 == step.measurement_count) {
+    innovation_ = {};
     outcome = apply(m);
+    last_innovation_ = innovation_;
     step.measurements[at].outcome = outcome;
     count(outcome, 1);
   } else {
     ++counters_.late;
     step.measurements[at].outcome = FilterOutcome::not_started;  // marks "not applied yet" for the replay
-    replay_from(age);
+    replay_from(age, at);
     outcome = step.measurements[at].outcome;
   }
   counters_.consecutive_rejections = outcome == FilterOutcome::accepted ? 0 : counters_.consecutive_rejections + 1;
@@ -381,7 +386,7 @@ FilterOutcome FusingFilter::submit(const Stored& m) {
 // From the prior of the step `age` steps back: its measurements, then every later step's
 // prediction and measurements, as they would have run had everything come on time. A
 // replayed measurement whose fate changes moves from one counter to the other.
-void FusingFilter::replay_from(std::size_t age) {
+void FusingFilter::replay_from(std::size_t age, std::size_t target) {
   for (std::size_t a = age + 1; a-- > 0;) {
     Step& step = step_at_age(a);
     if (a == age) {
@@ -394,7 +399,9 @@ void FusingFilter::replay_from(std::size_t age) {
     }
     for (std::size_t i = 0; i < step.measurement_count; ++i) {
       Stored& m = step.measurements[i];
+      innovation_ = {};
       const FilterOutcome outcome = apply(m);
+      if (a == age && i == target) last_innovation_ = innovation_;
       if (outcome != m.outcome) {
         if (m.outcome != FilterOutcome::not_started) count(m.outcome, -1);
         count(outcome, 1);
@@ -465,6 +472,7 @@ FilterOutcome FusingFilter::correct(const Eigen::Matrix<double, M, 1>& innovatio
   const Eigen::Matrix<double, M, 1> whitened = llt.matrixL().solve(innovation);
   const double d2 = whitened.squaredNorm();
   if (std::isnan(d2)) return FilterOutcome::non_finite;
+  innovation_ = {M, d2, 2.0 * llt.matrixLLT().diagonal().array().log().sum()};
   if (d2 > config_.gate_chi2[static_cast<std::size_t>(M - 1)]) return FilterOutcome::gated;
 
   const Eigen::Matrix<double, 3, M> k = llt.solve(hp).transpose();  // P H^T S^-1, P symmetric

@@ -135,6 +135,16 @@ struct FilterCounters {
   std::uint32_t consecutive_rejections = 0;
 };
 
+// The Kalman innovation of one measurement, for a caller that weighs filters against each
+// other (the multi-hypothesis filter): its dimension M, its normalised innovation squared
+// nu^T S^-1 nu, and ln det S. dimension 0: the measurement never reached the Kalman update
+// (rejected by its input checks, too old, degenerate geometry).
+struct Innovation {
+  int dimension = 0;
+  double nis = 0.0;
+  double log_det_s = 0.0;
+};
+
 struct FilterHealth {
   hal::HealthState state = hal::HealthState::failed;
   std::string_view message;  // static text: building it allocates nothing
@@ -147,6 +157,10 @@ class FusingFilter {
 
   // Throws std::invalid_argument for a configuration that is not positive and finite.
   explicit FusingFilter(const FusingFilterConfig& config = {});
+
+  // The checks predict() makes of an increment that do not depend on the filter's state:
+  // finite, covariance positive semi-definite, a step within the configured maximum.
+  static FilterOutcome check(const OdometryIncrement& increment, const FusingFilterConfig& config);
 
   // Starts from `start` (its pose and covariance) at time `stamp`, forgetting the
   // history. A non-finite or non-positive-definite start is rejected.
@@ -168,6 +182,10 @@ class FusingFilter {
   hal::Timestamp stamp() const;
   // The capture time of the oldest measurement that can still be applied.
   hal::Timestamp oldest_stamp() const;
+
+  // The innovation of the measurement the latest update() submitted, computed against the
+  // state at its capture time (so for a late one, in the replay); gated ones included.
+  const Innovation& last_innovation() const { return last_innovation_; }
 
   const FilterCounters& counters() const { return counters_; }
   FilterHealth health() const;
@@ -202,7 +220,9 @@ class FusingFilter {
   bool propagate(const OdometryIncrement& u);
   void bound_noise(std::array<double, 9>& q) const;
   void condition();
-  void replay_from(std::size_t age);
+  // Replays from the step `age` steps back; the innovation of that step's measurement
+  // number `target` becomes last_innovation_.
+  void replay_from(std::size_t age, std::size_t target = kMeasurementsPerStep);
   void count(FilterOutcome outcome, int delta);
   Step& step_at_age(std::size_t age);  // 0: the newest
   const Step& step_at_age(std::size_t age) const;
@@ -216,6 +236,8 @@ class FusingFilter {
   std::size_t newest_ = 0;  // index of the newest step in history_
   std::size_t count_ = 0;   // steps held, at most kHistory
   FilterCounters counters_;
+  Innovation innovation_;       // of the latest Kalman update, gated or not
+  Innovation last_innovation_;  // of the measurement the latest update() submitted
 };
 
 }  // namespace touchline::localization
