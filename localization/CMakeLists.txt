@@ -12,5 +12,6 @@ touchline_library(localization SOURCES
   src/avbsls.cpp
   src/avbsls_bpn.cpp
   src/odometry_steps.cpp
+  src/multi_hypothesis_filter.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

@@ -156,3 +156,7 @@ touchline_test(avbsls_test SOURCES unit/avbsls_test.cpp support/heap_counter.cpp
 # The AVBSLS BPN (sec. 3.6) and `touchline localize train-bpn`.
 touchline_test(avbsls_bpn_test SOURCES unit/avbsls_bpn_test.cpp support/heap_counter.cpp DEPENDS touchline::localization)
 add_dependencies(avbsls_bpn_test touchline)
+# The multi-hypothesis filter (issue #9, item 4): weights, merging, pruning, spawning from fixes,
+# the field's symmetry, kidnapping and NEES on the simulated world, no allocation per cycle.
+touchline_test(localization_multi_hypothesis_test SOURCES unit/localization_multi_hypothesis_test.cpp
+               support/heap_counter.cpp DEPENDS touchline::localization touchline::mocks)
