@@ -11,6 +11,16 @@
 // circle closes, so the filter keeps tracking however long the benchmark runs).
 // EkfLateUpdate (unpaired) is one landmark update captured 10 steps (100 ms) late: the
 // replay of those steps.
+//
+// The multi-hypothesis cycle (issue #9: at most 100 us for 12 hypotheses and 10
+// observations per cycle), MhfCycle<H>Hyp<L>Landmarks, one predict and L landmark updates
+// for each of H hypotheses, paired the same way:
+//   <Case>/touchline  localization::MultiHypothesisFilter of H FusingFilters (weights from
+//                     each one's innovation, the merge test of every pair each predict)
+//   <Case>/baseline   H of the plain filters above in a std::vector, the same weights and
+//                     pair test with dynamic-size matrices
+// Every hypothesis starts within 2 cm of the truth and merging and pruning are off, so all
+// H accept every landmark: the cycle's worst case.
 
 #include <benchmark/benchmark.h>
 
@@ -18,11 +28,13 @@
 #include <Eigen/Dense>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <random>
 #include <vector>
 
 #include "touchline/localization/fusing_filter.hpp"
+#include "touchline/localization/multi_hypothesis_filter.hpp"
 
 namespace hal = touchline::hal;
 namespace loc = touchline::localization;
@@ -89,9 +101,12 @@ loc::PoseEstimate start() {
 // The plain filter: the same equations with dynamic-size matrices.
 class PlainEkf {
  public:
-  PlainEkf() : x_(3), p_(3, 3), floor_(3) {
-    x_ << 1.0, 0.0, std::numbers::pi / 2;
-    p_ = 0.01 * Eigen::MatrixXd::Identity(3, 3);
+  PlainEkf() : PlainEkf(start()) {}
+  explicit PlainEkf(const loc::PoseEstimate& e) : x_(3), p_(3, 3), floor_(3) {
+    x_ << e.pose.x_m, e.pose.y_m, e.pose.theta_rad;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) p_(i, j) = e.covariance[static_cast<std::size_t>(i * 3 + j)];
+    }
     floor_ << 1e4, 1e4, 1e5;
   }
 
@@ -117,7 +132,8 @@ class PlainEkf {
     return true;
   }
 
-  bool update(const loc::RangeBearingMeasurement& m) {
+  // nis and log_det (when given) receive the innovation's nu^T S^-1 nu and ln det S.
+  bool update(const loc::RangeBearingMeasurement& m, double* nis = nullptr, double* log_det = nullptr) {
     const double dx = m.landmark_x_m - x_(0), dy = m.landmark_y_m - x_(1);
     const double q = dx * dx + dy * dy;
     if (!(q > 1e-6) || !std::isfinite(q)) return false;
@@ -132,6 +148,8 @@ class PlainEkf {
     const Eigen::LLT<Eigen::MatrixXd> llt(s);
     if (llt.info() != Eigen::Success) return false;
     const double d2 = nu.dot(llt.solve(nu));
+    if (nis != nullptr) *nis = d2;
+    if (log_det != nullptr) *log_det = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
     if (!(d2 <= 13.816)) return false;
     const Eigen::MatrixXd k = p_ * h.transpose() * llt.solve(Eigen::MatrixXd::Identity(2, 2));
     const Eigen::MatrixXd ikh = Eigen::MatrixXd::Identity(3, 3) - k * h;
@@ -146,6 +164,7 @@ class PlainEkf {
   }
 
   const Eigen::VectorXd& state() const { return x_; }
+  const Eigen::MatrixXd& covariance() const { return p_; }
 
  private:
   void condition() {
@@ -238,6 +257,122 @@ void ekf_late(benchmark::State& state) {
   state.counters["late"] = static_cast<double>(filter.counters().late);
 }
 
+// ---- The multi-hypothesis filter: one cycle is a predict and L landmark updates, for each
+// of H hypotheses, with their weights, and the merge test of every pair.
+
+// H hypotheses round the start, 2 cm and 0.01 rad apart: every one tracks the robot and
+// accepts every landmark, so each cycle does the full work (merging and pruning are off:
+// merged, they would be one).
+loc::PoseEstimate seed(std::size_t k, std::size_t h) {
+  loc::PoseEstimate e = start();
+  const double a = 2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(h);
+  e.pose.x_m += 0.02 * std::cos(a);
+  e.pose.y_m += 0.02 * std::sin(a);
+  e.pose.theta_rad += 0.01 * std::sin(a);
+  return e;
+}
+
+// The plain multi-hypothesis filter: PlainEkfs in a std::vector, log weights in an
+// Eigen::VectorXd, the same likelihood (NIS capped at the gate), normalisation and pair
+// test with MatrixXd.
+class PlainMultiHypothesis {
+ public:
+  explicit PlainMultiHypothesis(std::size_t h) : log_weights_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(h))) {
+    for (std::size_t k = 0; k < h; ++k) hypotheses_.emplace_back(seed(k, h));
+  }
+
+  void predict(const loc::OdometryIncrement& u) {
+    for (auto& f : hypotheses_) f.predict(u);
+    // The merge test (never merging here, as in the touchline case).
+    for (std::size_t i = 0; i < hypotheses_.size(); ++i) {
+      for (std::size_t j = i + 1; j < hypotheses_.size(); ++j) {
+        Eigen::VectorXd e = hypotheses_[i].state() - hypotheses_[j].state();
+        e(2) = hal::wrap_angle(e(2));
+        const Eigen::MatrixXd sum = hypotheses_[i].covariance() + hypotheses_[j].covariance();
+        const Eigen::LLT<Eigen::MatrixXd> llt(sum);
+        merge_tests_ += e.dot(llt.solve(e)) < 0.0;
+      }
+    }
+  }
+
+  bool update(const loc::RangeBearingMeasurement& m) {
+    bool any = false;
+    for (std::size_t i = 0; i < hypotheses_.size(); ++i) {
+      double nis = 0.0, log_det = 0.0;
+      any = hypotheses_[i].update(m, &nis, &log_det) || any;
+      log_weights_(static_cast<Eigen::Index>(i)) += -0.5 * (std::min(nis, 13.816) + log_det + 2.0 * std::log(2.0 * std::numbers::pi));
+    }
+    log_weights_.array() -= log_weights_.maxCoeff();
+    return any;
+  }
+
+  const Eigen::VectorXd& best_state() const {
+    Eigen::Index best = 0;
+    log_weights_.maxCoeff(&best);
+    return hypotheses_[static_cast<std::size_t>(best)].state();
+  }
+  std::size_t merge_tests() const { return merge_tests_; }
+
+ private:
+  std::vector<PlainEkf> hypotheses_;
+  Eigen::VectorXd log_weights_;
+  std::size_t merge_tests_ = 0;
+};
+
+void mhf_touchline(benchmark::State& state, std::size_t h, std::size_t landmarks) {
+  const Data& d = data();
+  loc::MultiHypothesisConfig config;
+  config.max_hypotheses = h;
+  config.merge_chi2 = 0.0;
+  config.prune_ratio = 0.0;
+  auto filter = std::make_unique<loc::MultiHypothesisFilter>(config);
+  filter->reset(seed(0, h), hal::Timestamp{});
+  for (std::size_t k = 1; k < h; ++k) filter->add(seed(k, h), hal::Timestamp{});
+  std::int64_t step = 0;
+  std::uint64_t accepted = 0;
+  for (auto _ : state) {
+    const auto i = static_cast<std::size_t>(step % kSteps);
+    ++step;
+    const hal::Timestamp now = hal::Timestamp::from_ns(step * kStepNs);
+    loc::OdometryIncrement u = d.odometry[i];
+    u.stamp = now;
+    filter->predict(u);
+    for (std::size_t l = 0; l < landmarks; ++l) {
+      loc::RangeBearingMeasurement m = d.seen[i][l];
+      m.stamp = now;
+      accepted += filter->update(m) == loc::FilterOutcome::accepted;
+    }
+    benchmark::DoNotOptimize(filter->estimate());
+  }
+  state.counters["hypotheses"] = static_cast<double>(filter->hypotheses());
+  state.counters["accepted_share"] =
+      static_cast<double>(accepted) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
+}
+
+void mhf_baseline(benchmark::State& state, std::size_t h, std::size_t landmarks) {
+  const Data& d = data();
+  PlainMultiHypothesis filter(h);
+  std::int64_t step = 0;
+  std::uint64_t accepted = 0;
+  for (auto _ : state) {
+    const auto i = static_cast<std::size_t>(step % kSteps);
+    ++step;
+    const hal::Timestamp now = hal::Timestamp::from_ns(step * kStepNs);
+    loc::OdometryIncrement u = d.odometry[i];
+    u.stamp = now;
+    filter.predict(u);
+    for (std::size_t l = 0; l < landmarks; ++l) {
+      loc::RangeBearingMeasurement m = d.seen[i][l];
+      m.stamp = now;
+      accepted += filter.update(m);
+    }
+    benchmark::DoNotOptimize(filter.best_state().data());
+  }
+  state.counters["hypotheses"] = static_cast<double>(h);
+  state.counters["accepted_share"] =
+      static_cast<double>(accepted) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
+}
+
 }  // namespace
 
 BENCHMARK_CAPTURE(ekf_touchline, one, 1)->Name("EkfStep/touchline")->UseRealTime();
@@ -247,5 +382,15 @@ BENCHMARK_CAPTURE(ekf_baseline, four, 4)->Name("EkfStep4Landmarks/baseline")->Us
 BENCHMARK_CAPTURE(ekf_touchline, ten, 10)->Name("EkfStep10Landmarks/touchline")->UseRealTime();
 BENCHMARK_CAPTURE(ekf_baseline, ten, 10)->Name("EkfStep10Landmarks/baseline")->UseRealTime();
 BENCHMARK(ekf_late)->Name("EkfLateUpdate10Steps")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_touchline, h12l10, 12, 10)->Name("MhfCycle12Hyp10Landmarks/touchline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_baseline, h12l10, 12, 10)->Name("MhfCycle12Hyp10Landmarks/baseline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_touchline, h1l10, 1, 10)->Name("MhfCycle1Hyp10Landmarks/touchline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_baseline, h1l10, 1, 10)->Name("MhfCycle1Hyp10Landmarks/baseline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_touchline, h4l10, 4, 10)->Name("MhfCycle4Hyp10Landmarks/touchline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_baseline, h4l10, 4, 10)->Name("MhfCycle4Hyp10Landmarks/baseline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_touchline, h12l1, 12, 1)->Name("MhfCycle12Hyp1Landmark/touchline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_baseline, h12l1, 12, 1)->Name("MhfCycle12Hyp1Landmark/baseline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_touchline, h12l4, 12, 4)->Name("MhfCycle12Hyp4Landmarks/touchline")->UseRealTime();
+BENCHMARK_CAPTURE(mhf_baseline, h12l4, 12, 4)->Name("MhfCycle12Hyp4Landmarks/baseline")->UseRealTime();
 
 BENCHMARK_MAIN();
