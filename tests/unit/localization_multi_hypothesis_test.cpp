@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -748,4 +749,94 @@ TEST(MultiHypothesisFilter, NoAllocationPerCycle) {
   EXPECT_EQ(touchline::testing::heap_allocations() - before, 0u);
   EXPECT_EQ(f->hypotheses(), 12u);
   EXPECT_GT(f->counters().replaced, 10u);
+}
+
+// 10^5 random cycles, a fifth of the values garbage (NaN, infinities, huge, zero, negative),
+// with kidnap-like fixes, symmetric flags, resets and unknown starts: after every call the
+// estimate is finite with theta in [-pi, pi], the weights add up to 1, the validity is in
+// [0, 1] and no more than the capacity is held.
+TEST(MultiHypothesisFilter, RandomInputsNeverBreakIt) {
+  constexpr std::array<double, 9> kGarbage{NAN, INFINITY, -INFINITY, 1e300, -1e300, 0.0, -1.0, 1e-300,
+                                           std::numeric_limits<double>::max()};
+  auto f = std::make_unique<loc::MultiHypothesisFilter>();
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  auto value = [&](double good) { return u01(rng) < 0.2 ? kGarbage[rng() % kGarbage.size()] : good; };
+  auto symmetry = [&] { return rng() % 2 == 0 ? loc::Symmetry::symmetric : loc::Symmetry::distinguishing; };
+  std::uint64_t refused = 0;
+  f->start_unknown();
+  for (int tick = 1; tick <= 100'000; ++tick) {
+    const hal::Timestamp now = at_tick(tick - static_cast<int>(rng() % 3));
+    switch (rng() % 8) {
+      case 0: {
+        loc::OdometryIncrement u;
+        u.stamp = now;
+        u.dx_m = value(0.01 * u01(rng));
+        u.dtheta_rad = value(0.02 * (u01(rng) - 0.5));
+        u.covariance = {value(1e-6), 0, 0, 0, value(1e-6), 0, 0, 0, value(1e-6)};
+        refused += f->predict(u) != loc::FilterOutcome::accepted;
+        break;
+      }
+      case 1:
+      case 2: {
+        const auto& l = kPoles[rng() % kPoles.size()];
+        refused += f->update(loc::RangeBearingMeasurement{now, value(l[0]), l[1], value(4 * u01(rng)),
+                                                          value(kPi * (2 * u01(rng) - 1)), {value(0.0025), 0, 0, value(4e-4)}},
+                             symmetry()) != loc::FilterOutcome::accepted;
+        break;
+      }
+      case 3: {
+        const auto& l = kPoles[rng() % kPoles.size()];
+        refused += f->update(loc::BearingMeasurement{now, l[0], value(l[1]), value(u01(rng)), value(4e-4)}, symmetry()) !=
+                   loc::FilterOutcome::accepted;
+        break;
+      }
+      case 4:
+        refused += f->update(loc::CompassMeasurement{now, value(kPi * (2 * u01(rng) - 1)), value(0.0025)}) !=
+                   loc::FilterOutcome::accepted;
+        break;
+      case 5:
+      case 6: {
+        loc::PoseFix fix;
+        fix.estimate = estimate({value(9 * u01(rng) - 4.5), value(6 * u01(rng) - 3), value(kPi * (2 * u01(rng) - 1))}, 0.05, 0.05);
+        fix.estimate.covariance[4] = value(fix.estimate.covariance[4]);
+        fix.estimate.covariance[1] = fix.estimate.covariance[3] = rng() % 50 == 0 ? 1.0 : 0.0;  // impossible correlation
+        fix.status = rng() % 10 == 0 ? loc::FixStatus::not_converged : loc::FixStatus::ok;
+        fix.stamp = rng() % 100 == 0 ? at_tick(tick - 1000) : now;
+        refused += f->update(fix, symmetry()) != loc::FilterOutcome::accepted;
+        break;
+      }
+      default:
+        if (rng() % 500 == 0) f->start_unknown();
+        if (rng() % 500 == 0) f->reset(estimate({value(0.0), 0.0, 0.0}, 0.1, 0.1), now, symmetry());
+        break;
+    }
+    ASSERT_LE(f->hypotheses(), loc::MultiHypothesisFilter::kMaxHypotheses);
+    const double v = f->validity();
+    ASSERT_TRUE(v >= 0.0 && v <= 1.0) << tick;
+    if (f->hypotheses() == 0) continue;
+    const loc::PoseEstimate e = f->estimate();
+    ASSERT_TRUE(std::isfinite(e.pose.x_m) && std::isfinite(e.pose.y_m)) << tick;
+    ASSERT_TRUE(e.pose.theta_rad >= -kPi && e.pose.theta_rad <= kPi) << tick;
+    for (double c : e.covariance) ASSERT_TRUE(std::isfinite(c)) << tick;
+    double total = 0.0;
+    for (std::size_t i = 0; i < f->hypotheses(); ++i) total += f->hypothesis(i).weight;
+    ASSERT_NEAR(total, 1.0, 1e-9) << tick;
+  }
+  const auto& c = f->counters();
+  std::printf("random inputs: refused or gated %llu; non-finite %llu, bad covariance %llu, implausible %llu, "
+              "out of order %llu, invalid fix %llu, too old %llu; spawned %llu, merged %llu, pruned %llu\n",
+              static_cast<unsigned long long>(refused), static_cast<unsigned long long>(c.non_finite),
+              static_cast<unsigned long long>(c.bad_covariance), static_cast<unsigned long long>(c.implausible),
+              static_cast<unsigned long long>(c.out_of_order), static_cast<unsigned long long>(c.invalid_fix),
+              static_cast<unsigned long long>(c.too_old), static_cast<unsigned long long>(c.spawned),
+              static_cast<unsigned long long>(c.merged), static_cast<unsigned long long>(c.pruned));
+  EXPECT_GT(c.non_finite, 100u);
+  EXPECT_GT(c.bad_covariance, 100u);
+  EXPECT_GT(c.implausible, 100u);
+  EXPECT_GT(c.out_of_order, 100u);
+  EXPECT_GT(c.invalid_fix, 100u);
+  EXPECT_GT(c.too_old, 10u);
+  EXPECT_GT(c.merged, 100u);
+  EXPECT_GT(c.pruned, 100u);
 }
