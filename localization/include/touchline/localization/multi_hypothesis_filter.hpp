@@ -129,7 +129,7 @@ class MultiHypothesisFilter {
   FilterOutcome update(const PoseFix& fix, Symmetry symmetry = Symmetry::distinguishing);
 
   std::size_t hypotheses() const { return active_; }
-  // The i-th hypothesis, heaviest first is not promised: in slot order (i < hypotheses()).
+  // The i-th hypothesis (i < hypotheses()), in slot order, not by weight.
   HypothesisView hypothesis(std::size_t i) const;
   // The best hypothesis's estimate (zeros when there is none) and its validity in [0, 1].
   PoseEstimate estimate() const;
