@@ -713,8 +713,13 @@ TEST(MultiHypothesisWorld, BestHypothesisNeesInsideTheChiSquareBand) {
 }
 
 // Twelve hypotheses, every cycle a predict and ten updates, kidnappings and spawns: no
-// allocation after construction.
+// allocation after construction (2000 cycles; 200 in unoptimised builds).
 TEST(MultiHypothesisFilter, NoAllocationPerCycle) {
+#ifdef NDEBUG
+  constexpr int kCycles = 2000;
+#else
+  constexpr int kCycles = 200;
+#endif
   loc::MultiHypothesisConfig c;
   c.prune_ratio = 0.0;
   c.merge_chi2 = 0.0;
@@ -724,7 +729,7 @@ TEST(MultiHypothesisFilter, NoAllocationPerCycle) {
   const std::uint64_t before = touchline::testing::heap_allocations();
   f->start_unknown();
   for (int i = 0; i < 12; ++i) f->add(estimate({4 * u01(rng) - 2, 3 * u01(rng) - 1.5, kPi * (2 * u01(rng) - 1)}, 0.3, 0.3), {});
-  for (int tick = 1; tick <= 2000; ++tick) {
+  for (int tick = 1; tick <= kCycles; ++tick) {
     loc::OdometryIncrement u;
     u.stamp = at_tick(tick);
     u.dx_m = 0.004;
@@ -738,7 +743,7 @@ TEST(MultiHypothesisFilter, NoAllocationPerCycle) {
     }
     f->update(loc::BearingMeasurement{u.stamp, 4.5, 0.0, u01(rng), 4e-4});
     f->update(loc::CompassMeasurement{u.stamp, u01(rng), 0.01});
-    if (tick % 50 == 0) {
+    if (tick % 10 == 0) {
       loc::PoseFix fix;
       fix.estimate = estimate({4 * u01(rng) - 2, 3 * u01(rng) - 1.5, u01(rng)}, 0.05, 0.05);
       fix.status = loc::FixStatus::ok;
@@ -751,10 +756,17 @@ TEST(MultiHypothesisFilter, NoAllocationPerCycle) {
   EXPECT_GT(f->counters().replaced, 10u);
 }
 
-// 10^5 random cycles, a fifth of the values garbage (NaN, infinities, huge, zero, negative),
+// 10^5 random calls, a fifth of the values garbage (NaN, infinities, huge, zero, negative),
 // with kidnap-like fixes, symmetric flags, resets and unknown starts: after every call the
 // estimate is finite with theta in [-pi, pi], the weights add up to 1, the validity is in
-// [0, 1] and no more than the capacity is held.
+// [0, 1] and no more than the capacity is held. Unoptimised builds (Debug, the sanitizers)
+// make the first 10^4, within the test timeout.
+#ifdef NDEBUG
+constexpr int kRandomCalls = 100'000;
+#else
+constexpr int kRandomCalls = 10'000;
+#endif
+
 TEST(MultiHypothesisFilter, RandomInputsNeverBreakIt) {
   constexpr std::array<double, 9> kGarbage{NAN, INFINITY, -INFINITY, 1e300, -1e300, 0.0, -1.0, 1e-300,
                                            std::numeric_limits<double>::max()};
@@ -765,7 +777,7 @@ TEST(MultiHypothesisFilter, RandomInputsNeverBreakIt) {
   auto symmetry = [&] { return rng() % 2 == 0 ? loc::Symmetry::symmetric : loc::Symmetry::distinguishing; };
   std::uint64_t refused = 0;
   f->start_unknown();
-  for (int tick = 1; tick <= 100'000; ++tick) {
+  for (int tick = 1; tick <= kRandomCalls; ++tick) {
     const hal::Timestamp now = at_tick(tick - static_cast<int>(rng() % 3));
     switch (rng() % 8) {
       case 0: {
@@ -831,12 +843,13 @@ TEST(MultiHypothesisFilter, RandomInputsNeverBreakIt) {
               static_cast<unsigned long long>(c.out_of_order), static_cast<unsigned long long>(c.invalid_fix),
               static_cast<unsigned long long>(c.too_old), static_cast<unsigned long long>(c.spawned),
               static_cast<unsigned long long>(c.merged), static_cast<unsigned long long>(c.pruned));
-  EXPECT_GT(c.non_finite, 100u);
-  EXPECT_GT(c.bad_covariance, 100u);
-  EXPECT_GT(c.implausible, 100u);
-  EXPECT_GT(c.out_of_order, 100u);
-  EXPECT_GT(c.invalid_fix, 100u);
-  EXPECT_GT(c.too_old, 10u);
-  EXPECT_GT(c.merged, 100u);
-  EXPECT_GT(c.pruned, 100u);
+  constexpr std::uint64_t kOften = kRandomCalls / 1000;  // 100 in 10^5
+  EXPECT_GT(c.non_finite, kOften);
+  EXPECT_GT(c.bad_covariance, kOften);
+  EXPECT_GT(c.implausible, kOften);
+  EXPECT_GT(c.out_of_order, kOften);
+  EXPECT_GT(c.invalid_fix, kOften);
+  EXPECT_GT(c.too_old, kOften / 10);
+  EXPECT_GT(c.merged, kOften);
+  EXPECT_GT(c.pruned, kOften);
 }
