@@ -548,7 +548,7 @@ TEST(MultiHypothesisWorld, RecoversFromAKidnappingThatLosesASingleFilter) {
     ASSERT_EQ(multi.reset(start, hal::Timestamp{}), loc::FilterOutcome::accepted);
     ASSERT_EQ(single.reset(start, hal::Timestamp{}), loc::FilterOutcome::accepted);
     int recovered = -1;
-    double worst_before = 0.0, worst_after = 0.0, single_end = 0.0;
+    double worst_before = 0.0, worst_after = 0.0, single_end = 0.0, lowest_validity = 1.0;
     for (int tick = 1; tick <= 2000; ++tick) {
       const loc::OdometryIncrement u = rig.step();
       multi.predict(u);
@@ -570,6 +570,7 @@ TEST(MultiHypothesisWorld, RecoversFromAKidnappingThatLosesASingleFilter) {
       const hal::Pose2 truth = rig.truth();
       const double e = position_error(multi.estimate(), truth);
       if (tick < kKidnapTick) worst_before = std::max(worst_before, e);
+      if (tick > kKidnapTick && tick < kKidnapTick + 30) lowest_validity = std::min(lowest_validity, multi.validity());
       if (tick > kKidnapTick) {
         const bool close = e < 0.3 && heading_error(multi.estimate(), truth) < 0.3;
         if (!close) recovered = -1;
@@ -580,9 +581,10 @@ TEST(MultiHypothesisWorld, RecoversFromAKidnappingThatLosesASingleFilter) {
     }
     const int fixes_to_recover = recovered / 50 - kKidnapTick / 50;  // fixes come at every 50th tick
     std::printf("seed %llu: kidnapped at 8.2 s; tracking again (0.3 m, 0.3 rad) after %d ms (%d fixes); worst before "
-                "%.3f m, after %.3f m; single filter %.2f m off at the end; spawned %llu, pruned %llu\n",
+                "%.3f m, after %.3f m; validity before that fix down to %.2f; single filter %.2f m off at the end; "
+                "spawned %llu, pruned %llu\n",
                 static_cast<unsigned long long>(seed), (recovered - kKidnapTick) * 10, fixes_to_recover, worst_before,
-                worst_after, single_end, static_cast<unsigned long long>(multi.counters().spawned),
+                worst_after, lowest_validity, single_end, static_cast<unsigned long long>(multi.counters().spawned),
                 static_cast<unsigned long long>(multi.counters().pruned));
     EXPECT_LT(worst_before, 0.2);
     ASSERT_GT(recovered, kKidnapTick);
@@ -590,6 +592,7 @@ TEST(MultiHypothesisWorld, RecoversFromAKidnappingThatLosesASingleFilter) {
     EXPECT_LE(recovered - kKidnapTick, 80);  // 0.8 s: that fix comes 0.3 s after it
     EXPECT_LT(worst_after, 0.3);
     EXPECT_GT(single_end, 1.0);
+    EXPECT_LT(lowest_validity, 0.8);  // the lost hypothesis's support fell while it gated everything
     EXPECT_EQ(multi.health().state, hal::HealthState::ok);
   }
 }
