@@ -856,3 +856,41 @@ TEST(MultiHypothesisFilter, RandomInputsNeverBreakIt) {
   EXPECT_GT(c.merged, kOften);
   EXPECT_GT(c.pruned, kOften);
 }
+
+// Spread over the field instead of waiting for a fix: twelve hypotheses on a 4 x 3 grid
+// (2.25 m by 2 m apart, 0.5 m standard deviation, far enough apart not to merge), heading
+// unknown (pi), then only the front camera's landmarks and the compass. Five starts round
+// the circle: the hypotheses near the robot take the landmarks and the compass, the others
+// gate them, merge into the winners or are pruned; one is left, on the robot.
+TEST(MultiHypothesisWorld, SpreadOverTheFieldConvergesWithoutAFix) {
+  for (int k = 0; k < 5; ++k) {
+    const double phi = 2 * kPi * k / 5;
+    const hal::Pose2 start{1.2 * std::sin(phi), -1.2 * std::cos(phi), hal::wrap_angle(phi)};
+    Rig rig(static_cast<std::uint64_t>(10 + k), start);
+    loc::MultiHypothesisFilter f;
+    f.start_unknown();
+    for (double x : {-3.375, -1.125, 1.125, 3.375}) {
+      for (double y : {-2.0, 0.0, 2.0}) ASSERT_EQ(f.add(estimate({x, y, 0.0}, 0.5, kPi), {}), loc::FilterOutcome::accepted);
+    }
+    ASSERT_EQ(f.hypotheses(), 12u);
+    int converged = -1;
+    for (int tick = 1; tick <= 1500; ++tick) {
+      f.predict(rig.step());
+      for (const auto& o : rig.due()) f.update(o.m);
+      if (tick % 25 == 0) f.update(rig.compass());
+      const hal::Pose2 truth = rig.truth();
+      const bool close = position_error(f.estimate(), truth) < 0.15 && heading_error(f.estimate(), truth) < 0.3;
+      if (!close) converged = -1;
+      if (close && converged < 0) converged = tick;
+    }
+    std::printf("spread start at (%.2f, %.2f, %.2f): within 0.15 m / 0.3 rad from %d ms on; %zu left, merged %llu, "
+                "pruned %llu, validity %.2f\n",
+                start.x_m, start.y_m, start.theta_rad, converged * 10, f.hypotheses(),
+                static_cast<unsigned long long>(f.counters().merged), static_cast<unsigned long long>(f.counters().pruned),
+                f.validity());
+    ASSERT_GT(converged, 0);
+    EXPECT_LE(converged, 500);  // 5 s, and from then on within 0.15 m to the end (15 s)
+    EXPECT_EQ(f.hypotheses(), 1u);
+    EXPECT_GT(f.validity(), 0.6);
+  }
+}
