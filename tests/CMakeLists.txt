@@ -163,3 +163,7 @@ add_dependencies(avbsls_bpn_test touchline)
 # line against the better fits, every refusal, and corners found in rendered omni frames.
 touchline_test(localization_ersow_test SOURCES unit/localization_ersow_test.cpp support/heap_counter.cpp
                DEPENDS touchline::localization touchline::boards touchline::mocks touchline::vision)
+# The multi-hypothesis filter (issue #9, item 4): weights, merging, pruning, spawning from fixes,
+# the field's symmetry, kidnapping and NEES on the simulated world, no allocation per cycle.
+touchline_test(localization_multi_hypothesis_test SOURCES unit/localization_multi_hypothesis_test.cpp
+               support/heap_counter.cpp DEPENDS touchline::localization touchline::mocks)
