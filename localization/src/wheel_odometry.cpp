@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "touchline/localization/midstep_motion.hpp"
+
 namespace touchline::localization {
 
 WheelOdometry::WheelOdometry(const WheelOdometryConfig& config)
@@ -41,28 +43,16 @@ void WheelOdometry::update(const hal::EncoderSample& sample) {
 
   const hal::BodyDelta d = kinematics_.displacement(ds);
   const auto& a = kinematics_.travel_to_body();
-  const double heading = estimate_.pose.theta_rad + d.dtheta_rad / 2.0;
-  const double c = std::cos(heading);
-  const double s = std::sin(heading);
-  // The step in the field frame, and its derivative with respect to the heading.
-  const double step_x = d.dx_m * c - d.dy_m * s;
-  const double step_y = d.dx_m * s + d.dy_m * c;
-  const double dstep_x = -step_y;
-  const double dstep_y = step_x;
-
-  // Fp: Jacobian with respect to the pose (x, y, theta).
-  Eigen::Matrix3d fp = Eigen::Matrix3d::Identity();
-  fp(0, 2) = dstep_x;
-  fp(1, 2) = dstep_y;
-  // Fd: Jacobian with respect to each wheel's travel; the heading moves by half of
-  // dtheta, which is what gives the report's ds/(2b) terms.
+  // The step along the mid-step heading with Fp (Jacobian with respect to the pose) and
+  // Fb (with respect to the body's displacement); Fd = Fb A is the Jacobian with respect
+  // to each wheel's travel.
+  const MidStepMotion m = midstep_motion(estimate_.pose.theta_rad, d.dx_m, d.dy_m, d.dtheta_rad);
+  const Eigen::Matrix3d& fp = m.fp;
   Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, hal::kMaxWheels> fd(3, static_cast<Eigen::Index>(n));
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, hal::kMaxWheels, 1> sigma_delta(static_cast<Eigen::Index>(n));
   for (std::size_t i = 0; i < n; ++i) {
     const auto col = static_cast<Eigen::Index>(i);
-    fd(0, col) = a[0][i] * c - a[1][i] * s + dstep_x * a[2][i] / 2.0;
-    fd(1, col) = a[0][i] * s + a[1][i] * c + dstep_y * a[2][i] / 2.0;
-    fd(2, col) = a[2][i];
+    fd.col(col) = m.fb * Eigen::Vector3d(a[0][i], a[1][i], a[2][i]);
     sigma_delta(col) = config_.k * std::abs(ds[i]);
   }
 
@@ -84,8 +74,8 @@ void WheelOdometry::update(const hal::EncoderSample& sample) {
     }
   }
 
-  estimate_.pose.x_m += step_x;
-  estimate_.pose.y_m += step_y;
+  estimate_.pose.x_m += m.step(0);
+  estimate_.pose.y_m += m.step(1);
   estimate_.pose.theta_rad = hal::wrap_angle(estimate_.pose.theta_rad + d.dtheta_rad);
   distance_m_ += std::hypot(d.dx_m, d.dy_m);
 }

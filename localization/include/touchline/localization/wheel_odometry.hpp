@@ -7,7 +7,8 @@
 //   ds = (ds_r + ds_l) / 2,   dtheta = (ds_r - ds_l) / b
 //   Sigma_delta = diag(k |ds_r|, k |ds_l|)
 //   Sigma_p' = Fp Sigma_p Fp^T + Fd Sigma_delta Fd^T
-// with Fp, Fd the Jacobians of p' with respect to the pose and to the wheel travels.
+// with Fp, Fd the Jacobians of p' with respect to the pose and to the wheel travels
+// (midstep_motion.hpp, shared with the Ball Blaster EKF).
 // touchline writes the body's displacement as a linear map of the wheel travels,
 // (dx, dy, dtheta) = A (ds_1 .. ds_n) (hal/kinematics.hpp), applies it along the mid-step
 // heading, and propagates the same per-wheel variance k |ds_i| through the same two
