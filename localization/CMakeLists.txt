@@ -15,5 +15,6 @@ touchline_library(localization SOURCES
   src/robot_localizer.cpp
   src/error_statistics.cpp
   src/ersow.cpp
+  src/ballblaster_ekf.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

@@ -163,3 +163,7 @@ add_dependencies(avbsls_bpn_test touchline)
 # line against the better fits, every refusal, and corners found in rendered omni frames.
 touchline_test(localization_ersow_test SOURCES unit/localization_ersow_test.cpp support/heap_counter.cpp
                DEPENDS touchline::localization touchline::boards touchline::mocks touchline::vision)
+# Ball Blaster localization (paper 004, section 5): goal corners, triangulation on exact
+# pixels, Jacobians against numeric ones, the EKF on exact data and its NEES with noise.
+touchline_test(localization_ballblaster_test SOURCES unit/localization_ballblaster_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::localization touchline::boards touchline::mocks)
