@@ -28,6 +28,7 @@
 #include "touchline/localization/fusing_filter.hpp"
 #include "touchline/localization/geometry.hpp"
 #include "touchline/localization/midstep_motion.hpp"
+#include "touchline/localization/wheel_odometry.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 
 namespace hal = touchline::hal;
@@ -245,6 +246,71 @@ TEST(BallBlasterJacobians, PredictionMatchesNumericJacobiansOfTheReportsModel) {
       fp * p0 * fp.transpose() + fd * Eigen::Vector2d(k_m * std::abs(r), k_m * std::abs(l)).asDiagonal() * fd.transpose();
   EXPECT_LT((f.covariance() - expected).norm(), 1e-9);
   EXPECT_LT((f.state() - f_model(at)).norm(), 1e-12);
+}
+
+// 5.1 is WheelOdometry's model: the same wheel travels give the same pose and covariance,
+// and the default k is the same (the report's 0.05, read in centimetres).
+TEST(BallBlasterJacobians, PredictionIsWheelOdometrysModel) {
+  loc::WheelOdometryConfig oc;
+  oc.wheels.base = hal::DriveBase::differential;
+  oc.wheels.wheel_count = 2;
+  oc.wheels.wheel_radius_m = 0.025;
+  oc.wheels.wheel_base_m = 0.15;
+  oc.wheels.counts_per_revolution = 1000.0;
+  const loc::BallBlasterEkfConfig config;
+  ASSERT_DOUBLE_EQ(config.k_m(), oc.k);
+  ASSERT_DOUBLE_EQ(config.wheel_base_m, oc.wheels.wheel_base_m);
+  loc::WheelOdometry odo(oc);
+  loc::BallBlasterEkf f(config, loc::goal_corners(ballblaster_field()));
+  const auto start = start_at({0.1, -0.2, 0.5}, 0.01, 0.02);
+  odo.reset(start);
+  ASSERT_EQ(f.reset(start), loc::FilterOutcome::accepted);
+  const double metres_per_count = 2 * kPi * 0.025 / 1000.0;
+  hal::EncoderSample sample;
+  odo.update(sample);
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<int> counts(-20, 60);
+  for (int i = 0; i < 500; ++i) {
+    const int dl = counts(rng), dr = counts(rng);
+    sample.counts[0] += dl;  // wheel 0 is the left one
+    sample.counts[1] += dr;
+    odo.update(sample);
+    ASSERT_EQ(f.predict({dr * metres_per_count, dl * metres_per_count}), loc::FilterOutcome::accepted);
+  }
+  const auto a = odo.estimate(), b = f.estimate();
+  EXPECT_NEAR(a.pose.x_m, b.pose.x_m, 1e-12);
+  EXPECT_NEAR(a.pose.y_m, b.pose.y_m, 1e-12);
+  EXPECT_NEAR(hal::wrap_angle(a.pose.theta_rad - b.pose.theta_rad), 0.0, 1e-12);
+  for (std::size_t i = 0; i < 9; ++i) EXPECT_NEAR(a.covariance[i], b.covariance[i], 1e-12 + 1e-9 * std::abs(a.covariance[i])) << i;
+  EXPECT_GT(b.cov(2, 2), 1e-3);  // it did grow
+}
+
+// Sigma_f = grad f_f Sigma_abh grad f_f^T against the scatter of corners triangulated from
+// noisy pixels: at 0.5 and 1 m, the squared Mahalanobis distance of the error averages 2
+// (the point's dimension).
+TEST(BallBlasterTriangulation, CovarianceMatchesTheScatterOfNoisyPixels) {
+  const auto cam = camera();
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (const double range : {0.5, 1.0}) {
+    const hal::Pose2 robot{0.0, 0.0, 0.0};
+    const Eigen::Vector2d corner(range, 0.2);
+    const auto px = render(cam, robot, 0.1, -0.05, corner);
+    ASSERT_TRUE(px);
+    const Eigen::Vector2d truth = relative(robot, corner);
+    double sum = 0.0;
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) {
+      const hal::Pixel noisy{(*px)[0] + 0.5 * normal(rng), (*px)[1] + 0.5 * normal(rng)};
+      const auto o = loc::observe_corner(cam, noisy, 0.1, -0.05, 0.5, 0.0, hal::Timestamp{});
+      ASSERT_TRUE(o);
+      const Eigen::Vector2d e = o->position - truth;
+      sum += e.dot(o->covariance.llt().solve(e));
+    }
+    const double mean = sum / n;
+    EXPECT_NEAR(mean, 2.0, 0.15) << "at " << range << " m";
+    std::printf("Sigma_f at %.1f m: mean squared Mahalanobis distance %.3f (2 expected)\n", range, mean);
+  }
 }
 
 // The range-bearing form for the fusing filter: exact on exact pixels, and its covariance
