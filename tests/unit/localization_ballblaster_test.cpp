@@ -481,22 +481,25 @@ void add_nees(RunStats& s, const Eigen::Vector3d& x, const Eigen::Matrix3d& p, c
   s.err2_theta += e(2) * e(2);
 }
 
-}  // namespace
+struct NoisyRuns {
+  RunStats paper, fusing;
+  std::uint64_t allocations = 0;
+  int lost_runs = 0;  // runs whose paper filter ended more than 10 cm off
+};
 
-// Consistency along a driven path: 20 runs of 30 s, odometry at 50 Hz with the report's
-// wheel slip, a camera frame every third step (as the report's simulation, 5.3) looking
-// at one goal and then the other, 0.5 px of pixel noise, corners within 1.2 m. A third of
+// 20 runs of 30 s along a driven path, odometry at 50 Hz with the report's wheel slip, a
+// camera frame every third step (as the report's simulation, 5.3) looking at one goal and
+// then the other, 0.5 px of pixel noise, corners within max_range_m. A third of
 // the observations know their corner, a third only their goal's colour, a third nothing:
 // every one matched must be matched right. The paper's filter and FusingFilter (fed the same
 // triangulation as range and bearing, with the corner's true identity) see the same data.
-TEST(BallBlasterEkf, NoisyRunsAreConsistentAndMatchTheRightCorner) {
+void run_noisy(const loc::BallBlasterEkfConfig& config, double max_range_m, NoisyRuns& out) {
   const auto cam = camera();
   const auto corners = loc::goal_corners(ballblaster_field());
-  const loc::BallBlasterEkfConfig config;
   const double b = config.wheel_base_m, k_m = config.k_m();
   const double pixel_std = 0.5, height_std = 0.001;
-  RunStats paper, fusing;
-  std::uint64_t allocations = 0;
+  RunStats& paper = out.paper;
+  RunStats& fusing = out.fusing;
   for (int run = 0; run < 20; ++run) {
     std::mt19937_64 rng(1000 + static_cast<std::uint64_t>(run));
     std::normal_distribution<double> normal(0.0, 1.0);
@@ -541,7 +544,7 @@ TEST(BallBlasterEkf, NoisyRunsAreConsistentAndMatchTheRightCorner) {
           (*px)[0] += pixel_std * normal(rng);
           (*px)[1] += pixel_std * normal(rng);
           auto o = loc::observe_corner(cam, *px, pan, tilt, pixel_std, height_std, inc.stamp);
-          if (!o || o->position.norm() > 1.2) continue;  // at 1.2 m, half a pixel is 2 cm of range
+          if (!o || o->position.norm() > max_range_m) continue;
           // A third know their corner, a third only its goal's colour, a third nothing.
           if (paper.observed % 3 != 2) o->colour = corners[i].colour;
           if (paper.observed % 3 == 0) o->side = corners[i].side;
@@ -561,21 +564,62 @@ TEST(BallBlasterEkf, NoisyRunsAreConsistentAndMatchTheRightCorner) {
       add_nees(paper, f.state(), f.covariance(), truth);
       add_nees(fusing, ff.state(), ff.covariance(), truth);
     }
-    allocations += touchline::testing::heap_allocations() - heap_before;
+    out.allocations += touchline::testing::heap_allocations() - heap_before;
+    if (std::hypot(f.state()(0) - truth.x_m, f.state()(1) - truth.y_m) > 0.1) ++out.lost_runs;
   }
-  EXPECT_EQ(allocations, 0u);
-  for (const auto* s : {&paper, &fusing}) {
+}
+
+void print(const char* what, const RunStats& s) {
+  std::printf("%s: NEES mean %.3f, inside the 95%% bound %.3f, rms error %.2f mm %.3f deg, %d observations, %d "
+              "gated, %d ambiguous, %d mismatched\n",
+              what, s.nees_sum / s.nees_n, static_cast<double>(s.nees_inside) / s.nees_n,
+              std::sqrt(s.err2_xy / s.nees_n) / kMm, std::sqrt(s.err2_theta / s.nees_n) * 180 / kPi, s.observed,
+              s.gated, s.ambiguous, s.mismatched);
+}
+
+}  // namespace
+
+// Consistency along a driven path, with corners within 1.2 m: the NEES of both filters
+// near 3, and every observation matched to its corner.
+TEST(BallBlasterEkf, NoisyRunsAreConsistentAndMatchTheRightCorner) {
+  NoisyRuns r;
+  run_noisy({}, 1.2, r);  // at 1.2 m, half a pixel is 2 cm of range
+  ASSERT_FALSE(HasFatalFailure());
+  EXPECT_EQ(r.allocations, 0u);
+  print("paper EKF", r.paper);
+  print("fusing filter", r.fusing);
+  for (const auto* s : {&r.paper, &r.fusing}) {
     const double mean = s->nees_sum / s->nees_n, inside = static_cast<double>(s->nees_inside) / s->nees_n;
-    std::printf("%s: NEES mean %.3f, inside the 95%% bound %.3f, rms error %.2f mm %.3f deg, %d observations, %d "
-                "gated, %d ambiguous, %d mismatched\n",
-                s == &paper ? "paper EKF" : "fusing filter", mean, inside, std::sqrt(s->err2_xy / s->nees_n) / kMm,
-                std::sqrt(s->err2_theta / s->nees_n) * 180 / kPi, s->observed, s->gated, s->ambiguous, s->mismatched);
     EXPECT_GT(mean, 2.6);
     EXPECT_LT(mean, 3.4);
     EXPECT_GT(inside, 0.92);
     EXPECT_LT(inside, 0.98);
   }
-  EXPECT_GT(paper.observed, 5000);
-  EXPECT_EQ(paper.mismatched, 0);
-  EXPECT_LT(paper.gated, paper.observed / 200);
+  EXPECT_GT(r.paper.observed, 5000);
+  EXPECT_EQ(r.paper.mismatched, 0);
+  EXPECT_LT(r.paper.gated + r.paper.ambiguous, r.paper.observed / 200);
+  EXPECT_EQ(r.lost_runs, 0);
+}
+
+// With corners up to 1.5 m, a goal's two corners are sometimes both plausible: the report's
+// rule alone (the closest inside the gate) then guesses, matches wrong, and loses the pose;
+// with the ambiguity margin those observations are discarded and every run keeps it.
+TEST(BallBlasterEkf, TheAmbiguityMarginKeepsAGuessFromLosingThePose) {
+  loc::BallBlasterEkfConfig report_rule;
+  report_rule.ambiguity_margin_chi2 = 0.0;
+  NoisyRuns guess, margin;
+  run_noisy(report_rule, 1.5, guess);
+  run_noisy({}, 1.5, margin);
+  ASSERT_FALSE(HasFatalFailure());
+  print("report's rule, 1.5 m", guess.paper);
+  print("with the margin, 1.5 m", margin.paper);
+  print("fusing filter, 1.5 m", margin.fusing);
+  std::printf("runs lost: %d with the report's rule, %d with the margin\n", guess.lost_runs, margin.lost_runs);
+  EXPECT_GT(guess.paper.mismatched, 10);
+  EXPECT_GE(guess.lost_runs, 1);
+  EXPECT_EQ(margin.paper.mismatched, 0);
+  EXPECT_EQ(margin.lost_runs, 0);
+  EXPECT_GT(margin.paper.ambiguous, 0);
+  const double mean = margin.paper.nees_sum / margin.paper.nees_n;
+  EXPECT_LT(mean, 3.6);
 }
