@@ -16,5 +16,6 @@ touchline_library(localization SOURCES
   src/error_statistics.cpp
   src/ersow.cpp
   src/ballblaster_ekf.cpp
+  src/ballblaster_vision.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus)

@@ -167,3 +167,6 @@ touchline_test(localization_ersow_test SOURCES unit/localization_ersow_test.cpp 
 # pixels, Jacobians against numeric ones, the EKF on exact data and its NEES with noise.
 touchline_test(localization_ballblaster_test SOURCES unit/localization_ballblaster_test.cpp support/heap_counter.cpp
                DEPENDS touchline::localization touchline::boards touchline::mocks)
+# The Ball Blaster EKF on rendered frames through the frame pipeline's goal corners.
+touchline_test(localization_ballblaster_frames_test SOURCES unit/localization_ballblaster_frames_test.cpp
+               support/heap_counter.cpp DEPENDS touchline::localization touchline::vision touchline::mocks touchline::boards)

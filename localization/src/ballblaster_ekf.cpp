@@ -48,16 +48,25 @@ std::optional<std::size_t> find_goal(const field::Field& f, std::string_view nam
 std::string_view to_string(GoalColour colour) { return colour == GoalColour::yellow ? "yellow" : "blue"; }
 std::string_view to_string(GoalSide side) { return side == GoalSide::left ? "left" : "right"; }
 
-GoalCornerSet goal_corners(const field::Field& f) {
-  GoalCornerSet set;
-  std::size_t n = 0;
+std::array<std::size_t, 2> goal_indices(const field::Field& f) {
+  std::array<std::size_t, 2> out{};
   for (const GoalColour colour : {GoalColour::yellow, GoalColour::blue}) {
     const auto index = find_goal(f, to_string(colour));
     if (!index) {
       throw std::invalid_argument("ballblaster: field '" + f.name + "' has no " + std::string(to_string(colour)) +
                                   " goal (by name or colour); the report's corners need a yellow and a blue one");
     }
-    const field::Goal& g = f.goals[*index];
+    out[colour == GoalColour::yellow ? 0 : 1] = *index;
+  }
+  return out;
+}
+
+GoalCornerSet goal_corners(const field::Field& f) {
+  GoalCornerSet set;
+  std::size_t n = 0;
+  const auto indices = goal_indices(f);
+  for (const GoalColour colour : {GoalColour::yellow, GoalColour::blue}) {
+    const field::Goal& g = f.goals[indices[colour == GoalColour::yellow ? 0 : 1]];
     if (!(g.width_m > 0.0) || !std::isfinite(g.width_m) || !std::isfinite(g.center[0]) ||
         !std::isfinite(g.center[1]) || !std::isfinite(g.facing_rad)) {
       throw std::invalid_argument("ballblaster: field '" + f.name + "', goal '" + g.name +

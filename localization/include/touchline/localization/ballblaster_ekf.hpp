@@ -81,6 +81,8 @@ using GoalCornerSet = std::array<GoalCornerLandmark, 4>;
 // name ("yellow", "blue") or else by colour. Throws std::invalid_argument naming the
 // field and what it lacks (no such goal, two of them, a width that is not positive).
 GoalCornerSet goal_corners(const field::Field& field);
+// The indices in field.goals of the yellow and the blue goal, found the same way.
+std::array<std::size_t, 2> goal_indices(const field::Field& field);
 
 // The camera as the triangulation needs it.
 struct BallBlasterCamera {
