@@ -193,6 +193,10 @@ BallBlasterEkf::BallBlasterEkf(const BallBlasterEkfConfig& config, const GoalCor
     throw std::invalid_argument("ballblaster: k must be non-negative and its unit positive, found k " +
                                 std::to_string(config.k) + " in units of " + std::to_string(config.k_unit_m) + " m");
   }
+  if (!positive(config.max_travel_m)) {
+    throw std::invalid_argument("ballblaster: the largest wheel travel must be positive and finite, found " +
+                                std::to_string(config.max_travel_m));
+  }
   if (!positive(config.gate_chi2) || !(config.ambiguity_margin_chi2 >= 0.0) || !std::isfinite(config.ambiguity_margin_chi2) || !positive(config.healthy_std_xy_m) || !positive(config.healthy_std_theta_rad)) {
     throw std::invalid_argument("ballblaster: the gate and the health limits must be positive and finite");
   }
@@ -227,6 +231,10 @@ FilterOutcome BallBlasterEkf::predict(const WheelTravel& travel) {
     count(FilterOutcome::non_finite);
     return FilterOutcome::non_finite;
   }
+  if (std::abs(travel.right_m) > config_.max_travel_m || std::abs(travel.left_m) > config_.max_travel_m) {
+    count(FilterOutcome::implausible);
+    return FilterOutcome::implausible;
+  }
   const double b = config_.wheel_base_m;
   const double ds = (travel.right_m + travel.left_m) / 2.0;
   const double dtheta = (travel.right_m - travel.left_m) / b;
@@ -239,8 +247,14 @@ FilterOutcome BallBlasterEkf::predict(const WheelTravel& travel) {
   const Eigen::Matrix<double, 3, 2> fd = m.fb * a;
   const double k_m = config_.k_m();
   const Eigen::Vector2d sigma_delta(k_m * std::abs(travel.right_m), k_m * std::abs(travel.left_m));
-  p_ = m.fp * p_ * m.fp.transpose() + fd * sigma_delta.asDiagonal() * fd.transpose();
-  x_ += m.step;
+  const Eigen::Matrix3d p = m.fp * p_ * m.fp.transpose() + fd * sigma_delta.asDiagonal() * fd.transpose();
+  const Eigen::Vector3d x = x_ + m.step;
+  if (!p.allFinite() || !x.allFinite()) {  // a travel of 1e300: never committed
+    count(FilterOutcome::non_finite);
+    return FilterOutcome::non_finite;
+  }
+  p_ = p;
+  x_ = x;
   x_(2) = hal::wrap_angle(x_(2));
   ++counters_.predictions;
   return FilterOutcome::accepted;
@@ -285,8 +299,8 @@ CornerMatch BallBlasterEkf::match(const CornerObservation& o) const {
     const Eigen::Vector2d v = o.position - p.position;
     const Eigen::Matrix2d sv = p.covariance + o.covariance;
     if (!positive_definite(sv)) continue;
-    const double d2 = v.dot(sv.inverse() * v);
-    if (!(d2 < best.mahalanobis2)) {
+    const double d2 = v.dot(sv.inverse() * v);  // infinite for an observation at 1e300 m
+    if (any && !(d2 < best.mahalanobis2)) {
       best.runner_up_mahalanobis2 = std::min(best.runner_up_mahalanobis2, d2);
       continue;
     }
@@ -316,9 +330,15 @@ CornerMatch BallBlasterEkf::update(const CornerObservation& o) {
   if (m.outcome == FilterOutcome::accepted) {
     const Eigen::Matrix<double, 2, 3> h = predict_corner(m.corner).jacobian;
     const Eigen::Matrix<double, 3, 2> k = p_ * h.transpose() * m.innovation_covariance.inverse();
-    x_ += k * m.innovation;
-    x_(2) = hal::wrap_angle(x_(2));
-    p_ -= k * m.innovation_covariance * k.transpose();
+    const Eigen::Vector3d x = x_ + k * m.innovation;
+    const Eigen::Matrix3d p = p_ - k * m.innovation_covariance * k.transpose();
+    if (x.allFinite() && p.allFinite()) {
+      x_ = x;
+      x_(2) = hal::wrap_angle(x_(2));
+      p_ = p;
+    } else {
+      m.outcome = FilterOutcome::non_finite;  // an observation of 1e300 m: never committed
+    }
   }
   count(m.outcome);
   if (m.ambiguous) ++counters_.ambiguous;

@@ -448,6 +448,11 @@ TEST(BallBlasterEkf, MatchingPicksTheNearCornerAndGatesAFarObservation) {
   o.covariance(0, 0) = -1.0;
   EXPECT_EQ(f.update(o).outcome, loc::FilterOutcome::bad_covariance);
   EXPECT_EQ(f.predict({NAN, 0.0}), loc::FilterOutcome::non_finite);
+  EXPECT_EQ(f.predict({1e300, -1e300}), loc::FilterOutcome::implausible);
+  EXPECT_EQ(f.predict({2.5, 2.5}), loc::FilterOutcome::implausible);
+  o.covariance = Eigen::Matrix2d::Identity() * 1e-4;
+  o.position = {1e300, 1e300};
+  EXPECT_EQ(f.update(o).outcome, loc::FilterOutcome::gated);  // far from every corner
   EXPECT_EQ(f.state(), before);
   loc::BallBlasterEkf idle({}, corners);
   EXPECT_EQ(idle.update(o).outcome, loc::FilterOutcome::not_started);
@@ -463,6 +468,54 @@ TEST(BallBlasterEkf, MatchingPicksTheNearCornerAndGatesAFarObservation) {
 }
 
 namespace {
+
+// 10^5 random steps, a fifth of their values garbage (NaN, infinities, 1e300, 1e-300,
+// negative or asymmetric covariances, zero): the state stays finite with theta wrapped, the
+// covariance finite, and every refusal leaves the state as it was.
+TEST(BallBlasterEkf, GarbageNeverBreaksTheState) {
+  const auto corners = loc::goal_corners(ballblaster_field());
+  loc::BallBlasterEkf f({}, corners);
+  ASSERT_EQ(f.reset(start_at({0.0, 0.0, 0.0}, 0.05, 0.1)), loc::FilterOutcome::accepted);
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const std::array<double, 9> garbage{NAN, INFINITY, -INFINITY, 1e300, -1e300, 1e-300, 0.0, -1.0, 5e-324};
+  const auto value = [&](double good) {
+    return u(rng) < 0.2 ? garbage[static_cast<std::size_t>(u(rng) * garbage.size()) % garbage.size()] : good;
+  };
+  std::array<int, 12> outcomes{};
+  for (int i = 0; i < 100000; ++i) {
+    const Eigen::Vector3d x0 = f.state();
+    const Eigen::Matrix3d p0 = f.covariance();
+    loc::FilterOutcome r;
+    if (u(rng) < 0.5) {
+      r = f.predict({value(0.01 * u(rng)), value(0.01 * u(rng))});
+    } else {
+      const auto& c = corners[static_cast<std::size_t>(u(rng) * 4) % 4];
+      loc::CornerObservation o;
+      const Eigen::Vector2d rel = relative({f.state()(0), f.state()(1), f.state()(2)}, c.position);
+      o.position = {value(rel(0) + 0.01 * (u(rng) - 0.5)), value(rel(1) + 0.01 * (u(rng) - 0.5))};
+      o.covariance << value(1e-4), value(0.0), value(0.0), value(1e-4);
+      if (u(rng) < 0.5) o.colour = c.colour;
+      r = f.update(o).outcome;
+    }
+    ++outcomes[static_cast<std::size_t>(r)];
+    ASSERT_TRUE(f.state().allFinite()) << i;
+    ASSERT_TRUE(f.covariance().allFinite()) << i;
+    ASSERT_LE(std::abs(f.state()(2)), kPi) << i;
+    if (r != loc::FilterOutcome::accepted) {
+      ASSERT_EQ(f.state(), x0) << i;
+      ASSERT_EQ(f.covariance(), p0) << i;
+    }
+    if (i % 1000 == 999) {
+      ASSERT_EQ(f.reset(start_at({0.0, 0.0, 0.0}, 0.05, 0.1)), loc::FilterOutcome::accepted);
+    }
+  }
+  EXPECT_GT(outcomes[static_cast<std::size_t>(loc::FilterOutcome::accepted)], 50000);
+  EXPECT_GT(outcomes[static_cast<std::size_t>(loc::FilterOutcome::non_finite)], 1000);
+  EXPECT_GT(outcomes[static_cast<std::size_t>(loc::FilterOutcome::bad_covariance)], 1000);
+  EXPECT_GT(outcomes[static_cast<std::size_t>(loc::FilterOutcome::implausible)], 1000);
+  EXPECT_GT(outcomes[static_cast<std::size_t>(loc::FilterOutcome::gated)], 1000);
+}
 
 struct RunStats {
   double nees_sum = 0.0;

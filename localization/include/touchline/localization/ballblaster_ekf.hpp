@@ -169,6 +169,9 @@ struct BallBlasterEkfConfig {
   // this default: k_m = k * k_unit_m.
   double k = 0.05;
   double k_unit_m = 0.01;
+  // A wheel's travel in one step beyond this is a broken encoder or a wrapped counter,
+  // not motion: refused (implausible), as FusingFilter's max_step_m.
+  double max_travel_m = 2.0;
   // 5.2.3: an observation whose best match has a squared Mahalanobis distance above this
   // is discarded; 13.82 is the 99.9% quantile of chi-square with 2 degrees of freedom.
   double gate_chi2 = 13.816;
@@ -214,8 +217,9 @@ struct BallBlasterCounters {
 
 class BallBlasterEkf {
  public:
-  // Throws std::invalid_argument for a wheel base, k, gate or margin that is not positive
-  // (the margin: non-negative) and finite, or a corner that is not finite.
+  // Throws std::invalid_argument for a wheel base, k, largest travel, gate or margin that
+  // is not positive (k and the margin: non-negative) and finite, or a corner that is not
+  // finite.
   BallBlasterEkf(const BallBlasterEkfConfig& config, const GoalCornerSet& corners);
 
   // Starts from `start` with its covariance, the report's Sigma_p. non_finite or
@@ -223,7 +227,8 @@ class BallBlasterEkf {
   // then stays as it was).
   FilterOutcome reset(const PoseEstimate& start);
 
-  // 5.1. non_finite for a travel that is not finite (the state is not touched).
+  // 5.1. non_finite for a travel that is not finite (or a result that is not), implausible
+  // for one beyond max_travel_m; the state is then not touched.
   FilterOutcome predict(const WheelTravel& travel);
   // 5.2.2 for corner i of the set.
   CornerPrediction predict_corner(std::size_t corner) const;
