@@ -67,8 +67,8 @@ GoalCornerSet goal_corners(const field::Field& f) {
   const auto indices = goal_indices(f);
   for (const GoalColour colour : {GoalColour::yellow, GoalColour::blue}) {
     const field::Goal& g = f.goals[indices[colour == GoalColour::yellow ? 0 : 1]];
-    if (!(g.width_m > 0.0) || !std::isfinite(g.width_m) || !std::isfinite(g.center[0]) ||
-        !std::isfinite(g.center[1]) || !std::isfinite(g.facing_rad)) {
+    if (!(g.width_m > 0.0) || !std::isfinite(g.width_m) || !std::isfinite(g.center[0]) || !std::isfinite(g.center[1]) ||
+        !std::isfinite(g.facing_rad)) {
       throw std::invalid_argument("ballblaster: field '" + f.name + "', goal '" + g.name +
                                   "': expected a finite centre and facing and a positive width, found width " +
                                   std::to_string(g.width_m));
@@ -197,7 +197,9 @@ BallBlasterEkf::BallBlasterEkf(const BallBlasterEkfConfig& config, const GoalCor
     throw std::invalid_argument("ballblaster: the largest wheel travel must be positive and finite, found " +
                                 std::to_string(config.max_travel_m));
   }
-  if (!positive(config.gate_chi2) || !(config.ambiguity_margin_chi2 >= 0.0) || !std::isfinite(config.ambiguity_margin_chi2) || !positive(config.healthy_std_xy_m) || !positive(config.healthy_std_theta_rad)) {
+  if (!positive(config.gate_chi2) || !(config.ambiguity_margin_chi2 >= 0.0) ||
+      !std::isfinite(config.ambiguity_margin_chi2) || !positive(config.healthy_std_xy_m) ||
+      !positive(config.healthy_std_theta_rad)) {
     throw std::invalid_argument("ballblaster: the gate and the health limits must be positive and finite");
   }
   for (const auto& c : corners) {
@@ -319,8 +321,8 @@ CornerMatch BallBlasterEkf::match(const CornerObservation& o) const {
   // guess, and a wrong guess pulls the pose towards a corner half a goal away.
   best.ambiguous = best.mahalanobis2 <= config_.gate_chi2 &&
                    best.runner_up_mahalanobis2 - best.mahalanobis2 < config_.ambiguity_margin_chi2;
-  best.outcome = best.mahalanobis2 <= config_.gate_chi2 && !best.ambiguous ? FilterOutcome::accepted
-                                                                             : FilterOutcome::gated;
+  best.outcome =
+      best.mahalanobis2 <= config_.gate_chi2 && !best.ambiguous ? FilterOutcome::accepted : FilterOutcome::gated;
   return best;
 }
 
@@ -351,8 +353,12 @@ void BallBlasterEkf::count(FilterOutcome outcome) {
       ++counters_.accepted;
       counters_.consecutive_rejections = 0;
       return;
-    case FilterOutcome::gated: ++counters_.gated; break;
-    default: ++counters_.refused; break;
+    case FilterOutcome::gated:
+      ++counters_.gated;
+      break;
+    default:
+      ++counters_.refused;
+      break;
   }
   ++counters_.consecutive_rejections;
 }

@@ -8,8 +8,8 @@
 
 namespace touchline::localization {
 
-CornerVision corner_vision(const field::Field& field, const vision::FramePipelineConfig& pipeline,
-                           double pixel_std_px, double height_std_m) {
+CornerVision corner_vision(const field::Field& field, const vision::FramePipelineConfig& pipeline, double pixel_std_px,
+                           double height_std_m) {
   if (!(pixel_std_px >= 0.0) || !std::isfinite(pixel_std_px) || !(height_std_m >= 0.0) ||
       !std::isfinite(height_std_m)) {
     throw std::invalid_argument("ballblaster vision: the pixel and height noise must be finite and non-negative");
@@ -22,8 +22,8 @@ CornerVision corner_vision(const field::Field& field, const vision::FramePipelin
   for (const auto& g : pipeline.goals) {
     if (g.field_index >= field.goals.size()) {
       throw std::invalid_argument("ballblaster vision: the pipeline's goal " + std::to_string(g.field_index) +
-                                  " is not one of field '" + field.name + "''s " +
-                                  std::to_string(field.goals.size()) + " goals");
+                                  " is not one of field '" + field.name + "''s " + std::to_string(field.goals.size()) +
+                                  " goals");
     }
   }
   CornerVision v;

@@ -85,7 +85,8 @@ TEST(BallBlasterFrames, TheFilterFindsThePoseFromRenderedFrames) {
   int observations = 0;
   double worst_range = 0.0, worst_bearing = 0.0, worst_xy = 0.0, worst_theta = 0.0;
   std::uint64_t seq = 1;
-  for (const hal::Pose2 robot : {hal::Pose2{-0.3, 0.1, 0.3}, hal::Pose2{0.2, -0.2, 2.0}, hal::Pose2{0.05, 0.25, -1.2}}) {
+  for (const hal::Pose2 robot :
+       {hal::Pose2{-0.3, 0.1, 0.3}, hal::Pose2{0.2, -0.2, 2.0}, hal::Pose2{0.05, 0.25, -1.2}}) {
     loc::BallBlasterEkf f({}, corners);
     loc::PoseEstimate start;
     start.pose = {robot.x_m + 0.07, robot.y_m - 0.07, robot.theta_rad + 0.17};
@@ -114,11 +115,12 @@ TEST(BallBlasterFrames, TheFilterFindsThePoseFromRenderedFrames) {
         ASSERT_TRUE(o.colour && o.side);
         EXPECT_EQ(o.stamp, t);
         EXPECT_EQ(*o.colour, goal_x > 0 ? loc::GoalColour::yellow : loc::GoalColour::blue);
-        const auto& c = corners[(*o.colour == loc::GoalColour::yellow ? 0 : 2) + (*o.side == loc::GoalSide::left ? 0 : 1)];
+        const auto& c =
+            corners[(*o.colour == loc::GoalColour::yellow ? 0 : 2) + (*o.side == loc::GoalSide::left ? 0 : 1)];
         const Eigen::Vector2d truth = relative(robot, c.position);
         worst_range = std::max(worst_range, std::abs(o.position.norm() - truth.norm()) / truth.norm());
         worst_bearing = std::max(worst_bearing, std::abs(hal::wrap_angle(std::atan2(o.position(1), o.position(0)) -
-                                                                          std::atan2(truth(1), truth(0)))));
+                                                                         std::atan2(truth(1), truth(0)))));
         ++observations;
       }
     }
@@ -129,10 +131,11 @@ TEST(BallBlasterFrames, TheFilterFindsThePoseFromRenderedFrames) {
     EXPECT_GE(f.counters().accepted, 12u);
     EXPECT_EQ(f.counters().gated, 0u);
   }
-  std::printf("rendered frames: %d corners, worst range error %.1f %%, bearing %.2f deg; worst pose error %.1f mm, "
-              "%.2f deg\n",
-              observations, 100 * worst_range, worst_bearing * 180 / 3.14159265358979, worst_xy * 1000,
-              worst_theta * 180 / 3.14159265358979);
+  std::printf(
+      "rendered frames: %d corners, worst range error %.1f %%, bearing %.2f deg; worst pose error %.1f mm, "
+      "%.2f deg\n",
+      observations, 100 * worst_range, worst_bearing * 180 / 3.14159265358979, worst_xy * 1000,
+      worst_theta * 180 / 3.14159265358979);
   EXPECT_EQ(observations, 48);
   EXPECT_LT(worst_range, 0.04);    // measured 2.2 %
   EXPECT_LT(worst_bearing, 0.01);  // 0.29 degrees

@@ -145,8 +145,8 @@ TEST(BallBlasterTriangulation, ExactPixelsGiveTheTrueRangeAndBearing) {
                 ASSERT_TRUE(o) << "corner in view but not triangulated";
                 const Eigen::Vector2d truth = relative(robot, c.position);
                 const double dr = std::abs(o->position.norm() - truth.norm());
-                const double db = std::abs(hal::wrap_angle(std::atan2(o->position(1), o->position(0)) -
-                                                           std::atan2(truth(1), truth(0))));
+                const double db = std::abs(
+                    hal::wrap_angle(std::atan2(o->position(1), o->position(0)) - std::atan2(truth(1), truth(0))));
                 worst_range = std::max(worst_range, dr);
                 worst_bearing = std::max(worst_bearing, db);
                 ++seen;
@@ -243,7 +243,8 @@ TEST(BallBlasterJacobians, PredictionMatchesNumericJacobiansOfTheReportsModel) {
   const Eigen::Matrix3d fp = j.leftCols<3>();
   const Eigen::Matrix<double, 3, 2> fd = j.rightCols<2>();
   const Eigen::Matrix3d expected =
-      fp * p0 * fp.transpose() + fd * Eigen::Vector2d(k_m * std::abs(r), k_m * std::abs(l)).asDiagonal() * fd.transpose();
+      fp * p0 * fp.transpose() +
+      fd * Eigen::Vector2d(k_m * std::abs(r), k_m * std::abs(l)).asDiagonal() * fd.transpose();
   EXPECT_LT((f.covariance() - expected).norm(), 1e-9);
   EXPECT_LT((f.state() - f_model(at)).norm(), 1e-12);
 }
@@ -281,7 +282,8 @@ TEST(BallBlasterJacobians, PredictionIsWheelOdometrysModel) {
   EXPECT_NEAR(a.pose.x_m, b.pose.x_m, 1e-12);
   EXPECT_NEAR(a.pose.y_m, b.pose.y_m, 1e-12);
   EXPECT_NEAR(hal::wrap_angle(a.pose.theta_rad - b.pose.theta_rad), 0.0, 1e-12);
-  for (std::size_t i = 0; i < 9; ++i) EXPECT_NEAR(a.covariance[i], b.covariance[i], 1e-12 + 1e-9 * std::abs(a.covariance[i])) << i;
+  for (std::size_t i = 0; i < 9; ++i)
+    EXPECT_NEAR(a.covariance[i], b.covariance[i], 1e-12 + 1e-9 * std::abs(a.covariance[i])) << i;
   EXPECT_GT(b.cov(2, 2), 1e-3);  // it did grow
 }
 
@@ -338,7 +340,8 @@ TEST(BallBlasterTriangulation, RangeBearingForTheFusingFilter) {
       lo(k) -= 1e-7;
       hi(k) += 1e-7;
       g.col(k) = (Eigen::Vector2d(hi.norm(), std::atan2(hi(1), hi(0))) -
-                  Eigen::Vector2d(lo.norm(), std::atan2(lo(1), lo(0)))) / 2e-7;
+                  Eigen::Vector2d(lo.norm(), std::atan2(lo(1), lo(0)))) /
+                 2e-7;
     }
     const Eigen::Matrix2d expected = g * o->covariance * g.transpose();
     const Eigen::Map<const Eigen::Matrix<double, 2, 2, Eigen::RowMajor>> got(m->covariance.data());
@@ -385,8 +388,7 @@ TEST(BallBlasterEkf, ExactMeasurementsRecoverThePose) {
   EXPECT_LT(std::hypot(ex, ey), kMm);
   EXPECT_LT(std::abs(et), kTenthDeg);
   EXPECT_EQ(f.health().state, hal::HealthState::ok) << f.health().message;
-  std::printf("exact: %d updates, final error %.3g mm, %.3g deg\n", updates, std::hypot(ex, ey) / kMm,
-              et * 180 / kPi);
+  std::printf("exact: %d updates, final error %.3g mm, %.3g deg\n", updates, std::hypot(ex, ey) / kMm, et * 180 / kPi);
 }
 
 // Matching (5.2.3) and its gate: an observation of unknown identity goes to the corner it
@@ -559,7 +561,8 @@ void run_noisy(const loc::BallBlasterEkfConfig& config, double max_range_m, Nois
     hal::Pose2 truth{0.0, 0.0, kPi / 2};
     double turned = 0.0, turn_sign = -1.0;  // a figure of eight: 35 cm circles right of the centre, then left
     const double s0 = 0.03, t0 = 0.05;
-    const hal::Pose2 guess{truth.x_m + s0 * normal(rng), truth.y_m + s0 * normal(rng), truth.theta_rad + t0 * normal(rng)};
+    const hal::Pose2 guess{truth.x_m + s0 * normal(rng), truth.y_m + s0 * normal(rng),
+                           truth.theta_rad + t0 * normal(rng)};
     loc::BallBlasterEkf f(config, corners);
     loc::FusingFilter ff;
     ASSERT_EQ(f.reset(start_at(guess, s0, t0)), loc::FilterOutcome::accepted);
@@ -623,11 +626,11 @@ void run_noisy(const loc::BallBlasterEkfConfig& config, double max_range_m, Nois
 }
 
 void print(const char* what, const RunStats& s) {
-  std::printf("%s: NEES mean %.3f, inside the 95%% bound %.3f, rms error %.2f mm %.3f deg, %d observations, %d "
-              "gated, %d ambiguous, %d mismatched\n",
-              what, s.nees_sum / s.nees_n, static_cast<double>(s.nees_inside) / s.nees_n,
-              std::sqrt(s.err2_xy / s.nees_n) / kMm, std::sqrt(s.err2_theta / s.nees_n) * 180 / kPi, s.observed,
-              s.gated, s.ambiguous, s.mismatched);
+  std::printf(
+      "%s: NEES mean %.3f, inside the 95%% bound %.3f, rms error %.2f mm %.3f deg, %d observations, %d "
+      "gated, %d ambiguous, %d mismatched\n",
+      what, s.nees_sum / s.nees_n, static_cast<double>(s.nees_inside) / s.nees_n, std::sqrt(s.err2_xy / s.nees_n) / kMm,
+      std::sqrt(s.err2_theta / s.nees_n) * 180 / kPi, s.observed, s.gated, s.ambiguous, s.mismatched);
 }
 
 }  // namespace

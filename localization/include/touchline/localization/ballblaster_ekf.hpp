@@ -197,11 +197,11 @@ struct CornerPrediction {
 
 // 5.2.3: which corner an observation was matched to, and how far it was from it.
 struct CornerMatch {
-  FilterOutcome outcome = FilterOutcome::not_started;  // accepted, gated, or why it was refused
-  std::size_t corner = 0;      // into the GoalCornerSet, when matched
-  double mahalanobis2 = 0.0;   // v^T Sigma_v^-1 v of the best candidate
-  double runner_up_mahalanobis2 = 0.0;  // of the second best (infinite: there was none)
-  bool ambiguous = false;      // the runner-up nearly as close: discarded (outcome gated)
+  FilterOutcome outcome = FilterOutcome::not_started;    // accepted, gated, or why it was refused
+  std::size_t corner = 0;                                // into the GoalCornerSet, when matched
+  double mahalanobis2 = 0.0;                             // v^T Sigma_v^-1 v of the best candidate
+  double runner_up_mahalanobis2 = 0.0;                   // of the second best (infinite: there was none)
+  bool ambiguous = false;                                // the runner-up nearly as close: discarded (outcome gated)
   Eigen::Vector2d innovation = Eigen::Vector2d::Zero();  // v
   Eigen::Matrix2d innovation_covariance = Eigen::Matrix2d::Zero();  // Sigma_v
 };
@@ -211,7 +211,7 @@ struct BallBlasterCounters {
   std::uint64_t accepted = 0;
   std::uint64_t gated = 0;      // beyond the gate, or ambiguous
   std::uint64_t ambiguous = 0;  // of those, ambiguous
-  std::uint64_t refused = 0;  // non-finite or not positive definite input, or before reset
+  std::uint64_t refused = 0;    // non-finite or not positive definite input, or before reset
   std::uint32_t consecutive_rejections = 0;
 };
 

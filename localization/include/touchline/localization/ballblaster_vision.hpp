@@ -22,9 +22,9 @@ namespace touchline::localization {
 
 struct CornerVision {
   static constexpr std::size_t kMaxFieldGoals = 8;
-  BallBlasterCamera camera;       // the pipeline's lens, height and mount offset
-  double pixel_std_px = 2.0;      // the corner extractor's error, as an isotropic std
-  double height_std_m = 0.002;    // of h
+  BallBlasterCamera camera;     // the pipeline's lens, height and mount offset
+  double pixel_std_px = 2.0;    // the corner extractor's error, as an isotropic std
+  double height_std_m = 0.002;  // of h
   // By field::Field::goals index: the goal's colour, nullopt for a goal that is not the
   // yellow or the blue one (its corners are not the report's features).
   std::array<std::optional<GoalColour>, kMaxFieldGoals> colour_of_goal{};
@@ -33,8 +33,8 @@ struct CornerVision {
 // Throws std::invalid_argument when the field lacks a yellow or blue goal (goal_corners'
 // reason), has more than kMaxFieldGoals goals, a pipeline goal's index is not one of the
 // field's, or a noise is negative or not finite.
-CornerVision corner_vision(const field::Field& field, const vision::FramePipelineConfig& pipeline,
-                           double pixel_std_px, double height_std_m);
+CornerVision corner_vision(const field::Field& field, const vision::FramePipelineConfig& pipeline, double pixel_std_px,
+                           double height_std_m);
 
 // The observations of one frame into `out`, stamped with its capture time; returns how many
 // (at most out.size()). A corner not found, or on a ray that does not reach the floor, is
