@@ -34,15 +34,17 @@
 // Where it is weaker: the covariance update is Sigma - K Sigma_v K^T (not the Joseph form,
 // so rounding can make it lose symmetry or definiteness over a long run); there is no
 // floor or ceiling on the covariance, no replay of a late measurement at its capture time
-// (an observation is applied to the current pose), and the measurement is a Cartesian
-// point (p_f), whose covariance stretches far along the line of sight for a distant corner
-// (1/tan(beta)), where FusingFilter's range-bearing form keeps the bearing's accuracy
-// apart. corner_range_bearing() turns the same triangulation into a RangeBearingMeasurement
-// for FusingFilter. Beyond the paper: inputs are checked (non-finite, not positive
-// definite) before they touch the state, and the filter reports its health.
+// (an observation is applied to the current pose), and the measurement is the Cartesian
+// point p_f, linearised in x and y, where FusingFilter's range and bearing follow the
+// error's own shape (a pixel's error is an angle; for a far corner Sigma_f is a long thin
+// ellipse along the line of sight). On the tests' data the two filters agree within a few
+// percent. corner_range_bearing() turns the same triangulation into a
+// RangeBearingMeasurement for FusingFilter. Beyond the paper: inputs are checked
+// (non-finite, not positive definite, a wheel travel beyond max_travel_m) and refused
+// without touching the state, and the filter reports its health.
 //
 // Frames: the robot's x ahead, y left; angles counter-clockwise. The report's camera
-// frame is the robot's frame (its camera sits on the robot's centre); here the pan axis
+// frame is the robot's frame (its f_pred puts the camera at the robot's pose); here the pan axis
 // may sit `forward_m` ahead of the centre, which adds a constant to p_f (its Jacobian is
 // unchanged). Fixed-size Eigen only; nothing allocates after construction.
 
