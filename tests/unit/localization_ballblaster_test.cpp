@@ -471,6 +471,38 @@ TEST(BallBlasterEkf, MatchingPicksTheNearCornerAndGatesAFarObservation) {
 
 namespace {
 
+TEST(BallBlasterEkf, HealthSaysWhatIsWrong) {
+  const auto corners = loc::goal_corners(ballblaster_field());
+  loc::BallBlasterEkf f({}, corners);
+  EXPECT_EQ(f.health().state, hal::HealthState::failed);
+  const hal::Pose2 truth{0.0, 0.0, 0.0};
+  ASSERT_EQ(f.reset(start_at(truth, 0.01, 0.01)), loc::FilterOutcome::accepted);
+  EXPECT_EQ(f.health().state, hal::HealthState::ok);
+  // Ten observations in a row gated.
+  loc::CornerObservation o;
+  o.covariance = Eigen::Matrix2d::Identity() * 1e-4;
+  o.position = {0.3, 0.3};
+  for (int i = 0; i < 9; ++i) ASSERT_EQ(f.update(o).outcome, loc::FilterOutcome::gated);
+  EXPECT_EQ(f.health().state, hal::HealthState::ok);
+  ASSERT_EQ(f.update(o).outcome, loc::FilterOutcome::gated);
+  EXPECT_EQ(f.health().state, hal::HealthState::degraded);
+  EXPECT_EQ(f.health().message, "observations discarded in a row");
+  o.position = relative(truth, corners[0].position);
+  ASSERT_EQ(f.update(o).outcome, loc::FilterOutcome::accepted);
+  EXPECT_EQ(f.health().state, hal::HealthState::ok);
+  // Dead reckoning alone: the heading's uncertainty grows past 0.5 rad on the spot, turning.
+  for (int i = 0; i < 20000 && f.health().state == hal::HealthState::ok; ++i)
+    ASSERT_EQ(f.predict({0.01, -0.01}), loc::FilterOutcome::accepted);
+  EXPECT_EQ(f.health().state, hal::HealthState::degraded);
+  EXPECT_EQ(f.health().message, "heading uncertain");
+  // Driving straight, the position's.
+  ASSERT_EQ(f.reset(start_at(truth, 0.01, 0.01)), loc::FilterOutcome::accepted);
+  for (int i = 0; i < 20000 && f.health().state == hal::HealthState::ok; ++i)
+    ASSERT_EQ(f.predict({0.01, 0.01}), loc::FilterOutcome::accepted);
+  EXPECT_EQ(f.health().state, hal::HealthState::degraded);
+  EXPECT_EQ(f.health().message, "position uncertain");
+}
+
 // 10^5 random steps, a fifth of their values garbage (NaN, infinities, 1e300, 1e-300,
 // negative or asymmetric covariances, zero): the state stays finite with theta wrapped, the
 // covariance finite, and every refusal leaves the state as it was.
