@@ -167,3 +167,10 @@ touchline_test(localization_ersow_test SOURCES unit/localization_ersow_test.cpp 
 # the field's symmetry, kidnapping and NEES on the simulated world, no allocation per cycle.
 touchline_test(localization_multi_hypothesis_test SOURCES unit/localization_multi_hypothesis_test.cpp
                support/heap_counter.cpp DEPENDS touchline::localization touchline::mocks)
+# Ball Blaster localization (paper 004, section 5): goal corners, triangulation on exact
+# pixels, Jacobians against numeric ones, the EKF on exact data and its NEES with noise.
+touchline_test(localization_ballblaster_test SOURCES unit/localization_ballblaster_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::localization touchline::boards touchline::mocks)
+# The Ball Blaster EKF on rendered frames through the frame pipeline's goal corners.
+touchline_test(localization_ballblaster_frames_test SOURCES unit/localization_ballblaster_frames_test.cpp
+               support/heap_counter.cpp DEPENDS touchline::localization touchline::vision touchline::mocks touchline::boards)
