@@ -126,6 +126,7 @@ class Loader {
     diags_.throw_if_any();
     check_world_against_field();
     if (board_.task("camera") != nullptr) check_vision(board_, diags_);
+    check_localization(board_, diags_);
     diags_.throw_if_any();
     return std::move(board_);
   }

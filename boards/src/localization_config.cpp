@@ -1,5 +1,9 @@
 #include "touchline/boards/localization_config.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/hal/geometry.hpp"
 
 namespace touchline::boards {
@@ -35,8 +39,39 @@ const std::vector<ParamSpec>& localization_keys() {
                       "fused: a goal corner's range standard deviation, as a share of the range"),
       optional_number("corner_range_min_std_m", 0.02, 0.0, 10.0, "fused: ... and at least this"),
       optional_number("corner_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a goal corner's bearing standard deviation"),
+      ParamSpec{"compare", ParamType::string_array, false, ParamValue(std::vector<std::string>{}), std::nullopt,
+                std::nullopt, 0, {"ballblaster"},
+                "fused: paper methods to run on the same inputs and score beside it (ballblaster: the Ball Blaster "
+                "report's EKF, for a differential drive with a camera task)"},
+      optional_number("corner_pixel_std_px", 2.0, 0.0, 100.0,
+                      "compare ballblaster: a goal corner's pixel error, carried through the triangulation"),
   };
   return keys;
+}
+
+void check_localization(const Board& board, Diagnostics& d) {
+  const ParamSet& l = board.localization;
+  for (const auto& method : l.strings("compare")) {
+    if (method != "ballblaster") continue;
+    if (l.string("method") != "fused") {
+      d.error(board.file, l.position("compare"), "compare runs beside the fused method, but method is '" +
+                                                     l.string("method") + "'",
+              "set method = \"fused\", or remove compare");
+    }
+    if (board.task("camera") == nullptr) {
+      d.error(board.file, l.position("compare"),
+              "the Ball Blaster EKF triangulates the camera task's goal corners, but [executive.tasks] has no 'camera' "
+              "task",
+              "add camera = { divisor = 10, offset = 4, thread = \"own\" }, or remove \"ballblaster\" from compare");
+    }
+    const auto* drive = board.device("drive");
+    if (drive != nullptr && drive->role_params.string("base") != "differential") {
+      d.error(board.file, l.position("compare"),
+              "the Ball Blaster EKF predicts from a differential drive's two wheels, but the drive's base is '" +
+                  drive->role_params.string("base") + "'",
+              "remove \"ballblaster\" from compare");
+    }
+  }
 }
 
 localization::RobotLocalizerConfig robot_localizer_config(const Board& board, const hal::Pose2& start) {
@@ -53,6 +88,21 @@ localization::RobotLocalizerConfig robot_localizer_config(const Board& board, co
   c.corner_range_rel_std = l.number("corner_range_rel_std");
   c.corner_range_min_std_m = l.number("corner_range_min_std_m");
   c.corner_bearing_std_rad = hal::deg_to_rad(l.number("corner_bearing_std_deg"));
+  const auto& compare = l.strings("compare");
+  if (std::find(compare.begin(), compare.end(), "ballblaster") != compare.end()) {
+    localization::RobotLocalizerConfig::BallBlaster b;
+    b.ekf.wheel_base_m = board.device("drive")->role_params.number("wheel_base_m");
+    b.ekf.k = l.number("odometry_k");  // in metres already
+    b.ekf.k_unit_m = 1.0;
+    try {
+      b.vision = localization::corner_vision(board.field.model, vision_pipeline_config(board, "head_camera"),
+                                             l.number("corner_pixel_std_px"), 0.002);
+    } catch (const std::invalid_argument& e) {
+      throw BoardError({Diagnostic{board.file, l.position("compare"), std::string("compare ballblaster: ") + e.what(),
+                                   {}}});
+    }
+    c.ballblaster = b;
+  }
   return c;
 }
 

@@ -117,6 +117,7 @@ T* as(std::map<std::string, std::unique_ptr<hal::Device>>& devices, const std::s
 struct Truth {
   localization::ErrorStatistics estimate;  // the estimate the robot acts on
   localization::ErrorStatistics odometry;  // dead reckoning, when the estimate is something else
+  localization::ErrorStatistics ballblaster;  // the Ball Blaster EKF, when compared
   double distance = 0.0;
   hal::Pose2 last;
   bool have_last = false;
@@ -282,11 +283,14 @@ class Robot::Impl {
                                                                     board_.field.model);
       } catch (const std::invalid_argument& e) {
         throw RunError(e.what());
+      } catch (const BoardError& e) {
+        throw RunError(e.what());
       }
       odometry_steps_ = localization::OdometrySteps(
           std::chrono::milliseconds(board_.localization.integer("step_ms")));
       odometry_steps_channel_ = &exec_->channel<localization::OdometrySteps>("odometry_steps");
       correction_channel_ = &exec_->channel<hal::Pose2>("odometry_correction");
+      if (localizer_->ballblaster()) ballblaster_channel_ = &exec_->channel<PoseEstimate>("ballblaster_estimate");
     }
     odometry_channel_ = &odom_pose;
 
@@ -393,8 +397,10 @@ class Robot::Impl {
       }
       estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
       correction_writer_.write(localizer_->correction(), localizer_->stamp());
+      if (const auto* b = localizer_->ballblaster()) ballblaster_writer_.write(b->estimate(), localizer_->stamp());
     });
     correction_writer_ = exec_->writes(id, *correction_channel_);
+    if (ballblaster_channel_) ballblaster_writer_ = exec_->writes(id, *ballblaster_channel_);
     steps_reader_ = exec_->reads(id, *odometry_steps_channel_);
     if (compass) compass_reader_ = exec_->reads(id, *compass_channel_);
     if (camera) percepts_reader_ = exec_->reads(id, *percepts_channel_);
@@ -539,6 +545,10 @@ class Robot::Impl {
     if (fused_) {
       const auto& odom = odometry_channel_->peek();
       if (odom.written()) truth_.odometry.add(odom.value, world_->state_at(odom.stamp).pose);
+    }
+    if (ballblaster_channel_) {
+      const auto& b = ballblaster_channel_->peek();
+      if (b.written()) truth_.ballblaster.add(b.value, world_->state_at(b.stamp).pose);
     }
   }
 
@@ -740,6 +750,13 @@ class Robot::Impl {
     if (fused_) l.methods.push_back(score("odometry", truth_.odometry));
     if (localizer_) {
       const auto& c = localizer_->counters();
+      l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted;
+      if (ballblaster_channel_) {
+        MethodScore b = score("ballblaster", truth_.ballblaster);
+        b.fixes = c.ballblaster_corners.accepted;
+        b.offered = c.ballblaster_corners.offered;
+        l.methods.push_back(b);
+      }
       const auto& f = localizer_->filter().counters();
       FusedReport& r = l.fused;
       r.enabled = true;
@@ -784,6 +801,8 @@ class Robot::Impl {
   executive::Channel<hal::Pose2>* correction_channel_ = nullptr;  // fused: estimate = correction o odometry
   executive::Writer<hal::Pose2> correction_writer_;
   executive::Reader<hal::Pose2> correction_reader_;
+  executive::Channel<PoseEstimate>* ballblaster_channel_ = nullptr;  // compare = ["ballblaster"]
+  executive::Writer<PoseEstimate> ballblaster_writer_;
   std::unique_ptr<control::PathFollower> follower_;
   std::size_t sweep_index_ = 0;
 

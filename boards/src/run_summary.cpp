@@ -34,7 +34,9 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                        {"within_30cm", m.within_30cm},
                        {"nees_samples", m.nees_samples},
                        {"nees_mean", m.nees_mean},
-                       {"nees_within_95", m.nees_within_95}};
+                       {"nees_within_95", m.nees_within_95},
+                       {"fixes", m.fixes}};
+    if (m.offered > 0) methods[m.name]["offered"] = m.offered;
   }
   out["methods"] = methods;
   if (l.fused.enabled) {
@@ -184,7 +186,7 @@ std::string summary_text(const RunSummary& s) {
   for (const auto& m : s.localization.methods) {
     char line[240];
     std::snprintf(line, sizeof line,
-                  "  %-10s RMSE %6.3f m, max %6.3f m, heading %5.2f deg, within 10 cm %5.1f%%, 30 cm %5.1f%%", m.name.c_str(),
+                  "  %-11s RMSE %6.3f m, max %6.3f m, heading %5.2f deg, within 10 cm %5.1f%%, 30 cm %5.1f%%", m.name.c_str(),
                   m.position_rmse_m, m.position_error_max_m, m.heading_rmse_deg, 100.0 * m.within_10cm,
                   100.0 * m.within_30cm);
     out << line;
@@ -192,11 +194,12 @@ std::string summary_text(const RunSummary& s) {
       std::snprintf(line, sizeof line, ", NEES mean %.2f (%.1f%% inside 95%%)", m.nees_mean, 100.0 * m.nees_within_95);
       out << line;
     }
+    if (m.offered > 0) out << "; " << m.fixes << " of " << m.offered << " measurements accepted";
     out << "\n";
   }
   if (s.localization.fused.enabled) {
     const auto& f = s.localization.fused;
-    out << "  fused      " << f.odometry_steps << " odometry steps (" << f.odometry_steps_lost << " lost), "
+    out << "  fused       " << f.odometry_steps << " odometry steps (" << f.odometry_steps_lost << " lost), "
         << f.goal_corners_accepted << " of " << f.goal_corners_offered << " goal corners and " << f.compass_accepted
         << " of " << f.compass_offered << " compass headings accepted, " << f.gated << " gated, " << f.late
         << " late, " << f.too_old << " too old; " << f.frames << " frames read, " << f.frames_missed

@@ -26,6 +26,10 @@ RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::
   }
   goal_count_ = field.goals.size();
   for (std::size_t i = 0; i < goal_count_; ++i) goals_[i] = field::goal_mouth(field.goals[i]);
+  if (config.ballblaster) {
+    ballblaster_.emplace(config.ballblaster->ekf, goal_corners(field));
+    corner_vision_ = config.ballblaster->vision;
+  }
 }
 
 void RobotLocalizer::count(MeasurementCounts& c, FilterOutcome outcome) {
@@ -43,6 +47,7 @@ void RobotLocalizer::add_odometry(const OdometrySteps& steps) {
     // The odometry's first step begins where the robot starts.
     (void)filter_.reset(config_.start, steps[0].begin);
     odometry_pose_ = config_.start.pose;  // dead reckoning starts there too
+    if (ballblaster_) (void)ballblaster_->reset(config_.start);
     last_step_ = steps[0].sequence - 1;
   }
   for (std::size_t i = 0; i < steps.size(); ++i) {
@@ -53,6 +58,13 @@ void RobotLocalizer::add_odometry(const OdometrySteps& steps) {
     odometry_pose_ = s.odometry_pose;
     ++counters_.odometry_steps;
     if (filter_.predict(s.increment) != FilterOutcome::accepted) ++counters_.odometry_rejected;
+    if (ballblaster_) {
+      // A differential drive's step as its wheels' travels (5.1's ds_r, ds_l): ds along
+      // the mid-step heading and dtheta = (ds_r - ds_l) / b. A step composed of several
+      // increments has a sideways part of second order in its turn, dropped here.
+      const double half = ballblaster_->config().wheel_base_m * s.increment.dtheta_rad / 2.0;
+      (void)ballblaster_->predict({s.increment.dx_m + half, s.increment.dx_m - half});
+    }
   }
 }
 
@@ -98,6 +110,14 @@ void RobotLocalizer::add_percepts(const vision::Percepts& p) {
     if (g.field_index >= goal_count_) continue;  // the pipeline knows only the field's goals
     corner(g.left, goals_[g.field_index].left);
     corner(g.right, goals_[g.field_index].right);
+  }
+  if (ballblaster_) {
+    std::array<CornerObservation, 2 * vision::Percepts::kMaxGoals> seen{};
+    const std::size_t n = corner_observations(*corner_vision_, p, seen);
+    for (std::size_t i = 0; i < n; ++i) {
+      const CornerMatch m = ballblaster_->update(seen[i]);
+      count(counters_.ballblaster_corners, m.outcome);
+    }
   }
 }
 

@@ -699,3 +699,12 @@ TEST(Board, VisionChecksTheCameraFormatFeaturesAndHeadTask) {
   EXPECT_EQ(c.camera_forward_m, 0.05);
   EXPECT_TRUE(c.floor_rules);
 }
+
+TEST(Board, AComparedMethodNeedsWhatItRunsOn) {
+  auto d = single(replaced(sim_board_text(), "method = \"fused\"", "method = \"odometry\""));
+  EXPECT_EQ(d.message, "compare runs beside the fused method, but method is 'odometry'");
+  d = single(replaced(sim_board_text(), "camera       = { divisor = 10, offset = 4, thread = \"own\" }", ""));
+  EXPECT_THAT(d.message, HasSubstr("the Ball Blaster EKF triangulates the camera task's goal corners"));
+  d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"balblaster\"]"));
+  EXPECT_EQ(d.message, "'compare'[0] in [localization] must be one of 'ballblaster', found 'balblaster'");
+}

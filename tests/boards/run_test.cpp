@@ -119,11 +119,13 @@ TEST(Run, TheJsonSummaryHasTheRequiredFields) {
     EXPECT_TRUE(l.at(k).is_number()) << k;
   }
   // One entry per estimator, the method's first, as scripts compare them.
-  for (const char* m : {"fused", "odometry"}) {
+  for (const char* m : {"fused", "odometry", "ballblaster"}) {
     for (const char* k : {"samples", "position_rmse_m", "within_10cm", "within_30cm", "nees_mean", "nees_within_95"}) {
       EXPECT_TRUE(l.at("methods").at(m).at(k).is_number()) << m << " " << k;
     }
   }
+  EXPECT_TRUE(l.at("methods").at("ballblaster").at("offered").is_number_unsigned());
+  EXPECT_TRUE(l.at("methods").at("fused").at("fixes").is_number_unsigned());
   EXPECT_DOUBLE_EQ(l.at("methods").at("fused").at("position_rmse_m").get<double>(),
                    l.at("position_rmse_m").get<double>());
   for (const char* k : {"odometry_steps", "odometry_steps_lost", "frames", "frames_missed", "gated", "late", "too_old"}) {
@@ -294,9 +296,10 @@ TEST(Run, TheCameraTaskFindsTheBallWhereTheWorldHasIt) {
 TEST(Run, TheFusedFilterBeatsOdometryAndItsCovarianceIsHonest) {
   const auto s = run(default_board(), 3, 60.0);
   const auto& l = s.localization;
-  ASSERT_EQ(l.methods.size(), 2u);
+  ASSERT_EQ(l.methods.size(), 3u);
   const auto& fused = l.methods[0];
   const auto& odometry = l.methods[1];
+  const auto& ballblaster = l.methods[2];
   EXPECT_EQ(fused.name, "fused");
   EXPECT_EQ(odometry.name, "odometry");
   EXPECT_LT(fused.position_rmse_m, 0.03);
@@ -310,6 +313,17 @@ TEST(Run, TheFusedFilterBeatsOdometryAndItsCovarianceIsHonest) {
   // The motion task steers by the corrected pose: the robot keeps to its path, where
   // steering by dead reckoning alone took it into the walls.
   EXPECT_EQ(s.wall_contacts, 0u);
+  // The Ball Blaster report's EKF on the same odometry and corners (compare =
+  // ["ballblaster"]): it tracks, within 10 cm most of the time, but without the compass
+  // and without applying each frame at its capture time it is worse, and overconfident.
+  EXPECT_EQ(ballblaster.name, "ballblaster");
+  EXPECT_EQ(ballblaster.samples, fused.samples);
+  EXPECT_GT(ballblaster.fixes, ballblaster.offered * 95 / 100);
+  EXPECT_GT(ballblaster.offered, 300u);
+  EXPECT_LT(ballblaster.position_rmse_m, 0.1);
+  EXPECT_GT(ballblaster.within_10cm, 0.9);
+  EXPECT_GT(ballblaster.position_rmse_m, 2.0 * fused.position_rmse_m);
+  EXPECT_GT(ballblaster.nees_mean, 10.0);
   const auto& f = l.fused;
   EXPECT_TRUE(f.enabled);
   EXPECT_EQ(f.odometry_steps, 2998u);  // 60 s of 20 ms steps; the last two close after the task's last read
@@ -324,7 +338,8 @@ TEST(Run, TheFusedFilterBeatsOdometryAndItsCovarianceIsHonest) {
 
 TEST(Run, MethodOdometryIsDeadReckoningAloneAndScoresOnlyItself) {
   TempBoardDir dir;
-  const auto path = dir.write("b.toml", replaced(sim_board_text(), "method = \"fused\"", "method = \"odometry\""));
+  const auto path = dir.write("b.toml", replaced(replaced(sim_board_text(), "method = \"fused\"", "method = \"odometry\""),
+                                                 "compare = [\"ballblaster\"]", ""));
   const auto s = run(boards::load_board(path), 3, 10.0);
   ASSERT_EQ(s.localization.methods.size(), 1u);
   EXPECT_EQ(s.localization.methods[0].name, "odometry");

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/diagnostics.hpp"
 #include "touchline/boards/schema.hpp"
 #include "touchline/localization/robot_localizer.hpp"
 
@@ -13,8 +14,11 @@ namespace touchline::boards {
 
 const std::vector<ParamSpec>& localization_keys();
 
+// The checks that need the whole board: what a compared method needs.
+void check_localization(const Board& board, Diagnostics& diagnostics);
+
 // The fused method's configuration, starting at `start` (the board's [world] start on a
-// simulated robot).
+// simulated robot). Throws BoardError when a compared method cannot be set up.
 localization::RobotLocalizerConfig robot_localizer_config(const Board& board, const hal::Pose2& start);
 
 }  // namespace touchline::boards

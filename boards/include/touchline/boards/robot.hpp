@@ -100,6 +100,8 @@ struct MethodScore {
   std::uint64_t nees_samples = 0;  // samples with a regular covariance
   double nees_mean = 0.0;          // 3 for a consistent estimator
   double nees_within_95 = 0.0;     // 0.95 for a consistent estimator
+  std::uint64_t fixes = 0;         // measurements it accepted (0 for dead reckoning)
+  std::uint64_t offered = 0;       // a compared method's: measurements it was given
 };
 
 // What the fusing filter of method "fused" took in and made of it.

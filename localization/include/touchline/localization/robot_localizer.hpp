@@ -14,13 +14,23 @@
 //              its side; range noise relative with a floor, bearing noise absolute.
 //
 // Late measurements are the filter's business (its history); a measurement the filter
-// rejects is counted by kind. Nothing here allocates after construction.
+// rejects is counted by kind.
+//
+// For comparison, the same inputs can also drive the Ball Blaster report's own EKF
+// (ballblaster_ekf.hpp): each odometry step turned back into the two wheels' travels, each
+// frame's goal corners triangulated from their pixels as section 5.2.1 does. It is the
+// paper's filter as written: it applies a frame's corners to its newest state, whatever
+// the frame's age. Its estimate is only scored; the robot acts on the fusing filter's.
+//
+// Nothing here allocates after construction.
 
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "touchline/field/field.hpp"
 #include "touchline/hal/compass.hpp"
+#include "touchline/localization/ballblaster_vision.hpp"
 #include "touchline/localization/fusing_filter.hpp"
 #include "touchline/localization/odometry_steps.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
@@ -37,6 +47,12 @@ struct RobotLocalizerConfig {
   double corner_range_rel_std = 0.05;
   double corner_range_min_std_m = 0.02;
   double corner_bearing_std_rad = 0.02;
+  // The Ball Blaster EKF alongside (a differential drive's wheel base, the corners' vision).
+  struct BallBlaster {
+    BallBlasterEkfConfig ekf;
+    CornerVision vision;
+  };
+  std::optional<BallBlaster> ballblaster;
 };
 
 struct MeasurementCounts {
@@ -53,6 +69,7 @@ struct RobotLocalizerCounters {
   std::uint64_t frames_missed = 0;  // percepts published but overwritten before they were read
   MeasurementCounts compass;
   MeasurementCounts goal_corners;
+  MeasurementCounts ballblaster_corners;  // offered to and accepted by the Ball Blaster EKF
 };
 
 class RobotLocalizer {
@@ -79,6 +96,8 @@ class RobotLocalizer {
   hal::Pose2 correction() const;
   hal::Timestamp stamp() const { return filter_.stamp(); }
   const FusingFilter& filter() const { return filter_; }
+  // The Ball Blaster EKF, when configured.
+  const BallBlasterEkf* ballblaster() const { return ballblaster_ ? &*ballblaster_ : nullptr; }
   const RobotLocalizerCounters& counters() const { return counters_; }
 
  private:
@@ -86,6 +105,8 @@ class RobotLocalizer {
 
   RobotLocalizerConfig config_;
   FusingFilter filter_;
+  std::optional<BallBlasterEkf> ballblaster_;
+  std::optional<CornerVision> corner_vision_;
   std::array<field::GoalMouth, kMaxGoals> goals_{};
   std::size_t goal_count_ = 0;
   std::uint64_t last_step_ = 0;
