@@ -16,6 +16,7 @@ touchline_library(localization SOURCES
   src/error_statistics.cpp
   src/ersow.cpp
   src/multi_hypothesis_filter.cpp
+  src/landmark_pair_fix.cpp
   src/ballblaster_ekf.cpp
   src/ballblaster_vision.cpp
   DEPENDS touchline::hal Eigen3::Eigen touchline::field touchline::vision

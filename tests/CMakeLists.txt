@@ -148,7 +148,8 @@ touchline_test(localization_ekf_test SOURCES unit/localization_ekf_test.cpp unit
 touchline_test(odometry_steps_test SOURCES unit/odometry_steps_test.cpp support/heap_counter.cpp
                DEPENDS touchline::localization)
 # The robot's localization task (method "fused") and the run summary's error statistics.
-touchline_test(robot_localizer_test SOURCES unit/robot_localizer_test.cpp support/heap_counter.cpp
+touchline_test(robot_localizer_test SOURCES unit/robot_localizer_test.cpp unit/landmark_pair_fix_test.cpp
+               support/heap_counter.cpp
                DEPENDS touchline::localization)
 # The fusing filter's step against the same filter with dynamic-size matrices (make bench).
 touchline_executable(localization_bench SOURCES benchmarks/localization_bench.cpp

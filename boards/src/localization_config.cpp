@@ -18,9 +18,11 @@ ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
 const std::vector<ParamSpec>& localization_keys() {
   static const std::vector<ParamSpec> keys = {
       optional_string("method", "odometry",
-                      "how the robot knows where it is: odometry (dead reckoning alone) or fused (the fusing filter "
-                      "of odometry, compass and the camera's goal corners; docs/localization.md)",
-                      {"odometry", "fused"}),
+                      "how the robot knows where it is: odometry (dead reckoning alone), fused (the fusing filter "
+                      "of odometry, compass and the camera's goal corners) or multi_hypothesis (up to 12 such "
+                      "filters, started again from goal-pair fixes when the robot is carried away; "
+                      "docs/localization.md)",
+                      {"odometry", "fused", "multi_hypothesis"}),
       optional_number("odometry_k", 0.0005, 0.0, 10.0,
                       "odometry error growth k, metres of wheel-travel variance per metre (see wheel_odometry.hpp)"),
       optional_integer("step_ms", 20, 1, 200,
@@ -53,8 +55,8 @@ void check_localization(const Board& board, Diagnostics& d) {
   const ParamSet& l = board.localization;
   for (const auto& method : l.strings("compare")) {
     if (method != "ballblaster") continue;
-    if (l.string("method") != "fused") {
-      d.error(board.file, l.position("compare"), "compare runs beside the fused method, but method is '" +
+    if (l.string("method") == "odometry") {
+      d.error(board.file, l.position("compare"), "compare runs beside a filter (method fused or multi_hypothesis), but method is '" +
                                                      l.string("method") + "'",
               "set method = \"fused\", or remove compare");
     }
@@ -81,6 +83,7 @@ localization::RobotLocalizerConfig robot_localizer_config(const Board& board, co
   c.start.pose = start;
   const double st = hal::deg_to_rad(sd[2]);
   c.start.covariance = {sd[0] * sd[0], 0.0, 0.0, 0.0, sd[1] * sd[1], 0.0, 0.0, 0.0, st * st};
+  c.multi_hypothesis = l.string("method") == "multi_hypothesis";
   c.use_compass = l.boolean("compass");
   c.compass_offset_rad = hal::deg_to_rad(l.number("compass_offset_deg"));
   c.compass_min_std_rad = hal::deg_to_rad(l.number("compass_min_std_deg"));

@@ -276,7 +276,7 @@ class Robot::Impl {
     odometry_ = std::make_unique<localization::WheelOdometry>(
         localization::WheelOdometryConfig{wheels, board_.localization.number("odometry_k")});
     odometry_->reset(initial);
-    fused_ = board_.localization.string("method") == "fused";
+    fused_ = board_.localization.string("method") != "odometry";  // fused or multi_hypothesis
     if (fused_) {
       try {
         localizer_ = std::make_unique<localization::RobotLocalizer>(robot_localizer_config(board_, initial.pose),
@@ -757,7 +757,6 @@ class Robot::Impl {
         b.offered = c.ballblaster_corners.offered;
         l.methods.push_back(b);
       }
-      const auto& f = localizer_->filter().counters();
       FusedReport& r = l.fused;
       r.enabled = true;
       r.odometry_steps = c.odometry_steps;
@@ -768,10 +767,22 @@ class Robot::Impl {
       r.compass_accepted = c.compass.accepted;
       r.goal_corners_offered = c.goal_corners.offered;
       r.goal_corners_accepted = c.goal_corners.accepted;
-      r.gated = f.gated;
-      r.late = f.late;
-      r.too_old = f.too_old;
-      const auto h = localizer_->filter().health();
+      if (const auto* one = localizer_->filter()) {
+        r.gated = one->counters().gated;
+        r.late = one->counters().late;
+        r.too_old = one->counters().too_old;
+      }
+      if (const auto* multi = localizer_->multi_hypothesis()) {
+        r.multi_hypothesis = true;
+        r.hypotheses = multi->hypotheses();
+        r.spawned = multi->counters().spawned;
+        r.merged = multi->counters().merged;
+        r.pruned = multi->counters().pruned;
+        r.validity = multi->validity();
+        r.goal_pair_fixes_offered = c.goal_pair_fixes.offered;
+        r.goal_pair_fixes_accepted = c.goal_pair_fixes.accepted;
+      }
+      const auto h = localizer_->health();
       r.health = std::string(hal::to_string(h.state));
       r.health_message = std::string(h.message);
     }

@@ -52,6 +52,15 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                     {"too_old", f.too_old},
                     {"health", f.health},
                     {"health_message", f.health_message}};
+    if (f.multi_hypothesis) {
+      out["fused"]["hypotheses"] = {{"count", f.hypotheses},
+                                    {"spawned", f.spawned},
+                                    {"merged", f.merged},
+                                    {"pruned", f.pruned},
+                                    {"validity", f.validity},
+                                    {"goal_pair_fixes",
+                                     {{"offered", f.goal_pair_fixes_offered}, {"accepted", f.goal_pair_fixes_accepted}}}};
+    }
   }
   return out;
 }
@@ -206,6 +215,11 @@ std::string summary_text(const RunSummary& s) {
         << " missed; health " << f.health;
     if (!f.health_message.empty()) out << " (" << f.health_message << ")";
     out << "\n";
+    if (f.multi_hypothesis) {
+      out << "  hypotheses  " << f.hypotheses << " at the end, " << f.spawned << " spawned, " << f.merged
+          << " merged, " << f.pruned << " pruned; validity " << std::setprecision(2) << f.validity << "; "
+          << f.goal_pair_fixes_accepted << " of " << f.goal_pair_fixes_offered << " goal-pair fixes accepted\n";
+    }
   }
   if (s.vision.enabled) {
     const auto& v = s.vision;

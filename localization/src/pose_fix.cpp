@@ -13,6 +13,7 @@ std::string_view name(FixMethod method) {
     case FixMethod::sanbot: return "sanbot";
     case FixMethod::ersow: return "ersow";
     case FixMethod::avbsls: return "avbsls";
+    case FixMethod::landmark_pair: return "landmark_pair";
   }
   return "unknown";
 }

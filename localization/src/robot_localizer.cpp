@@ -1,5 +1,7 @@
 #include "touchline/localization/robot_localizer.hpp"
 
+#include "touchline/localization/landmark_pair_fix.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -12,8 +14,14 @@ bool positive(double v) { return std::isfinite(v) && v > 0.0; }
 bool non_negative(double v) { return std::isfinite(v) && v >= 0.0; }
 }  // namespace
 
-RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::Field& field)
-    : config_(config), filter_(config.filter) {
+RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::Field& field) : config_(config) {
+  if (config.multi_hypothesis) {
+    MultiHypothesisConfig mh = config.hypotheses;
+    mh.filter = config.filter;
+    multi_ = std::make_unique<MultiHypothesisFilter>(mh);
+  } else {
+    filter_.emplace(config.filter);
+  }
   if (!std::isfinite(config.compass_offset_rad) || !non_negative(config.compass_min_std_rad) ||
       !positive(config.corner_range_rel_std) || !non_negative(config.corner_range_min_std_m) ||
       !positive(config.corner_bearing_std_rad)) {
@@ -43,9 +51,11 @@ void RobotLocalizer::count(MeasurementCounts& c, FilterOutcome outcome) {
 
 void RobotLocalizer::add_odometry(const OdometrySteps& steps) {
   if (steps.size() == 0) return;
-  if (!filter_.started()) {
+  if (!started_) {
     // The odometry's first step begins where the robot starts.
-    (void)filter_.reset(config_.start, steps[0].begin);
+    started_ = true;
+    stamp_ = steps[0].begin;
+    (void)(multi_ ? multi_->reset(config_.start, steps[0].begin) : filter_->reset(config_.start, steps[0].begin));
     odometry_pose_ = config_.start.pose;  // dead reckoning starts there too
     if (ballblaster_) (void)ballblaster_->reset(config_.start);
     last_step_ = steps[0].sequence - 1;
@@ -57,7 +67,9 @@ void RobotLocalizer::add_odometry(const OdometrySteps& steps) {
     last_step_ = s.sequence;
     odometry_pose_ = s.odometry_pose;
     ++counters_.odometry_steps;
-    if (filter_.predict(s.increment) != FilterOutcome::accepted) ++counters_.odometry_rejected;
+    stamp_ = s.increment.stamp;
+    const FilterOutcome predicted = multi_ ? multi_->predict(s.increment) : filter_->predict(s.increment);
+    if (predicted != FilterOutcome::accepted) ++counters_.odometry_rejected;
     if (ballblaster_) {
       // A differential drive's step as its wheels' travels (5.1's ds_r, ds_l): ds along
       // the mid-step heading and dtheta = (ds_r - ds_l) / b. A step composed of several
@@ -69,11 +81,11 @@ void RobotLocalizer::add_odometry(const OdometrySteps& steps) {
 }
 
 hal::Pose2 RobotLocalizer::correction() const {
-  return hal::compose(filter_.estimate().pose, hal::inverse(odometry_pose_));
+  return hal::compose(estimate().pose, hal::inverse(odometry_pose_));
 }
 
 void RobotLocalizer::add_compass(const hal::CompassSample& sample) {
-  if (!config_.use_compass || !filter_.started()) return;
+  if (!config_.use_compass || !started_) return;
   if (have_compass_ && !(sample.stamp > last_compass_)) return;
   have_compass_ = true;
   last_compass_ = sample.stamp;
@@ -81,11 +93,11 @@ void RobotLocalizer::add_compass(const hal::CompassSample& sample) {
   m.stamp = sample.stamp;
   m.heading_rad = hal::wrap_angle(sample.heading_rad - config_.compass_offset_rad);
   m.variance_rad2 = std::max(sample.variance_rad2, config_.compass_min_std_rad * config_.compass_min_std_rad);
-  count(counters_.compass, filter_.update(m));
+  count(counters_.compass, update(m));
 }
 
 void RobotLocalizer::add_percepts(const vision::Percepts& p) {
-  if (!filter_.started()) return;
+  if (!started_) return;
   if (have_frame_ && p.sequence <= last_frame_) return;
   if (have_frame_) counters_.frames_missed += p.sequence - last_frame_ - 1;
   have_frame_ = true;
@@ -93,8 +105,9 @@ void RobotLocalizer::add_percepts(const vision::Percepts& p) {
   if (p.outcome != vision::FrameOutcome::processed) return;
   ++counters_.frames;
   if (!config_.use_goal_corners) return;
-  const auto corner = [&](const vision::FloorPointSighting& c, const field::Point2& at) {
-    if (!c.seen || !c.on_floor) return;
+  const auto corner = [&](const vision::FloorPointSighting& c,
+                          const field::Point2& at) -> std::optional<RangeBearingMeasurement> {
+    if (!c.seen || !c.on_floor) return std::nullopt;
     const double range_std = std::max(config_.corner_range_rel_std * c.distance_m, config_.corner_range_min_std_m);
     RangeBearingMeasurement m;
     m.stamp = p.capture_time;
@@ -103,13 +116,20 @@ void RobotLocalizer::add_percepts(const vision::Percepts& p) {
     m.range_m = c.distance_m;
     m.bearing_rad = c.bearing_rad;
     m.covariance = {range_std * range_std, 0.0, 0.0, config_.corner_bearing_std_rad * config_.corner_bearing_std_rad};
-    count(counters_.goal_corners, filter_.update(m));
+    count(counters_.goal_corners, update(m));
+    return m;
   };
   for (std::size_t i = 0; i < p.goal_count && i < p.goals.size(); ++i) {
     const auto& g = p.goals[i];
     if (g.field_index >= goal_count_) continue;  // the pipeline knows only the field's goals
-    corner(g.left, goals_[g.field_index].left);
-    corner(g.right, goals_[g.field_index].right);
+    const auto left = corner(g.left, goals_[g.field_index].left);
+    const auto right = corner(g.right, goals_[g.field_index].right);
+    // The pair as one fix, for a hypothesis to start from: only the multi-hypothesis
+    // filter takes it (a single filter would count the same corners twice).
+    if (multi_ && left && right) {
+      const PoseFix fix = landmark_pair_fix(*left, *right);
+      if (fix.valid()) count(counters_.goal_pair_fixes, multi_->update(fix));
+    }
   }
   if (ballblaster_) {
     std::array<CornerObservation, 2 * vision::Percepts::kMaxGoals> seen{};

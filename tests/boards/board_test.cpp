@@ -144,7 +144,7 @@ TEST(Board, AnUnknownRoleGetsASuggestion) {
 
 TEST(Board, AStringOutsideItsChoices) {
   const auto d = single(replaced(sim_board_text(), "method = \"fused\"", "method = \"fusde\""));
-  EXPECT_EQ(d.message, "'method' in [localization] must be one of 'odometry', 'fused', found 'fusde'");
+  EXPECT_EQ(d.message, "'method' in [localization] must be one of 'odometry', 'fused', 'multi_hypothesis', found 'fusde'");
   EXPECT_EQ(d.hint, "did you mean 'fused'?");
 }
 
@@ -702,7 +702,7 @@ TEST(Board, VisionChecksTheCameraFormatFeaturesAndHeadTask) {
 
 TEST(Board, AComparedMethodNeedsWhatItRunsOn) {
   auto d = single(replaced(sim_board_text(), "method = \"fused\"", "method = \"odometry\""));
-  EXPECT_EQ(d.message, "compare runs beside the fused method, but method is 'odometry'");
+  EXPECT_EQ(d.message, "compare runs beside a filter (method fused or multi_hypothesis), but method is 'odometry'");
   d = single(replaced(sim_board_text(), "camera       = { divisor = 10, offset = 4, thread = \"own\" }", ""));
   EXPECT_THAT(d.message, HasSubstr("the Ball Blaster EKF triangulates the camera task's goal corners"));
   d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"balblaster\"]"));

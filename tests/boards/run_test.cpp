@@ -347,3 +347,27 @@ TEST(Run, MethodOdometryIsDeadReckoningAloneAndScoresOnlyItself) {
   EXPECT_GT(s.localization.position_rmse_m, 0.05);  // it drifts; the fused filter does not
   EXPECT_GT(s.wall_contacts, 0u);                    // and steering by it finds the walls
 }
+
+// Carried to the other half at 30 s (the world's kidnap), the robot's one fusing filter
+// gates out every corner that would tell it and stays lost; the multi-hypothesis filter
+// spawns a hypothesis from a goal's corner pair and tracks again within seconds.
+TEST(Run, AfterAKidnappingTheMultiHypothesisFilterRecoversAndOneFilterDoesNot) {
+  TempBoardDir dir;
+  const std::string kidnapped = replaced(sim_board_text(), "[world]\n", "[world]\nkidnap_at_s = 30.0\nkidnap_to = [0.5, 0.3, 90.0]\n");
+  const auto one = run(boards::load_board(dir.write("one.toml", kidnapped)), 1, 60.0);
+  const auto multi = run(boards::load_board(dir.write(
+                             "multi.toml", replaced(kidnapped, "method = \"fused\"", "method = \"multi_hypothesis\""))),
+                         1, 60.0);
+  ASSERT_EQ(multi.localization.methods[0].name, "multi_hypothesis");
+  // Half the run before the kidnapping, tracked by both.
+  EXPECT_LT(one.localization.methods[0].within_10cm, 0.6);
+  EXPECT_GT(multi.localization.methods[0].within_10cm, 0.9);  // lost for at most 6 s of the 30
+  const auto& h = multi.localization.fused;
+  EXPECT_TRUE(h.multi_hypothesis);
+  EXPECT_GE(h.spawned, 1u);
+  EXPECT_GE(h.hypotheses, 1u);
+  EXPECT_GT(h.validity, 0.6);
+  EXPECT_GT(h.goal_pair_fixes_offered, 50u);
+  EXPECT_EQ(h.health, "ok");
+  EXPECT_LT(multi.wall_contacts, one.wall_contacts);  // it steers by what it knows
+}

@@ -146,7 +146,7 @@ TEST(RobotLocalizer, ExactGoalCornersCorrectAWrongStart) {
   EXPECT_EQ(c.frames_missed, 0u);
   EXPECT_EQ(c.odometry_steps, 80u);
   EXPECT_EQ(c.odometry_steps_lost, 0u);
-  EXPECT_GT(l.filter().counters().late, 0u);
+  EXPECT_GT(l.filter()->counters().late, 0u);
 }
 
 TEST(RobotLocalizer, TheCompassIsTurnedIntoTheFieldFrameByItsOffset) {
@@ -178,14 +178,14 @@ TEST(RobotLocalizer, TheCompassFloorWidensASensorThatClaimsTooMuch) {
   loc::RobotLocalizer l(cfg, f);
   d.advance(4);
   l.add_odometry(d.steps);
-  const double before = l.filter().covariance()(2, 2);
+  const double before = l.filter()->covariance()(2, 2);
   hal::CompassSample s;
   s.stamp = ms(d.t_ms);
   s.variance_rad2 = 1e-8;  // claims 0.006 degrees
   l.add_compass(s);
   // One update with variance 0.01 on a prior of 0.09: the posterior is 0.009.
   const double expected = 1.0 / (1.0 / before + 1.0 / 0.01);
-  EXPECT_NEAR(l.filter().covariance()(2, 2), expected, 1e-9);
+  EXPECT_NEAR(l.filter()->covariance()(2, 2), expected, 1e-9);
 }
 
 TEST(RobotLocalizer, CountsMissedFramesAndLostStepsAndIgnoresRepeats) {
@@ -233,7 +233,7 @@ TEST(RobotLocalizer, AFarWrongCornerIsGatedAndCounted) {
   EXPECT_EQ(l.counters().goal_corners.offered, 2u);
   EXPECT_EQ(l.counters().goal_corners.accepted, 1u);
   EXPECT_EQ(l.counters().goal_corners.rejected, 1u);
-  EXPECT_EQ(l.filter().counters().gated, 1u);
+  EXPECT_EQ(l.filter()->counters().gated, 1u);
   EXPECT_NEAR(l.estimate().pose.x_m, d.truth.x_m, 1e-3);
 }
 

@@ -116,6 +116,12 @@ struct FusedReport {
   std::uint64_t gated = 0;    // rejected by the Mahalanobis gate
   std::uint64_t late = 0;     // applied at their capture time, in the history
   std::uint64_t too_old = 0;  // older than the history
+  // Method multi_hypothesis: the hypotheses at the end, how many were started from fixes,
+  // merged and pruned, the best one's validity, and the goal-pair fixes.
+  bool multi_hypothesis = false;
+  std::uint64_t hypotheses = 0, spawned = 0, merged = 0, pruned = 0;
+  double validity = 0.0;
+  std::uint64_t goal_pair_fixes_offered = 0, goal_pair_fixes_accepted = 0;
   std::string health;
   std::string health_message;
 };

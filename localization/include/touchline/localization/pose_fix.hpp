@@ -24,6 +24,7 @@ enum class FixMethod : std::uint8_t {
   sanbot,                 // paper 003, sec. 4.4: one coded landmark with its own pose
   ersow,                  // paper 001, sec. II.D-E: two L corners in the omni image, eqs 1-15
   avbsls,                 // paper 000, sec. 3: one landmark pole's distance and bearing, eq 17
+  landmark_pair,          // two known landmarks with range and bearing (a goal's two corners)
 };
 
 enum class FixStatus : std::uint8_t {

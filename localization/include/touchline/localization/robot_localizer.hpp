@@ -16,6 +16,11 @@
 // Late measurements are the filter's business (its history); a measurement the filter
 // rejects is counted by kind.
 //
+// With `multi_hypothesis`, the filter is a MultiHypothesisFilter (up to 12 fusing
+// filters) fed the same way, and each goal seen with both its corners also gives a
+// landmark_pair_fix: a fix that every hypothesis gates out (the robot was carried away)
+// spawns a new hypothesis there, instead of being lost.
+//
 // For comparison, the same inputs can also drive the Ball Blaster report's own EKF
 // (ballblaster_ekf.hpp): each odometry step turned back into the two wheels' travels, each
 // frame's goal corners triangulated from their pixels as section 5.2.1 does. It is the
@@ -26,12 +31,14 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 
 #include "touchline/field/field.hpp"
 #include "touchline/hal/compass.hpp"
 #include "touchline/localization/ballblaster_vision.hpp"
 #include "touchline/localization/fusing_filter.hpp"
+#include "touchline/localization/multi_hypothesis_filter.hpp"
 #include "touchline/localization/odometry_steps.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 
@@ -39,6 +46,8 @@ namespace touchline::localization {
 
 struct RobotLocalizerConfig {
   FusingFilterConfig filter;
+  bool multi_hypothesis = false;       // a MultiHypothesisFilter instead of one FusingFilter
+  MultiHypothesisConfig hypotheses;    // its settings (its `filter` is replaced by the one above)
   PoseEstimate start;  // where the robot starts, and how sure of it
   bool use_compass = true;
   double compass_offset_rad = 0.0;  // the compass's reading when the robot faces the field's +x
@@ -69,6 +78,7 @@ struct RobotLocalizerCounters {
   std::uint64_t frames_missed = 0;  // percepts published but overwritten before they were read
   MeasurementCounts compass;
   MeasurementCounts goal_corners;
+  MeasurementCounts goal_pair_fixes;      // multi_hypothesis: a goal's two corners as one fix
   MeasurementCounts ballblaster_corners;  // offered to and accepted by the Ball Blaster EKF
 };
 
@@ -88,23 +98,31 @@ class RobotLocalizer {
   // A frame's percepts; the same frame again (same sequence) is ignored.
   void add_percepts(const vision::Percepts& percepts);
 
-  bool started() const { return filter_.started(); }
-  PoseEstimate estimate() const { return filter_.estimate(); }
+  bool started() const { return started_; }
+  PoseEstimate estimate() const { return multi_ ? multi_->estimate() : filter_->estimate(); }
   // What turns dead reckoning into the estimate, at stamp(): compose(correction(), the
   // odometry's pose) is the estimate now and, until the next estimate, the best pose a
   // faster task (the motion's) can have without waiting for the filter.
   hal::Pose2 correction() const;
-  hal::Timestamp stamp() const { return filter_.stamp(); }
-  const FusingFilter& filter() const { return filter_; }
+  // The newest odometry step's end: the time of the estimate.
+  hal::Timestamp stamp() const { return stamp_; }
+  FilterHealth health() const { return multi_ ? multi_->health() : filter_->health(); }
+  // The one fusing filter (nullptr with multi_hypothesis), or the hypotheses (nullptr without).
+  const FusingFilter* filter() const { return filter_ ? &*filter_ : nullptr; }
+  const MultiHypothesisFilter* multi_hypothesis() const { return multi_.get(); }
   // The Ball Blaster EKF, when configured.
   const BallBlasterEkf* ballblaster() const { return ballblaster_ ? &*ballblaster_ : nullptr; }
   const RobotLocalizerCounters& counters() const { return counters_; }
 
  private:
   void count(MeasurementCounts& c, FilterOutcome outcome);
+  template <class M> FilterOutcome update(const M& m) { return multi_ ? multi_->update(m) : filter_->update(m); }
 
   RobotLocalizerConfig config_;
-  FusingFilter filter_;
+  std::optional<FusingFilter> filter_;
+  std::unique_ptr<MultiHypothesisFilter> multi_;  // about 870 KB: on the heap
+  bool started_ = false;
+  hal::Timestamp stamp_;
   std::optional<BallBlasterEkf> ballblaster_;
   std::optional<CornerVision> corner_vision_;
   std::array<field::GoalMouth, kMaxGoals> goals_{};
