@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "touchline/localization/midstep_motion.hpp"
+
 namespace touchline::localization {
 
 namespace {
@@ -175,25 +177,14 @@ void FusingFilter::count(FilterOutcome outcome, int delta) {
 // Fx: the Jacobian with respect to the state, Fu with respect to (dx, dy, dtheta); the
 // heading moves by dtheta/2 before the step is taken, hence the halves in Fu's last column.
 bool FusingFilter::propagate(const OdometryIncrement& u) {
-  const double heading = x_(2) + u.dtheta_rad / 2.0;
-  const double c = std::cos(heading);
-  const double s = std::sin(heading);
-  const double step_x = u.dx_m * c - u.dy_m * s;
-  const double step_y = u.dx_m * s + u.dy_m * c;
-  Mat3 fx = Mat3::Identity();
-  fx(0, 2) = -step_y;
-  fx(1, 2) = step_x;
-  Mat3 fu;
-  fu << c, -s, -step_y / 2.0,  //
-      s, c, step_x / 2.0,      //
-      0.0, 0.0, 1.0;
+  const MidStepMotion m = midstep_motion(x_(2), u.dx_m, u.dy_m, u.dtheta_rad);
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> q(u.covariance.data());
-  const Mat3 p = fx * p_ * fx.transpose() + fu * q * fu.transpose();
+  const Mat3 p = m.fp * p_ * m.fp.transpose() + m.fb * q * m.fb.transpose();
   if (!p.allFinite()) return false;  // cannot happen with Q and P under the ceiling; never committed
   p_ = p;
-  x_(0) += step_x;
-  x_(1) += step_y;
-  x_(2) = hal::wrap_angle(x_(2) + u.dtheta_rad);
+  x_(0) += m.step(0);
+  x_(1) += m.step(1);
+  x_(2) = hal::wrap_angle(x_(2) + m.step(2));
   condition();
   return true;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The mid-step motion model of the Ball Blaster report (paper 004, section 5.1) and its
 // two Jacobians, shared by everything that dead-reckons or predicts with it
-// (WheelOdometry, the Ball Blaster EKF).
+// (WheelOdometry, the fusing filter, the Ball Blaster EKF).
 //
 // A body displacement (dx, dy, dtheta) in the robot's frame at the step's start is applied
 // along the mid-step heading theta + dtheta/2:
