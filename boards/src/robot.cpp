@@ -277,6 +277,10 @@ class Robot::Impl {
         localization::WheelOdometryConfig{wheels, board_.localization.number("odometry_k")});
     odometry_->reset(initial);
     fused_ = board_.localization.string("method") != "odometry";  // fused or multi_hypothesis
+    // Scored on the field's grid too, when it has one (the AVBSLS paper's measure).
+    truth_.estimate = localization::ErrorStatistics(board_.field.model);
+    truth_.odometry = localization::ErrorStatistics(board_.field.model);
+    truth_.ballblaster = localization::ErrorStatistics(board_.field.model);
     if (fused_) {
       try {
         localizer_ = std::make_unique<localization::RobotLocalizer>(robot_localizer_config(board_, initial.pose),
@@ -731,6 +735,7 @@ class Robot::Impl {
       m.nees_samples = e.nees_samples();
       m.nees_mean = e.nees_mean();
       m.nees_within_95 = e.nees_within_95();
+      m.correct_block_rate = e.correct_block_rate();
       return m;
     };
     const MethodScore top = score(l.method, truth_.estimate);

@@ -37,6 +37,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                        {"nees_within_95", m.nees_within_95},
                        {"fixes", m.fixes}};
     if (m.offered > 0) methods[m.name]["offered"] = m.offered;
+    if (m.correct_block_rate) methods[m.name]["paper"] = {{"correct_block_rate", *m.correct_block_rate}};
   }
   out["methods"] = methods;
   if (l.fused.enabled) {
@@ -204,6 +205,10 @@ std::string summary_text(const RunSummary& s) {
       out << line;
     }
     if (m.offered > 0) out << "; " << m.fixes << " of " << m.offered << " measurements accepted";
+    if (m.correct_block_rate) {
+      std::snprintf(line, sizeof line, ", in the true grid block %.1f%%", 100.0 * *m.correct_block_rate);
+      out << line;
+    }
     out << "\n";
   }
   if (s.localization.fused.enabled) {

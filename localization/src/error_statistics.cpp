@@ -13,7 +13,16 @@ double share(std::uint64_t part, std::uint64_t whole) {
 }
 }  // namespace
 
+ErrorStatistics::ErrorStatistics(const field::Field& field) : has_grid_(field.grid.has_value()) {
+  grid_.grid = field.grid;
+}
+
 void ErrorStatistics::add(const PoseEstimate& e, const hal::Pose2& truth) {
+  if (has_grid_) {
+    const auto at = field::grid_block(grid_, e.pose.x_m, e.pose.y_m);
+    const auto should = field::grid_block(grid_, truth.x_m, truth.y_m);
+    in_block_ += at && should && *at == *should ? 1 : 0;
+  }
   const double dp = std::hypot(e.pose.x_m - truth.x_m, e.pose.y_m - truth.y_m);
   const double dh = hal::wrap_angle(e.pose.theta_rad - truth.theta_rad);
   ++samples_;
@@ -42,5 +51,9 @@ double ErrorStatistics::nees_mean() const {
   return nees_samples_ == 0 ? 0.0 : nees_sum_ / static_cast<double>(nees_samples_);
 }
 double ErrorStatistics::nees_within_95() const { return share(nees_inside_, nees_samples_); }
+std::optional<double> ErrorStatistics::correct_block_rate() const {
+  if (!has_grid_) return std::nullopt;
+  return share(in_block_, samples_);
+}
 
 }  // namespace touchline::localization

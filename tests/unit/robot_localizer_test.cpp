@@ -340,3 +340,19 @@ TEST(RobotLocalizer, TheCorrectionTurnsDeadReckoningIntoTheEstimate) {
   EXPECT_GT(std::abs(odometry.x_m - d.truth.x_m), 0.04);
   EXPECT_LT(std::abs(corrected.x_m - d.truth.x_m), 0.5 * std::abs(odometry.x_m - d.truth.x_m));
 }
+
+TEST(ErrorStatistics, OnAFieldWithAGridTheShareInTheTrueBlock) {
+  field::Field f;
+  f.grid = field::Grid{0.3, 10, 6};  // 3 m x 1.8 m, blocks from (-1.5, -0.9)
+  loc::ErrorStatistics e(f);
+  loc::PoseEstimate est;
+  est.pose = {0.05, 0.05, 0.0};
+  e.add(est, {0.1, 0.1, 0.0});  // same block
+  est.pose = {0.29, 0.05, 0.0};
+  e.add(est, {0.31, 0.05, 0.0});  // across a block edge: wrong, though 2 cm off
+  est.pose = {5.0, 0.0, 0.0};
+  e.add(est, {0.0, 0.0, 0.0});  // off the grid: wrong
+  ASSERT_TRUE(e.correct_block_rate().has_value());
+  EXPECT_NEAR(*e.correct_block_rate(), 1.0 / 3.0, 1e-12);
+  EXPECT_FALSE(loc::ErrorStatistics().correct_block_rate().has_value());
+}

@@ -102,6 +102,9 @@ struct MethodScore {
   double nees_within_95 = 0.0;     // 0.95 for a consistent estimator
   std::uint64_t fixes = 0;         // measurements it accepted (0 for dead reckoning)
   std::uint64_t offered = 0;       // a compared method's: measurements it was given
+  // The AVBSLS paper's measure, on a field with a grid: the share of estimates in the
+  // truth's 30 cm block.
+  std::optional<double> correct_block_rate;
 };
 
 // What the fusing filter of method "fused" took in and made of it.

@@ -6,10 +6,15 @@
 // consistent estimator has a mean NEES near 3 and about 95% of its samples inside.
 //
 // A sample whose covariance is singular (dead reckoning from an exactly known start)
-// counts for the errors but not for the NEES. Allocates nothing.
+// counts for the errors but not for the NEES. On a field with a grid, it also counts the
+// AVBSLS paper's measure: the share of estimates in the truth's 30 cm block
+// (field::grid_block; either point off the grid counts as wrong). Allocates nothing.
 
 #include <cstdint>
 
+#include <optional>
+
+#include "touchline/field/field.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/localization/pose_estimate.hpp"
 
@@ -17,6 +22,10 @@ namespace touchline::localization {
 
 class ErrorStatistics {
  public:
+  ErrorStatistics() = default;
+  // With the field's grid, when it has one (kept by value: no reference to the field).
+  explicit ErrorStatistics(const field::Field& field);
+
   void add(const PoseEstimate& estimate, const hal::Pose2& truth);
 
   std::uint64_t samples() const { return samples_; }
@@ -28,6 +37,8 @@ class ErrorStatistics {
   std::uint64_t nees_samples() const { return nees_samples_; }
   double nees_mean() const;       // 0 with no NEES sample
   double nees_within_95() const;  // share of the NEES samples inside the bound
+  // The share of samples in the truth's grid block; nullopt without a grid.
+  std::optional<double> correct_block_rate() const;
 
   static constexpr double kNees95 = 7.814727903251178;  // chi2_quantile(0.95, 3)
 
@@ -41,6 +52,9 @@ class ErrorStatistics {
   std::uint64_t nees_samples_ = 0;
   double nees_sum_ = 0.0;
   std::uint64_t nees_inside_ = 0;
+  field::Field grid_;  // only its size and grid are used
+  bool has_grid_ = false;
+  std::uint64_t in_block_ = 0;
 };
 
 }  // namespace touchline::localization
