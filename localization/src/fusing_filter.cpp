@@ -255,12 +255,12 @@ FilterOutcome FusingFilter::update(const BearingMeasurement& m) {
   Stored s;
   s.kind = Kind::bearing;
   s.stamp = m.stamp;
-  s.z = {m.bearing_rad, 0.0, 0.0};
+  s.z = {m.bearing_rad, m.sensor_forward_m, 0.0};
   s.landmark = {m.landmark_x_m, m.landmark_y_m};
   s.r[0] = m.variance_rad2;
   FilterOutcome outcome = FilterOutcome::accepted;
   if (!std::isfinite(m.bearing_rad) || !std::isfinite(m.landmark_x_m) || !std::isfinite(m.landmark_y_m) ||
-      !std::isfinite(m.variance_rad2)) {
+      !std::isfinite(m.variance_rad2) || !std::isfinite(m.sensor_forward_m)) {
     outcome = FilterOutcome::non_finite;
   } else if (!(m.variance_rad2 > 0.0)) {
     outcome = FilterOutcome::bad_covariance;
@@ -417,16 +417,20 @@ FilterOutcome FusingFilter::apply(const Stored& m) {
     }
     case Kind::bearing:
     case Kind::range_bearing: {
-      const double dx = m.landmark[0] - x_(0);
-      const double dy = m.landmark[1] - x_(1);
+      // A bearing's sensor sits f = z[1] ahead of the centre: at (x + f cos, y + f sin).
+      const double f = m.kind == Kind::bearing ? m.z[1] : 0.0;
+      const double c = std::cos(x_(2)), s = std::sin(x_(2));
+      const double dx = m.landmark[0] - x_(0) - f * c;
+      const double dy = m.landmark[1] - x_(1) - f * s;
       const double q = dx * dx + dy * dy;
       // Within 1 mm of the landmark the bearing is undefined; beyond 1e12 m, q overflows.
       if (!(q > 1e-6) || !std::isfinite(q)) return FilterOutcome::degenerate;
       const double predicted_bearing = std::atan2(dy, dx) - x_(2);
       if (m.kind == Kind::bearing) {
-        // z = atan2(ly - y, lx - x) - theta;  dz/d(x, y, theta) = (dy/q, -dx/q, -1)
+        // z = atan2(dy, dx) - theta with (dx, dy) from the sensor;
+        // dz/d(x, y, theta) = (dy/q, -dx/q, -1 - f (dx cos + dy sin) / q)
         const Eigen::Matrix<double, 1, 1> innovation(hal::wrap_angle(m.z[0] - predicted_bearing));
-        const Eigen::Matrix<double, 1, 3> h(dy / q, -dx / q, -1.0);
+        const Eigen::Matrix<double, 1, 3> h(dy / q, -dx / q, -1.0 - f * (dx * c + dy * s) / q);
         const Eigen::Matrix<double, 1, 1> r(m.r[0]);
         return correct<1>(innovation, h, r);
       }

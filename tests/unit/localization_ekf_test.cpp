@@ -593,3 +593,49 @@ TEST(FusingFilter, StepsAndLateMeasurementsAllocateNothing) {
   EXPECT_EQ(touchline::testing::heap_allocations(), before);
   EXPECT_GT(filter.counters().late, 1000u);
 }
+
+TEST(FusingFilter, ABearingFromASensorAheadOfTheCentreIsPredictedFromTheSensor) {
+  // A camera 0.2 m ahead of the centre, robot at (1, 2) facing 60 degrees; a landmark at
+  // (3, 1). The exact bearing from the camera leaves a filter at the truth where it is;
+  // taken as from the centre it would not.
+  const hal::Pose2 robot{1.0, 2.0, std::numbers::pi / 3};
+  const double f = 0.2;
+  const auto bearing_from = [&](const Eigen::Vector3d& x, double lx, double ly) {
+    const double cx = x(0) + f * std::cos(x(2)), cy = x(1) + f * std::sin(x(2));
+    return std::atan2(ly - cy, lx - cx) - x(2);
+  };
+  const Eigen::Vector3d truth(robot.x_m, robot.y_m, robot.theta_rad);
+  loc::BearingMeasurement m;
+  m.stamp = ms(0);
+  m.landmark_x_m = 3.0;
+  m.landmark_y_m = 1.0;
+  m.bearing_rad = hal::wrap_angle(bearing_from(truth, 3.0, 1.0));
+  m.variance_rad2 = 1e-4;
+  m.sensor_forward_m = f;
+  const auto start = start_at(robot.x_m, robot.y_m, robot.theta_rad, 0.01, 0.02);
+  loc::FusingFilter filter;
+  ASSERT_EQ(filter.reset(start, ms(0)), FilterOutcome::accepted);
+  ASSERT_EQ(filter.update(m), FilterOutcome::accepted);
+  EXPECT_NEAR(filter.state()(0), robot.x_m, 1e-12);
+  EXPECT_NEAR(filter.state()(1), robot.y_m, 1e-12);
+  EXPECT_NEAR(filter.state()(2), robot.theta_rad, 1e-12);
+  // Its Jacobian, through the innovation's variance S = H P H^T + R, against a numeric H.
+  Eigen::RowVector3d h;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d up = truth, down = truth;
+    up(k) += 1e-6;
+    down(k) -= 1e-6;
+    h(k) = (bearing_from(up, 3.0, 1.0) - bearing_from(down, 3.0, 1.0)) / 2e-6;
+  }
+  const Eigen::Matrix3d p0 = Eigen::Vector3d(0.01, 0.01, 0.02).asDiagonal();
+  const double s_numeric = (h * p0 * h.transpose())(0, 0) + 1e-4;
+  EXPECT_NEAR(std::exp(filter.last_innovation().log_det_s), s_numeric, 1e-9 * s_numeric);
+  auto centre = m;
+  centre.sensor_forward_m = 0.0;
+  loc::FusingFilter wrong;
+  ASSERT_EQ(wrong.reset(start, ms(0)), FilterOutcome::accepted);
+  ASSERT_EQ(wrong.update(centre), FilterOutcome::accepted);
+  EXPECT_GT(std::abs(wrong.state()(2) - robot.theta_rad), 1e-3);
+  m.sensor_forward_m = std::nan("");
+  EXPECT_EQ(filter.update(m), FilterOutcome::non_finite);
+}

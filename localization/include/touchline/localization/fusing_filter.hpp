@@ -39,14 +39,16 @@
 
 namespace touchline::localization {
 
-// The bearing of a landmark at a known field position, in the robot's frame
-// (counter-clockwise from its heading).
+// The bearing of a landmark at a known field position, counter-clockwise from the robot's
+// heading, taken from a sensor `sensor_forward_m` ahead of the robot's centre on its
+// heading (a camera on a head mounted ahead of the wheels; 0: from the centre).
 struct BearingMeasurement {
   hal::Timestamp stamp;  // capture time
   double landmark_x_m = 0.0;
   double landmark_y_m = 0.0;
   double bearing_rad = 0.0;
   double variance_rad2 = 0.0;
+  double sensor_forward_m = 0.0;
 };
 
 // Range and bearing of a landmark at a known field position; row-major covariance of
