@@ -41,6 +41,8 @@ const std::vector<ParamSpec>& localization_keys() {
                       "fused: a goal corner's range standard deviation, as a share of the range"),
       optional_number("corner_range_min_std_m", 0.02, 0.0, 10.0, "fused: ... and at least this"),
       optional_number("corner_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a goal corner's bearing standard deviation"),
+      optional_boolean("poles", true, "fused: use the bearings of the landmark poles the camera task finds whole"),
+      optional_number("pole_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a pole's bearing standard deviation"),
       ParamSpec{"compare", ParamType::string_array, false, ParamValue(std::vector<std::string>{}), std::nullopt,
                 std::nullopt, 0, {"ballblaster"},
                 "fused: paper methods to run on the same inputs and score beside it (ballblaster: the Ball Blaster "
@@ -91,6 +93,9 @@ localization::RobotLocalizerConfig robot_localizer_config(const Board& board, co
   c.corner_range_rel_std = l.number("corner_range_rel_std");
   c.corner_range_min_std_m = l.number("corner_range_min_std_m");
   c.corner_bearing_std_rad = hal::deg_to_rad(l.number("corner_bearing_std_deg"));
+  c.use_poles = l.boolean("poles");
+  c.pole_bearing_std_rad = hal::deg_to_rad(l.number("pole_bearing_std_deg"));
+  if (const auto* camera = board.device("head_camera")) c.camera_forward_m = camera->role_params.number("mount_forward_m");
   const auto& compare = l.strings("compare");
   if (std::find(compare.begin(), compare.end(), "ballblaster") != compare.end()) {
     localization::RobotLocalizerConfig::BallBlaster b;

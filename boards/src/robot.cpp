@@ -755,7 +755,7 @@ class Robot::Impl {
     if (fused_) l.methods.push_back(score("odometry", truth_.odometry));
     if (localizer_) {
       const auto& c = localizer_->counters();
-      l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted;
+      l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted;
       if (ballblaster_channel_) {
         MethodScore b = score("ballblaster", truth_.ballblaster);
         b.fixes = c.ballblaster_corners.accepted;
@@ -772,6 +772,8 @@ class Robot::Impl {
       r.compass_accepted = c.compass.accepted;
       r.goal_corners_offered = c.goal_corners.offered;
       r.goal_corners_accepted = c.goal_corners.accepted;
+      r.poles_offered = c.poles.offered;
+      r.poles_accepted = c.poles.accepted;
       if (const auto* one = localizer_->filter()) {
         r.gated = one->counters().gated;
         r.late = one->counters().late;

@@ -48,6 +48,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                     {"frames_missed", f.frames_missed},
                     {"compass", {{"offered", f.compass_offered}, {"accepted", f.compass_accepted}}},
                     {"goal_corners", {{"offered", f.goal_corners_offered}, {"accepted", f.goal_corners_accepted}}},
+                    {"poles", {{"offered", f.poles_offered}, {"accepted", f.poles_accepted}}},
                     {"gated", f.gated},
                     {"late", f.late},
                     {"too_old", f.too_old},
@@ -214,7 +215,8 @@ std::string summary_text(const RunSummary& s) {
   if (s.localization.fused.enabled) {
     const auto& f = s.localization.fused;
     out << "  fused       " << f.odometry_steps << " odometry steps (" << f.odometry_steps_lost << " lost), "
-        << f.goal_corners_accepted << " of " << f.goal_corners_offered << " goal corners and " << f.compass_accepted
+        << f.goal_corners_accepted << " of " << f.goal_corners_offered << " goal corners, " << f.poles_accepted
+        << " of " << f.poles_offered << " pole bearings and " << f.compass_accepted
         << " of " << f.compass_offered << " compass headings accepted, " << f.gated << " gated, " << f.late
         << " late, " << f.too_old << " too old; " << f.frames << " frames read, " << f.frames_missed
         << " missed; health " << f.health;

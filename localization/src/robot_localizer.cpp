@@ -24,7 +24,8 @@ RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::
   }
   if (!std::isfinite(config.compass_offset_rad) || !non_negative(config.compass_min_std_rad) ||
       !positive(config.corner_range_rel_std) || !non_negative(config.corner_range_min_std_m) ||
-      !positive(config.corner_bearing_std_rad)) {
+      !positive(config.corner_bearing_std_rad) || !positive(config.pole_bearing_std_rad) ||
+      !std::isfinite(config.camera_forward_m)) {
     throw std::invalid_argument("localization: the compass offset and the measurement noises must be finite, the "
                                 "noises positive");
   }
@@ -32,6 +33,12 @@ RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::
     throw std::invalid_argument("localization: the field has " + std::to_string(field.goals.size()) +
                                 " goals; the percepts carry at most " + std::to_string(kMaxGoals));
   }
+  if (field.poles.size() > poles_.size()) {
+    throw std::invalid_argument("localization: the field has " + std::to_string(field.poles.size()) +
+                                " poles; the percepts carry at most " + std::to_string(poles_.size()));
+  }
+  pole_count_ = field.poles.size();
+  for (std::size_t i = 0; i < pole_count_; ++i) poles_[i] = field.poles[i].position;
   goal_count_ = field.goals.size();
   for (std::size_t i = 0; i < goal_count_; ++i) goals_[i] = field::goal_mouth(field.goals[i]);
   if (config.ballblaster) {
@@ -104,6 +111,21 @@ void RobotLocalizer::add_percepts(const vision::Percepts& p) {
   last_frame_ = p.sequence;
   if (p.outcome != vision::FrameOutcome::processed) return;
   ++counters_.frames;
+  if (config_.use_poles) {
+    for (std::size_t i = 0; i < p.pole_count && i < p.poles.size(); ++i) {
+      const auto& pole = p.poles[i];
+      // A pole cut by the frame's edge has no centre to take the bearing of (AVBSLS 4.2).
+      if (!pole.observation.complete || pole.field_index >= pole_count_) continue;
+      BearingMeasurement m;
+      m.stamp = p.capture_time;
+      m.landmark_x_m = poles_[pole.field_index][0];
+      m.landmark_y_m = poles_[pole.field_index][1];
+      m.bearing_rad = pole.bearing_rad;
+      m.variance_rad2 = config_.pole_bearing_std_rad * config_.pole_bearing_std_rad;
+      m.sensor_forward_m = config_.camera_forward_m;
+      count(counters_.poles, update(m));
+    }
+  }
   if (!config_.use_goal_corners) return;
   const auto corner = [&](const vision::FloorPointSighting& c,
                           const field::Point2& at) -> std::optional<RangeBearingMeasurement> {

@@ -356,3 +356,42 @@ TEST(ErrorStatistics, OnAFieldWithAGridTheShareInTheTrueBlock) {
   EXPECT_NEAR(*e.correct_block_rate(), 1.0 / 3.0, 1e-12);
   EXPECT_FALSE(loc::ErrorStatistics().correct_block_rate().has_value());
 }
+
+TEST(RobotLocalizer, WholePolesGiveBearingsFromTheCamera) {
+  // Two poles beside the field; the camera 5 cm ahead of the centre. Exact bearings from
+  // the camera correct a wrong start; a pole cut by the frame is not used.
+  field::Field f = two_goals();
+  field::Pole a, b;
+  a.position = {0.0, 1.2};
+  b.position = {0.0, -1.2};
+  f.poles = {a, b};
+  Drive d;
+  auto cfg = config({d.truth.x_m + 0.04, d.truth.y_m - 0.03, 0.03}, 0.1, 0.1);
+  cfg.use_goal_corners = false;
+  cfg.camera_forward_m = 0.05;
+  cfg.pole_bearing_std_rad = 0.002;
+  loc::RobotLocalizer l(cfg, f);
+  for (std::uint64_t k = 1; k <= 60; ++k) {
+    d.advance(4);
+    l.add_odometry(d.steps);
+    vision::Percepts p;
+    p.sequence = k;
+    p.capture_time = ms(d.t_ms);
+    p.outcome = vision::FrameOutcome::processed;
+    p.pole_count = 2;
+    const double cx = d.truth.x_m + 0.05 * std::cos(d.truth.theta_rad);
+    const double cy = d.truth.y_m + 0.05 * std::sin(d.truth.theta_rad);
+    for (std::size_t i = 0; i < 2; ++i) {
+      p.poles[i].field_index = static_cast<std::uint8_t>(i);
+      p.poles[i].observation.complete = k % 5 != 0;  // every fifth frame cuts them
+      p.poles[i].bearing_rad =
+          std::atan2(f.poles[i].position[1] - cy, f.poles[i].position[0] - cx) - d.truth.theta_rad;
+    }
+    l.add_percepts(p);
+  }
+  EXPECT_EQ(l.counters().poles.offered, 96u);
+  EXPECT_EQ(l.counters().poles.accepted, 96u);
+  EXPECT_NEAR(l.estimate().pose.x_m, d.truth.x_m, 2e-3);
+  EXPECT_NEAR(l.estimate().pose.y_m, d.truth.y_m, 1e-3);
+  EXPECT_NEAR(l.estimate().pose.theta_rad, d.truth.theta_rad, hal::deg_to_rad(0.1));
+}

@@ -116,6 +116,7 @@ struct FusedReport {
   std::uint64_t frames_missed = 0;  // percepts overwritten before the task read them
   std::uint64_t compass_offered = 0, compass_accepted = 0;
   std::uint64_t goal_corners_offered = 0, goal_corners_accepted = 0;
+  std::uint64_t poles_offered = 0, poles_accepted = 0;  // whole poles' bearings
   std::uint64_t gated = 0;    // rejected by the Mahalanobis gate
   std::uint64_t late = 0;     // applied at their capture time, in the history
   std::uint64_t too_old = 0;  // older than the history

@@ -11,7 +11,9 @@
 //   percepts   each goal corner on the floor as a range and a bearing from the robot's
 //              centre (Ball Blaster 4.5 and 5.2.1: the pipeline triangulates it from the
 //              camera's height), matched to its field position by the goal's colour and
-//              its side; range noise relative with a floor, bearing noise absolute.
+//              its side; range noise relative with a floor, bearing noise absolute;
+//              and each landmark pole found whole (AVBSLS 4.2's completeness) as a
+//              bearing from the camera, `camera_forward_m` ahead of the centre.
 //
 // Late measurements are the filter's business (its history); a measurement the filter
 // rejects is counted by kind.
@@ -56,6 +58,9 @@ struct RobotLocalizerConfig {
   double corner_range_rel_std = 0.05;
   double corner_range_min_std_m = 0.02;
   double corner_bearing_std_rad = 0.02;
+  bool use_poles = true;
+  double pole_bearing_std_rad = 0.02;
+  double camera_forward_m = 0.0;  // where the camera's bearings are taken from
   // The Ball Blaster EKF alongside (a differential drive's wheel base, the corners' vision).
   struct BallBlaster {
     BallBlasterEkfConfig ekf;
@@ -78,6 +83,7 @@ struct RobotLocalizerCounters {
   std::uint64_t frames_missed = 0;  // percepts published but overwritten before they were read
   MeasurementCounts compass;
   MeasurementCounts goal_corners;
+  MeasurementCounts poles;
   MeasurementCounts goal_pair_fixes;      // multi_hypothesis: a goal's two corners as one fix
   MeasurementCounts ballblaster_corners;  // offered to and accepted by the Ball Blaster EKF
 };
@@ -127,6 +133,8 @@ class RobotLocalizer {
   std::optional<CornerVision> corner_vision_;
   std::array<field::GoalMouth, kMaxGoals> goals_{};
   std::size_t goal_count_ = 0;
+  std::array<field::Point2, vision::Percepts::kMaxPoles> poles_{};
+  std::size_t pole_count_ = 0;
   std::uint64_t last_step_ = 0;
   hal::Pose2 odometry_pose_;  // at the newest step seen
   hal::Timestamp last_compass_;
