@@ -183,12 +183,15 @@ class PlainEkf {
   Eigen::VectorXd floor_;
 };
 
-void ekf_touchline(benchmark::State& state, std::size_t landmarks) {
+// The measured loop, the same for every filter: one odometry step and `landmarks`
+// range-bearing updates per iteration, from the same recorded data. `accepted` says
+// whether an update's result counts as accepted (an outcome, or the baseline's bool).
+// Sets the accepted_share counter.
+template <class Filter, class Accepted>
+void run_cycles(benchmark::State& state, Filter& filter, std::size_t landmarks, Accepted accepted) {
   const Data& d = data();
-  loc::FusingFilter filter;
-  filter.reset(start(), hal::Timestamp{});
   std::int64_t step = 0;
-  std::uint64_t accepted = 0;
+  std::uint64_t count = 0;
   for (auto _ : state) {
     const auto i = static_cast<std::size_t>(step % kSteps);
     ++step;
@@ -199,35 +202,26 @@ void ekf_touchline(benchmark::State& state, std::size_t landmarks) {
     for (std::size_t l = 0; l < landmarks; ++l) {
       loc::RangeBearingMeasurement m = d.seen[i][l];
       m.stamp = now;
-      accepted += filter.update(m) == loc::FilterOutcome::accepted;
+      count += accepted(filter.update(m)) ? 1 : 0;
     }
-    benchmark::DoNotOptimize(filter.state());
+    benchmark::ClobberMemory();
   }
   state.counters["accepted_share"] =
-      static_cast<double>(accepted) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
+      static_cast<double>(count) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
+}
+
+constexpr auto kOutcomeAccepted = [](loc::FilterOutcome o) { return o == loc::FilterOutcome::accepted; };
+constexpr auto kBoolAccepted = [](bool b) { return b; };
+
+void ekf_touchline(benchmark::State& state, std::size_t landmarks) {
+  loc::FusingFilter filter;
+  filter.reset(start(), hal::Timestamp{});
+  run_cycles(state, filter, landmarks, kOutcomeAccepted);
 }
 
 void ekf_baseline(benchmark::State& state, std::size_t landmarks) {
-  const Data& d = data();
   PlainEkf filter;
-  std::int64_t step = 0;
-  std::uint64_t accepted = 0;
-  for (auto _ : state) {
-    const auto i = static_cast<std::size_t>(step % kSteps);
-    ++step;
-    const hal::Timestamp now = hal::Timestamp::from_ns(step * kStepNs);
-    loc::OdometryIncrement u = d.odometry[i];
-    u.stamp = now;
-    filter.predict(u);
-    for (std::size_t l = 0; l < landmarks; ++l) {
-      loc::RangeBearingMeasurement m = d.seen[i][l];
-      m.stamp = now;
-      accepted += filter.update(m);
-    }
-    benchmark::DoNotOptimize(filter.state().data());
-  }
-  state.counters["accepted_share"] =
-      static_cast<double>(accepted) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
+  run_cycles(state, filter, landmarks, kBoolAccepted);
 }
 
 // A predict, and one landmark update captured 10 steps ago: the filter files it in its
@@ -320,7 +314,6 @@ class PlainMultiHypothesis {
 };
 
 void mhf_touchline(benchmark::State& state, std::size_t h, std::size_t landmarks) {
-  const Data& d = data();
   loc::MultiHypothesisConfig config;
   config.max_hypotheses = h;
   config.merge_chi2 = 0.0;
@@ -328,49 +321,14 @@ void mhf_touchline(benchmark::State& state, std::size_t h, std::size_t landmarks
   auto filter = std::make_unique<loc::MultiHypothesisFilter>(config);
   filter->reset(seed(0, h), hal::Timestamp{});
   for (std::size_t k = 1; k < h; ++k) filter->add(seed(k, h), hal::Timestamp{});
-  std::int64_t step = 0;
-  std::uint64_t accepted = 0;
-  for (auto _ : state) {
-    const auto i = static_cast<std::size_t>(step % kSteps);
-    ++step;
-    const hal::Timestamp now = hal::Timestamp::from_ns(step * kStepNs);
-    loc::OdometryIncrement u = d.odometry[i];
-    u.stamp = now;
-    filter->predict(u);
-    for (std::size_t l = 0; l < landmarks; ++l) {
-      loc::RangeBearingMeasurement m = d.seen[i][l];
-      m.stamp = now;
-      accepted += filter->update(m) == loc::FilterOutcome::accepted;
-    }
-    benchmark::DoNotOptimize(filter->estimate());
-  }
+  run_cycles(state, *filter, landmarks, kOutcomeAccepted);
   state.counters["hypotheses"] = static_cast<double>(filter->hypotheses());
-  state.counters["accepted_share"] =
-      static_cast<double>(accepted) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
 }
 
 void mhf_baseline(benchmark::State& state, std::size_t h, std::size_t landmarks) {
-  const Data& d = data();
   PlainMultiHypothesis filter(h);
-  std::int64_t step = 0;
-  std::uint64_t accepted = 0;
-  for (auto _ : state) {
-    const auto i = static_cast<std::size_t>(step % kSteps);
-    ++step;
-    const hal::Timestamp now = hal::Timestamp::from_ns(step * kStepNs);
-    loc::OdometryIncrement u = d.odometry[i];
-    u.stamp = now;
-    filter.predict(u);
-    for (std::size_t l = 0; l < landmarks; ++l) {
-      loc::RangeBearingMeasurement m = d.seen[i][l];
-      m.stamp = now;
-      accepted += filter.update(m);
-    }
-    benchmark::DoNotOptimize(filter.best_state().data());
-  }
+  run_cycles(state, filter, landmarks, kBoolAccepted);
   state.counters["hypotheses"] = static_cast<double>(h);
-  state.counters["accepted_share"] =
-      static_cast<double>(accepted) / static_cast<double>(state.iterations() * static_cast<std::int64_t>(landmarks));
 }
 
 }  // namespace
