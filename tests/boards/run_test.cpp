@@ -371,3 +371,23 @@ TEST(Run, AfterAKidnappingTheMultiHypothesisFilterRecoversAndOneFilterDoesNot) {
   EXPECT_EQ(h.health, "ok");
   EXPECT_LT(multi.wall_contacts, one.wall_contacts);  // it steers by what it knows
 }
+
+// The AVBSLS board: the kid-size field's poles, found whole by the pipeline, as bearings
+// from the head camera ahead of the centre, with the compass. Scored by the paper's own
+// measure too, the share of estimates in the true 30 cm block.
+TEST(Run, TheAvbslsBoardFusesPoleBearingsAndScoresTheGridBlocks) {
+  const auto s = run(boards::load_board(touchline::testing::source_dir() / "boards" / "sim-avbsls.toml"), 1, 30.0);
+  const auto& l = s.localization;
+  ASSERT_EQ(l.method, "fused");
+  ASSERT_GE(l.methods.size(), 2u);
+  const auto& fused = l.methods[0];
+  const auto& odometry = l.methods[1];
+  EXPECT_GT(l.fused.poles_accepted, 100u);
+  EXPECT_LT(fused.position_rmse_m, 0.08);
+  EXPECT_LT(fused.position_rmse_m, odometry.position_rmse_m / 3.0);
+  ASSERT_TRUE(fused.correct_block_rate.has_value());
+  ASSERT_TRUE(odometry.correct_block_rate.has_value());
+  EXPECT_GT(*fused.correct_block_rate, 0.8);
+  EXPECT_GT(*fused.correct_block_rate, *odometry.correct_block_rate);
+  EXPECT_EQ(l.fused.frames_missed, 0u);
+}
