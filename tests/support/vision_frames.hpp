@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "touchline/boards/board.hpp"
 #include "touchline/field/field.hpp"
+#include "touchline/hal/camera.hpp"
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/class_image.hpp"
@@ -22,6 +24,20 @@
 #include "touchline/vision/colour_table.hpp"
 
 namespace touchline::testing {
+
+// A packed YUYV buffer as the frame a camera delivers (it must outlive the view).
+inline hal::FrameView yuyv_view(const std::vector<std::uint8_t>& yuyv, int w, int h, std::uint64_t sequence,
+                                hal::Timestamp t) {
+  hal::FrameView f;
+  f.data = std::as_bytes(std::span(yuyv));
+  f.width = static_cast<std::uint32_t>(w);
+  f.height = static_cast<std::uint32_t>(h);
+  f.stride_bytes = static_cast<std::uint32_t>(w * 2);
+  f.pixel_format = hal::PixelFormat::yuyv;
+  f.sequence = sequence;
+  f.capture_time = t;
+  return f;
+}
 
 inline field::Field ballblaster_field() {
   return boards::load_field(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/fields/ballblaster.toml");

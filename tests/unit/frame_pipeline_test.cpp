@@ -16,6 +16,8 @@
 #include "touchline/vision/frame_pipeline.hpp"
 #include "vision_frames.hpp"
 
+using touchline::testing::yuyv_view;
+
 namespace vision = touchline::vision;
 namespace hal = touchline::hal;
 namespace mocks = touchline::mocks;
@@ -28,18 +30,6 @@ using tt::cls;
 
 constexpr double kHeight = 0.12;  // tt::render_frame's camera, mounted at the robot's centre
 constexpr double kTilt = -0.2;
-
-hal::FrameView view_of(const std::vector<std::uint8_t>& yuyv, int w, int h, std::uint64_t sequence, hal::Timestamp t) {
-  hal::FrameView f;
-  f.data = std::as_bytes(std::span(yuyv));
-  f.width = static_cast<std::uint32_t>(w);
-  f.height = static_cast<std::uint32_t>(h);
-  f.stride_bytes = static_cast<std::uint32_t>(w * 2);
-  f.pixel_format = hal::PixelFormat::yuyv;
-  f.sequence = sequence;
-  f.capture_time = t;
-  return f;
-}
 
 // The Ball Blaster field's pipeline on tt::renderer()'s camera, with the trained table.
 vision::FramePipelineConfig ballblaster_config() {
@@ -83,7 +73,7 @@ TEST(FramePipeline, FindsTheBallWithItsBearingAndDistanceFromTheRobot) {
         const auto t = hal::Timestamp{} + std::chrono::milliseconds(50 * seq);
         vision::Percepts p;
         const auto before = tt::heap_allocations();
-        pipeline.process(view_of(f.yuyv, f.width, f.height, seq, t), vision::HeadAngles{s.pan, s.tilt}, p);
+        pipeline.process(yuyv_view(f.yuyv, f.width, f.height, seq, t), vision::HeadAngles{s.pan, s.tilt}, p);
         EXPECT_EQ(tt::heap_allocations(), before) << "process() allocated";
         EXPECT_EQ(p.outcome, vision::FrameOutcome::processed);
         EXPECT_EQ(p.sequence, seq);
@@ -116,7 +106,7 @@ TEST(FramePipeline, GivesTheGoalsMouthCornersOnTheFloor) {
     auto f = tt::render_frame(tt::renderer(), s, 2.0, 7);
     f.encode();
     vision::Percepts p;
-    pipeline.process(view_of(f.yuyv, f.width, f.height, 1, {}), vision::HeadAngles{0.0, kTilt}, p);
+    pipeline.process(yuyv_view(f.yuyv, f.width, f.height, 1, {}), vision::HeadAngles{0.0, kTilt}, p);
     ASSERT_EQ(p.goal_count, 1) << "only the blue goal is in view";
     const auto& g = p.goals[0];
     EXPECT_EQ(g.field_index, 0);
@@ -163,7 +153,7 @@ TEST(FramePipeline, TakesTheHeadsAnglesAtTheCaptureTimeNotTheLatest) {
   s.ball = {s.robot.x_m + 0.5 * std::cos(pan_at_capture + 0.05), 0.5 * std::sin(pan_at_capture + 0.05)};
   auto f = tt::render_frame(tt::renderer(), s, 2.0, 3);
   f.encode();
-  const auto frame = view_of(f.yuyv, f.width, f.height, 9, capture);
+  const auto frame = yuyv_view(f.yuyv, f.width, f.height, 9, capture);
   const double want = truth(s.robot, s.ball[0], s.ball[1]).bearing;
 
   vision::Percepts p;
@@ -181,11 +171,11 @@ TEST(FramePipeline, TakesTheHeadsAnglesAtTheCaptureTimeNotTheLatest) {
 
   // A frame older than the history, or too far past it: no angles, no percepts, counted.
   vision::Percepts old;
-  pipeline.process(view_of(f.yuyv, f.width, f.height, 10, t0 - std::chrono::milliseconds(5)), &history, old);
+  pipeline.process(yuyv_view(f.yuyv, f.width, f.height, 10, t0 - std::chrono::milliseconds(5)), &history, old);
   EXPECT_EQ(old.outcome, vision::FrameOutcome::no_head_angles);
   EXPECT_FALSE(old.ball.seen);
   EXPECT_EQ(old.sequence, 10U);
-  pipeline.process(view_of(f.yuyv, f.width, f.height, 11, t0 + std::chrono::milliseconds(300)), &history, old);
+  pipeline.process(yuyv_view(f.yuyv, f.width, f.height, 11, t0 + std::chrono::milliseconds(300)), &history, old);
   EXPECT_EQ(old.outcome, vision::FrameOutcome::no_head_angles);
   EXPECT_EQ(pipeline.counters().no_head_angles, 2U);
   EXPECT_EQ(pipeline.counters().processed, 2U);
@@ -195,14 +185,14 @@ TEST(FramePipeline, RefusesAFrameOfAnotherFormatOrSize) {
   vision::FramePipeline pipeline(tt::trained_table(), ballblaster_config());
   std::vector<std::uint8_t> bytes(320 * 240 * 2, 128);
   vision::Percepts p;
-  auto frame = view_of(bytes, 320, 240, 1, {});
+  auto frame = yuyv_view(bytes, 320, 240, 1, {});
   frame.pixel_format = hal::PixelFormat::grey;
   pipeline.process(frame, vision::HeadAngles{}, p);
   EXPECT_EQ(p.outcome, vision::FrameOutcome::wrong_format);
-  frame = view_of(bytes, 160, 120, 2, {});
+  frame = yuyv_view(bytes, 160, 120, 2, {});
   pipeline.process(frame, vision::HeadAngles{}, p);
   EXPECT_EQ(p.outcome, vision::FrameOutcome::wrong_format);
-  frame = view_of(bytes, 320, 240, 3, {});
+  frame = yuyv_view(bytes, 320, 240, 3, {});
   frame.data = frame.data.first(1000);  // cut short
   pipeline.process(frame, vision::HeadAngles{}, p);
   EXPECT_EQ(p.outcome, vision::FrameOutcome::wrong_format);
@@ -245,7 +235,7 @@ TEST(FramePipeline, TheAvbslsBoardsPipelineFindsBothPolesThroughItsColourTable) 
       for (auto& b : rgb) b = static_cast<std::uint8_t>(std::clamp(std::lround(b + noise(rng)), 0L, 255L));
       vision::encode_yuyv(rgb, config.camera.width, config.camera.height, yuyv);
       vision::Percepts p;
-      pipeline.process(view_of(yuyv, config.camera.width, config.camera.height, 1, {}), vision::HeadAngles{}, p);
+      pipeline.process(yuyv_view(yuyv, config.camera.width, config.camera.height, 1, {}), vision::HeadAngles{}, p);
       const vision::PoleSighting* found = nullptr;
       for (std::size_t k = 0; k < p.pole_count; ++k)
         if (p.poles[k].field_index == i) found = &p.poles[k];

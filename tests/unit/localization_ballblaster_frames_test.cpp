@@ -19,6 +19,8 @@
 #include "touchline/vision/frame_pipeline.hpp"
 #include "vision_frames.hpp"
 
+using touchline::testing::yuyv_view;
+
 namespace hal = touchline::hal;
 namespace loc = touchline::localization;
 namespace vision = touchline::vision;
@@ -38,18 +40,6 @@ vision::FramePipelineConfig pipeline_config() {
   c.ball = tt::cls("orange");
   c.goals = {{0, tt::cls("blue")}, {1, tt::cls("yellow")}};
   return c;
-}
-
-hal::FrameView view_of(const std::vector<std::uint8_t>& yuyv, int w, int h, std::uint64_t sequence, hal::Timestamp t) {
-  hal::FrameView f;
-  f.data = std::as_bytes(std::span(yuyv));
-  f.width = static_cast<std::uint32_t>(w);
-  f.height = static_cast<std::uint32_t>(h);
-  f.stride_bytes = static_cast<std::uint32_t>(w * 2);
-  f.pixel_format = hal::PixelFormat::yuyv;
-  f.sequence = sequence;
-  f.capture_time = t;
-  return f;
 }
 
 Eigen::Vector2d relative(const hal::Pose2& robot, const Eigen::Vector2d& w) {
@@ -103,7 +93,7 @@ TEST(BallBlasterFrames, TheFilterFindsThePoseFromRenderedFrames) {
       img.encode();
       const auto t = hal::Timestamp{} + std::chrono::milliseconds(50 * seq);
       vision::Percepts p;
-      pipeline.process(view_of(img.yuyv, img.width, img.height, seq++, t), vision::HeadAngles{shot.pan, shot.tilt}, p);
+      pipeline.process(yuyv_view(img.yuyv, img.width, img.height, seq++, t), vision::HeadAngles{shot.pan, shot.tilt}, p);
       std::array<loc::CornerObservation, 8> obs{};
       const auto before = tt::heap_allocations();
       const std::size_t n = loc::corner_observations(cv, p, obs);
