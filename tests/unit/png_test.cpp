@@ -1,9 +1,12 @@
-// The PNG writer: signature, chunks with correct CRCs, stored deflate blocks and Adler-32.
+// The PNG writer: signature, chunks with correct CRCs, stored deflate blocks and Adler-32;
+// deflated images read back to the same pixels.
 
 #include <gtest/gtest.h>
 
+#include <random>
 #include <string>
 
+#include "png_decode.hpp"
 #include "touchline/image/png.hpp"
 
 namespace image = touchline::image;
@@ -63,4 +66,55 @@ TEST(Png, LargeImagesSpanSeveralStoredBlocks) {
 
 TEST(Png, AWrongSizeIsRefused) {
   EXPECT_THROW(image::encode_png_rgb(std::vector<std::uint8_t>(5), 2, 2), std::invalid_argument);
+}
+
+namespace {
+// Flat areas, lines and gradients, as a plot has, and a noisy band that no filter predicts.
+std::vector<std::uint8_t> test_picture(std::uint32_t w, std::uint32_t h) {
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+  std::mt19937 noise(5);
+  for (std::uint32_t y = 0; y < h; ++y) {
+    for (std::uint32_t x = 0; x < w; ++x) {
+      auto* p = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+      p[0] = static_cast<std::uint8_t>(x < w / 2 ? 140 : x * 255 / w);
+      p[1] = static_cast<std::uint8_t>(y % 17 == 0 ? 255 : 195);
+      p[2] = static_cast<std::uint8_t>(y > h - 8 ? noise() : (x + y) & 0xFF);
+    }
+  }
+  return rgb;
+}
+}  // namespace
+
+TEST(Png, DeflatedImagesDecodeToTheSamePixels) {
+  for (const auto& [w, h] : {std::pair{1u, 1u}, {2u, 3u}, {97u, 41u}, {400u, 300u}}) {
+    const auto rgb = test_picture(w, h);
+    const auto png = image::encode_png_rgb(rgb, w, h, image::PngCompression::deflate);
+    const auto decoded = touchline::testing::decode_png_rgb(png);
+    ASSERT_EQ(decoded.error, "") << w << " x " << h;
+    EXPECT_EQ(decoded.width, w);
+    EXPECT_EQ(decoded.height, h);
+    EXPECT_EQ(decoded.rgb, rgb) << w << " x " << h;
+  }
+}
+
+TEST(Png, StoredImagesDecodeToTheSamePixelsToo) {
+  const auto rgb = test_picture(97, 41);
+  const auto decoded = touchline::testing::decode_png_rgb(image::encode_png_rgb(rgb, 97, 41));
+  ASSERT_EQ(decoded.error, "");
+  EXPECT_EQ(decoded.rgb, rgb);
+}
+
+TEST(Png, DeflateShrinksAPictureOfFlatColours) {
+  const auto rgb = test_picture(400, 300);
+  const auto stored = image::encode_png_rgb(rgb, 400, 300, image::PngCompression::stored);
+  const auto deflated = image::encode_png_rgb(rgb, 400, 300, image::PngCompression::deflate);
+  EXPECT_GT(stored.size(), 360'000u);
+  EXPECT_LT(deflated.size(), stored.size() / 10);
+}
+
+TEST(Png, ADamagedChunkIsCaughtByItsCrc) {
+  // The decoder the other tests trust must notice damage, or their checks mean nothing.
+  auto png = image::encode_png_rgb(test_picture(20, 10), 20, 10, image::PngCompression::deflate);
+  png[45] ^= 0x10;  // inside IDAT's data
+  EXPECT_EQ(touchline::testing::decode_png_rgb(png).error, "bad CRC in chunk IDAT");
 }
