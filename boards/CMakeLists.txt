@@ -23,6 +23,7 @@ touchline_library(boards SOURCES
   src/localization_config.cpp
   src/robot.cpp
   src/run_summary.cpp
+  src/run_track.cpp
   DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control
           touchline::drivers touchline::mocks touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)

@@ -165,6 +165,7 @@ class Robot::Impl {
     const hal::Timestamp t0 = realtime_ ? clock_->now() + std::chrono::milliseconds(20) : clock_->now();
     if (world_) world_->set_start(t0);
     exec_->set_start_time(t0);
+    start_time_ = t0;
     {
       const executive::LogicalTimeScope at_start(t0);
       start_devices();
@@ -369,6 +370,18 @@ class Robot::Impl {
         add_camera_task(cfg);
       }
     }
+    // Every estimate scored against the truth, the acted-on one first, under the names the
+    // summary's methods give them; the track keeps the same ones.
+    compared_.push_back({board_.localization.string("method"), estimate_channel_, &truth_.estimate});
+    if (fused_) compared_.push_back({"odometry", odometry_channel_, &truth_.odometry});
+    if (ballblaster_channel_) compared_.push_back({"ballblaster", ballblaster_channel_, &truth_.ballblaster});
+    if (options_.keep_track) {
+      std::vector<std::string> names;
+      for (const auto& c : compared_) names.push_back(c.name);
+      track_ = std::make_unique<TrackRecorder>(names, world_ != nullptr, options_.track_interval_s,
+                                               board_.base_period_us, options_.duration_s);
+      track_estimates_.resize(compared_.size());
+    }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
     exec_->set_safe_stop([this] { safe_stop(); });
     // The tick thread must not block on stderr: overruns go into a fixed ring, printed
@@ -533,6 +546,7 @@ class Robot::Impl {
     if (ball_channel_ && ball_channel_->peek().value.active) ++truth_.ball_held_ticks;
     if (reverse_collision_channel_ && reverse_collision_channel_->peek().value.active) ++truth_.reverse_collision_ticks;
     if (lift_off_channel_ && lift_off_channel_->peek().value.active) ++truth_.lift_off_ticks;
+    if (track_) record_track(ctx);
     if (!world_) return;
     score_percepts();
     const hal::Pose2 truth_now = world_->state_at(ctx.release).pose;
@@ -544,16 +558,32 @@ class Robot::Impl {
     const auto& est = estimate_channel_->peek();
     if (est.version == last_estimate_version_) return;
     last_estimate_version_ = est.version;
-    truth_.estimate.add(est.value, world_->state_at(est.stamp).pose);
-    // Dead reckoning at the same instants, for comparison.
-    if (fused_) {
-      const auto& odom = odometry_channel_->peek();
-      if (odom.written()) truth_.odometry.add(odom.value, world_->state_at(odom.stamp).pose);
+    // The others (dead reckoning, a compared method) at the same instants.
+    for (const auto& c : compared_) {
+      const auto& e = c.channel->peek();
+      if (e.written()) c.stats->add(e.value, world_->state_at(e.stamp).pose);
     }
-    if (ballblaster_channel_) {
-      const auto& b = ballblaster_channel_->peek();
-      if (b.written()) truth_.ballblaster.add(b.value, world_->state_at(b.stamp).pose);
+  }
+
+  // The track for a plot: each compared estimate and the truth every sample interval, and
+  // the landmarks of each new frame with the true pose at its capture.
+  void record_track(const TickContext& ctx) {
+    if (world_ && percepts_channel_ != nullptr) {
+      const auto& p = percepts_channel_->peek();
+      if (p.version != last_track_percepts_version_) {
+        last_track_percepts_version_ = p.version;
+        track_->add_percepts(p.value, std::chrono::duration<double>(p.value.capture_time - start_time_).count(),
+                             world_->state_at(p.value.capture_time).pose, board_.field.model);
+      }
     }
+    if (!track_->due(ctx.tick)) return;
+    for (std::size_t i = 0; i < compared_.size(); ++i) {
+      const auto& e = compared_[i].channel->peek();
+      if (!e.written()) return;  // the first ticks, before every method has published
+      track_estimates_[i] = e.value;
+    }
+    const double t_s = static_cast<double>(ctx.tick * static_cast<std::uint64_t>(board_.base_period_us)) / 1e6;
+    track_->add_sample(t_s, world_ ? world_->state_at(ctx.release).pose : hal::Pose2{}, track_estimates_);
   }
 
   // Each new percept against the world at the frame's capture time: was the ball in view
@@ -718,6 +748,7 @@ class Robot::Impl {
       }
     }
     s.trace_hash = exec_->trace_hex();
+    if (track_) s.track = track_->track();
     return s;
   }
 
@@ -852,6 +883,16 @@ class Robot::Impl {
 
   Truth truth_;
   std::uint64_t last_estimate_version_ = 0;
+  struct Compared {
+    std::string name;
+    executive::Channel<PoseEstimate>* channel = nullptr;
+    localization::ErrorStatistics* stats = nullptr;
+  };
+  std::vector<Compared> compared_;
+  hal::Timestamp start_time_{};
+  std::unique_ptr<TrackRecorder> track_;  // with RunOptions::keep_track
+  std::vector<PoseEstimate> track_estimates_;
+  std::uint64_t last_track_percepts_version_ = 0;
 
   struct OverrunNote {
     const char* task = nullptr;  // the executive's own copy of the name: stable

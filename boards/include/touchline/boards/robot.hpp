@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/run_track.hpp"
 #include "touchline/executive/realtime.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/sim_world.hpp"
@@ -45,6 +46,10 @@ struct RunOptions {
   executive::RealtimeSetup realtime_setup;  // priorities, locked memory, CPU (real clock only)
   // Called now and then with the fraction done (0..1); for a progress bar.
   std::function<void(double)> progress;
+  // Keep the run's track (RunSummary::track) for a plot: a sample every track_interval_s,
+  // its room reserved for duration_s at the start.
+  bool keep_track = false;
+  double track_interval_s = 0.1;
 };
 
 struct TaskReport {
@@ -204,6 +209,8 @@ struct RunSummary {
   VisionReport vision;
 
   std::string trace_hash;
+
+  RunTrack track;  // with RunOptions::keep_track; not in the JSON
 };
 
 // A robot assembled from a board, for callers that drive the ticks themselves (tests
