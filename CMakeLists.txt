@@ -52,6 +52,7 @@ add_subdirectory(control)
 add_subdirectory(drivers)
 add_subdirectory(mocks)
 add_subdirectory(boards)
+add_subdirectory(plot)
 add_subdirectory(apps)
 
 if(TOUCHLINE_BUILD_TESTS)

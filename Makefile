@@ -1,7 +1,7 @@
 # The two commands of the quick start, and a few more. Every target installs what is
 # missing first (scripts/install-deps: Debian packages, as root or through sudo).
 #
-#   make run     build, and run the default simulated robot (boards/sim.toml)
+#   make run     build, and run the default simulated robot (boards/sim.toml); plot in build/run.png
 #   make test    build, and run every test
 #
 # Others: make build, make deps, make bench, make bench-kernel, make asan, make tsan, make clean,
@@ -30,7 +30,7 @@ build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
 run: build
-	$(BUILD_DIR)/apps/touchline run --board boards/sim.toml --summary $(BUILD_DIR)/summary.json
+	$(BUILD_DIR)/apps/touchline run --board boards/sim.toml --summary $(BUILD_DIR)/summary.json --plot $(BUILD_DIR)/run.png
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)

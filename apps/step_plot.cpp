@@ -5,9 +5,13 @@
 #include <cstdio>
 #include <vector>
 
+#include "touchline/plot/run_plot.hpp"
+
 namespace touchline::apps {
 
 namespace {
+
+using plot::tick_step;
 
 constexpr double kWidth = 760, kLeft = 70, kRight = 20, kPlotWidth = kWidth - kLeft - kRight;
 
@@ -16,16 +20,6 @@ std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", v);
   return b;
-}
-
-// Round tick spacing (1, 2 or 5 times a power of ten) giving about `wanted` ticks.
-double tick_step(double span, int wanted) {
-  const double raw = span / wanted;
-  const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {1.0, 2.0, 5.0, 10.0}) {
-    if (m * p >= raw) return m * p;
-  }
-  return 10.0 * p;
 }
 
 struct Panel {

@@ -24,6 +24,7 @@
 #include "touchline/drivers/monotonic_clock.hpp"
 #include "touchline/executive/executive.hpp"
 #include "touchline/image/png.hpp"
+#include "touchline/plot/run_plot.hpp"
 #include "touchline/version.hpp"
 
 namespace {
@@ -65,13 +66,14 @@ struct RunArgs {
   bool duration_set = false;
   std::uint64_t seed = 1;
   std::string summary_file;
+  std::string plot_file;
   bool realtime = false;
   bool quiet = false;
   touchline::executive::RealtimeSetup rt;
 };
 
 int run_command(const RunArgs& a) {
-  const auto& [board_file, sim, duration, duration_set, seed, summary_file, realtime, quiet, rt] = a;
+  const auto& [board_file, sim, duration, duration_set, seed, summary_file, plot_file, realtime, quiet, rt] = a;
   const auto board = touchline::boards::load_board(board_file, {sim});
   touchline::boards::RunOptions options;
   options.duration_s = duration_set ? duration : board.run.number("duration_s");
@@ -80,6 +82,15 @@ int run_command(const RunArgs& a) {
   options.realtime_setup = rt;
   ProgressBar bar(!quiet && isatty(STDERR_FILENO) != 0);
   options.progress = [&bar](double f) { bar.update(f); };
+  if (!plot_file.empty()) {
+    // Found out now, not after a long run: the file can be written (appending leaves an
+    // existing one as it is until the plot replaces it).
+    if (!std::ofstream(plot_file, std::ios::app)) {
+      std::cerr << "touchline: cannot write the plot to " << plot_file << '\n';
+      return kFailure;
+    }
+    options.keep_track = true;
+  }
 
   const auto summary = touchline::boards::run_robot(board, options);
   if (!quiet) std::cout << touchline::boards::summary_text(summary);
@@ -92,6 +103,13 @@ int run_command(const RunArgs& a) {
       return kFailure;
     }
     if (!quiet) std::cout << "summary written to " << summary_file << '\n';
+  }
+  if (!plot_file.empty()) {
+    if (const auto err = touchline::plot::write_run_plot(plot_file, summary, board); !err.empty()) {
+      std::cerr << "touchline: cannot write the plot: " << err << '\n';
+      return kFailure;
+    }
+    if (!quiet) std::cout << "plot written to " << plot_file << '\n';
   }
   for (const auto& w : summary.realtime_warnings) std::cerr << "touchline: warning: " << w << '\n';
   if (summary.stopped_by_overrun) {
@@ -206,6 +224,9 @@ int main(int argc, char** argv) {
                            ->check(CLI::PositiveNumber);
   run->add_option("--seed", ra.seed, "Seed of every simulated noise source")->capture_default_str();
   run->add_option("--summary", ra.summary_file, "Write the JSON summary to this file");
+  run->add_option("--plot", ra.plot_file,
+                  "Draw the run into this PNG: the field, the true path, each method's estimate, 95% ellipses, "
+                  "the landmarks seen (docs/plots.md)");
   run->add_flag("--realtime", ra.realtime, "Pace the schedule on the real clock (virtual time is the default when every device is simulated)");
   run->add_option("--sim", ra.sim, "Switch a device to its sim backend (repeatable): --sim pan_tilt");
   run->add_flag("--quiet,-q", ra.quiet, "Print nothing but errors");

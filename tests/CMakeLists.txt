@@ -45,6 +45,8 @@ touchline_test(wheel_controller_test SOURCES unit/wheel_controller_test.cpp supp
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)
+# The run's track and its plot (touchline run --plot).
+touchline_test(run_plot_test SOURCES plot/run_plot_test.cpp DEPENDS touchline::plot ZLIB::ZLIB)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp support/heap_counter.cpp DEPENDS touchline::boards)
 touchline_test(realtime_test SERIAL SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
 # Over pseudo-terminals (openpty is in glibc's libc since 2.34: no -lutil).
@@ -77,7 +79,7 @@ touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_
                support/heap_counter.cpp DEPENDS touchline::drivers)
 # GPIO lines and the ball-sensor device against a fake of the GPIO seam.
 touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
-touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal)
+touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal touchline::image ZLIB::ZLIB)
 add_dependencies(cli_test touchline)
 
 # Tests inside a real Linux kernel in QEMU (label `kernel`).

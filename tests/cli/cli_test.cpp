@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "png_decode.hpp"
 #include "temp_board.hpp"
 
 using ::testing::HasSubstr;
@@ -124,6 +125,25 @@ TEST(Cli, AnUnwritableSummaryExitsWithOne) {
   const auto r = touchline_cli("run --quiet --board boards/sim.toml --duration 0.1 --summary /nonexistent/dir/s.json");
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.err, HasSubstr("cannot write the summary to /nonexistent/dir/s.json"));
+}
+
+TEST(Cli, RunDrawsThePlot) {
+  TempBoardDir dir;
+  const auto png = dir.path() / "run.png";
+  const auto r = touchline_cli("run --board boards/sim.toml --duration 2 --plot '" + png.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("plot written to " + png.string()));
+  const auto decoded = touchline::testing::decode_png_file(png.string());
+  ASSERT_EQ(decoded.error, "");
+  EXPECT_EQ(decoded.width, 1200u);
+  EXPECT_EQ(decoded.height, 800u);
+}
+
+TEST(Cli, AnUnwritablePlotExitsWithOneBeforeTheRun) {
+  const auto r = touchline_cli("run --board boards/sim.toml --plot /nonexistent/dir/run.png");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("touchline: cannot write the plot to /nonexistent/dir/run.png"));
+  EXPECT_EQ(r.out, "");  // the 60 s match was not played first
 }
 
 TEST(Cli, LatencyMeasuresWakeUps) {
