@@ -21,6 +21,7 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/boards/route_file.hpp"
 #include "touchline/drivers/monotonic_clock.hpp"
 #include "touchline/executive/executive.hpp"
 #include "touchline/image/png.hpp"
@@ -34,11 +35,16 @@ using touchline::apps::kUsage;
 
 using touchline::boards::BoardError;
 
-void print_board_error(const BoardError& e) {
+void print_board_error(const BoardError& e, const char* where = "the board") {
   for (const auto& d : e.diagnostics()) std::cerr << d.format() << '\n';
   const auto n = e.diagnostics().size();
-  std::cerr << n << (n == 1 ? " error" : " errors") << " in the board\n";
+  std::cerr << n << (n == 1 ? " error" : " errors") << " in " << where << '\n';
 }
+
+// A fault in the --path file, told apart from the board's.
+struct RouteFileError {
+  BoardError error;
+};
 
 // A one-line progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
@@ -65,15 +71,24 @@ struct RunArgs {
   bool duration_set = false;
   std::uint64_t seed = 1;
   std::string summary_file;
+  std::string path_file;  // --path: a route file instead of the board's route
   bool realtime = false;
   bool quiet = false;
   touchline::executive::RealtimeSetup rt;
 };
 
 int run_command(const RunArgs& a) {
-  const auto& [board_file, sim, duration, duration_set, seed, summary_file, realtime, quiet, rt] = a;
+  const auto& [board_file, sim, duration, duration_set, seed, summary_file, path_file, realtime, quiet, rt] = a;
   const auto board = touchline::boards::load_board(board_file, {sim});
   touchline::boards::RunOptions options;
+  if (!path_file.empty()) {
+    try {
+      options.route = touchline::boards::load_route_file(path_file, board.field);
+    } catch (const BoardError& e) {
+      throw RouteFileError{e};
+    }
+    options.route->loop = board.route.loop;  // the board's [motion] loop decides
+  }
   options.duration_s = duration_set ? duration : board.run.number("duration_s");
   options.seed = seed;
   options.realtime = realtime;
@@ -206,6 +221,9 @@ int main(int argc, char** argv) {
                            ->check(CLI::PositiveNumber);
   run->add_option("--seed", ra.seed, "Seed of every simulated noise source")->capture_default_str();
   run->add_option("--summary", ra.summary_file, "Write the JSON summary to this file");
+  run->add_option("--path", ra.path_file,
+                  "Drive the route in this CSV file (x, y[, heading_deg[, stop_s]] a line) instead of the board's; "
+                  "looped or once as the board's [motion] loop says");
   run->add_flag("--realtime", ra.realtime, "Pace the schedule on the real clock (virtual time is the default when every device is simulated)");
   run->add_option("--sim", ra.sim, "Switch a device to its sim backend (repeatable): --sim pan_tilt");
   run->add_flag("--quiet,-q", ra.quiet, "Print nothing but errors");
@@ -307,6 +325,9 @@ int main(int argc, char** argv) {
     if (touchline::apps::camera_command_chosen(camera_commands)) {
       return touchline::apps::run_camera_command(camera_args, camera_commands);
     }
+  } catch (const RouteFileError& e) {
+    print_board_error(e.error, "the route file");
+    return kUsage;
   } catch (const BoardError& e) {
     print_board_error(e);
     return kUsage;

@@ -21,6 +21,7 @@ touchline_library(boards SOURCES
   src/gpiod_backends.cpp
   src/vision_config.cpp
   src/localization_config.cpp
+  src/route_file.cpp
   src/robot.cpp
   src/run_summary.cpp
   DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control

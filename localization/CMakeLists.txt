@@ -14,6 +14,7 @@ touchline_library(localization SOURCES
   src/odometry_steps.cpp
   src/robot_localizer.cpp
   src/error_statistics.cpp
+  src/stop_error_statistics.cpp
   src/ersow.cpp
   src/multi_hypothesis_filter.cpp
   src/landmark_pair_fix.cpp

@@ -16,6 +16,7 @@
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/boards/route_file.hpp"
 
 namespace touchline::boards {
 namespace {
@@ -49,8 +50,14 @@ const std::vector<ParamSpec>& task_keys() {
 
 const std::vector<ParamSpec>& motion_keys() {
   static const std::vector<ParamSpec> keys = {
-      ParamSpec{"path", ParamType::point_list, true, std::nullopt, -100.0, 100.0, 0, {},
-                "closed path of [x, y] waypoints in metres, field frame"},
+      ParamSpec{"path", ParamType::point_list, false, std::nullopt, -100.0, 100.0, 0, {},
+                "the route: [x, y] waypoints in metres, field frame (or path_file)"},
+      ParamSpec{"path_file", ParamType::string, false, std::nullopt, std::nullopt, std::nullopt, 0, {},
+                "the route from a CSV file, relative to the board file: x, y[, heading_deg[, stop_s]] a line, "
+                "with stops (docs/board-files.md; instead of path)"},
+      ParamSpec{"loop", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0, {},
+                "drive the route again and again, closing it from its last waypoint to its first; false: once, "
+                "then stop and hold on the last waypoint"},
       optional_number("lookahead_m", 0.3, 0.01, 10.0, "pure-pursuit lookahead distance"),
       optional_number("cruise_speed_m_s", 0.3, 0.01, 10.0, "driving speed along the path"),
   };
@@ -125,6 +132,7 @@ class Loader {
     load_world(root);
     diags_.throw_if_any();
     check_world_against_field();
+    load_route();
     if (board_.task("camera") != nullptr) check_vision(board_, diags_);
     check_localization(board_, diags_);
     diags_.throw_if_any();
@@ -543,6 +551,26 @@ class Loader {
         }
       }
     }
+  }
+
+  // The route the motion task drives: [motion] path, or the file path_file names.
+  void load_route() {
+    const bool inline_path = board_.motion.has("path");
+    const bool file = board_.motion.has("path_file");
+    if (inline_path == file) {
+      diags_.error(file_, inline_path ? board_.motion.position("path_file") : SourcePosition{},
+                   inline_path ? "[motion] has both 'path' and 'path_file'" : "[motion] has no route",
+                   inline_path ? "give one of them" : "add 'path = [[x, y], ...]' or 'path_file = \"paths/route.csv\"'");
+      return;
+    }
+    auto& route = board_.route;
+    if (file) {
+      route = read_route_file(path_.parent_path() / board_.motion.string("path_file"), board_.field, diags_);
+    } else {
+      route.source = "[motion] path";
+      for (const auto& p : board_.motion.points("path")) route.waypoints.push_back({p[0], p[1], std::nullopt, 0.0});
+    }
+    route.loop = board_.motion.boolean("loop");
   }
 
   static std::string format_size(const FieldSpec& f) {

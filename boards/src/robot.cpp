@@ -3,6 +3,7 @@
 
 #include "touchline/boards/robot.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -30,6 +31,7 @@
 #include "touchline/localization/error_statistics.hpp"
 #include "touchline/localization/odometry_steps.hpp"
 #include "touchline/localization/robot_localizer.hpp"
+#include "touchline/localization/stop_error_statistics.hpp"
 #include "touchline/localization/wheel_odometry.hpp"
 #include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_world.hpp"
@@ -118,6 +120,9 @@ struct Truth {
   localization::ErrorStatistics estimate;  // the estimate the robot acts on
   localization::ErrorStatistics odometry;  // dead reckoning, when the estimate is something else
   localization::ErrorStatistics ballblaster;  // the Ball Blaster EKF, when compared
+  // The same, settled at the route's stops; and the truth there against the waypoint.
+  localization::StopErrorStatistics estimate_at_stops, odometry_at_stops, ballblaster_at_stops;
+  localization::StopErrorStatistics truth_at_stops;
   double distance = 0.0;
   hal::Pose2 last;
   bool have_last = false;
@@ -322,19 +327,19 @@ class Robot::Impl {
         });
       } else if (spec.name == "motion") {
         control::PathFollowerConfig pc;
-        for (const auto& p : board_.motion.points("path")) pc.waypoints.push_back({p[0], p[1], 0.0});
+        pc.route = options_.route ? *options_.route : board_.route;  // --path overrides the board's
         pc.lookahead_m = board_.motion.number("lookahead_m");
         pc.cruise_speed_m_s = board_.motion.number("cruise_speed_m_s");
         pc.wheels = wheels;
         follower_ = std::make_unique<control::PathFollower>(std::move(pc));
         // It steers by the odometry's pose, fresh at its own rate; with the fused method,
         // corrected by the filter's latest estimate (the filter runs slower, and later).
-        const auto id = exec_->add_task(cfg, [this, drive](const TickContext&) {
+        const auto id = exec_->add_task(cfg, [this, drive](const TickContext& ctx) {
           const auto& pose = motion_reader_.read();
           if (!pose.written()) return;
           hal::Pose2 at = pose.value.pose;
           if (correction_channel_) at = hal::compose(correction_reader_.read().value, at);
-          const hal::WheelSpeeds speeds = follower_->update(at);
+          const hal::WheelSpeeds speeds = follower_->update(at, ctx.release);
           (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
           command_writer_.write(speeds, pose.stamp);
         });
@@ -541,18 +546,31 @@ class Robot::Impl {
     }
     truth_.last = truth_now;
     truth_.have_last = true;
+    // Settled at a stop of the route: where the robot truly stands, against the waypoint.
+    const bool at_stop = follower_ && follower_->settled();
+    const std::uint64_t visit = at_stop ? follower_->stops_made() : 0;
+    if (at_stop) {
+      const auto& w = follower_->route().waypoints[follower_->stop_waypoint()];
+      truth_.truth_at_stops.add(visit, {w.x_m, w.y_m, w.heading_rad.value_or(truth_now.theta_rad)}, truth_now);
+    }
     const auto& est = estimate_channel_->peek();
     if (est.version == last_estimate_version_) return;
     last_estimate_version_ = est.version;
-    truth_.estimate.add(est.value, world_->state_at(est.stamp).pose);
+    const auto score = [&](localization::ErrorStatistics& all, localization::StopErrorStatistics& at_stops,
+                           const executive::Sample<PoseEstimate>& e) {
+      const hal::Pose2 truth = world_->state_at(e.stamp).pose;
+      all.add(e.value, truth);
+      if (at_stop) at_stops.add(visit, e.value.pose, truth);
+    };
+    score(truth_.estimate, truth_.estimate_at_stops, est);
     // Dead reckoning at the same instants, for comparison.
     if (fused_) {
       const auto& odom = odometry_channel_->peek();
-      if (odom.written()) truth_.odometry.add(odom.value, world_->state_at(odom.stamp).pose);
+      if (odom.written()) score(truth_.odometry, truth_.odometry_at_stops, odom);
     }
     if (ballblaster_channel_) {
       const auto& b = ballblaster_channel_->peek();
-      if (b.written()) truth_.ballblaster.add(b.value, world_->state_at(b.stamp).pose);
+      if (b.written()) score(truth_.ballblaster, truth_.ballblaster_at_stops, b);
     }
   }
 
@@ -684,6 +702,7 @@ class Robot::Impl {
     }
     s.distance_driven_m = truth_.distance;
     s.laps = follower_ ? follower_->laps() : 0;
+    if (follower_) summarize_route(s.route);
     s.wall_contacts = world_ ? world_->wall_contacts() : 0;
     s.world_history_misses = world_ ? world_->history_misses() : 0;
     const double tick_s = static_cast<double>(board_.base_period_us) * 1e-6;
@@ -721,9 +740,29 @@ class Robot::Impl {
     return s;
   }
 
+  void summarize_route(RouteReport& r) const {
+    const auto& route = follower_->route();
+    r.enabled = true;
+    r.source = route.source;
+    r.waypoints = route.waypoints.size();
+    r.stop_waypoints = static_cast<std::uint64_t>(std::count_if(
+        route.waypoints.begin(), route.waypoints.end(), [](const control::Waypoint& w) { return w.is_stop(); }));
+    r.loop = route.loop;
+    r.finished = follower_->finished();
+    r.stops_made = follower_->stops_made();
+    const auto& t = truth_.truth_at_stops;
+    r.stops_measured = t.stops();
+    r.stop_position_error_mean_m = t.mean_position_error_m();
+    r.stop_position_error_max_m = t.worst_position_error_m();
+    r.stop_heading_error_max_deg = hal::rad_to_deg(t.worst_abs_dheading_rad());
+  }
+
   void summarize_localization(LocalizationReport& l) const {
     l.method = board_.localization.string("method");
-    const auto score = [](const std::string& name, const localization::ErrorStatistics& e) {
+    const bool has_stops = follower_ && std::any_of(follower_->route().waypoints.begin(), follower_->route().waypoints.end(),
+                                                    [](const control::Waypoint& w) { return w.is_stop(); });
+    const auto score = [has_stops](const std::string& name, const localization::ErrorStatistics& e,
+                                   const localization::StopErrorStatistics& at_stops) {
       MethodScore m;
       m.name = name;
       m.samples = e.samples();
@@ -736,9 +775,14 @@ class Robot::Impl {
       m.nees_mean = e.nees_mean();
       m.nees_within_95 = e.nees_within_95();
       m.correct_block_rate = e.correct_block_rate();
+      if (has_stops) {
+        m.at_stops = MethodScore::AtStops{at_stops.stops(), at_stops.mean_abs_dx_m(), at_stops.mean_abs_dy_m(),
+                                          hal::rad_to_deg(at_stops.mean_abs_dheading_rad()),
+                                          at_stops.mean_position_error_m()};
+      }
       return m;
     };
-    const MethodScore top = score(l.method, truth_.estimate);
+    const MethodScore top = score(l.method, truth_.estimate, truth_.estimate_at_stops);
     l.samples = top.samples;
     l.position_rmse_m = top.position_rmse_m;
     l.position_error_max_m = top.position_error_max_m;
@@ -752,12 +796,12 @@ class Robot::Impl {
     l.final_sigma_y_m = std::sqrt(std::max(0.0, final_estimate.cov(1, 1)));
     if (!world_) return;  // nothing to score against
     l.methods.push_back(top);
-    if (fused_) l.methods.push_back(score("odometry", truth_.odometry));
+    if (fused_) l.methods.push_back(score("odometry", truth_.odometry, truth_.odometry_at_stops));
     if (localizer_) {
       const auto& c = localizer_->counters();
       l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted;
       if (ballblaster_channel_) {
-        MethodScore b = score("ballblaster", truth_.ballblaster);
+        MethodScore b = score("ballblaster", truth_.ballblaster, truth_.ballblaster_at_stops);
         b.fixes = c.ballblaster_corners.accepted;
         b.offered = c.ballblaster_corners.offered;
         l.methods.push_back(b);

@@ -37,7 +37,16 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                        {"nees_within_95", m.nees_within_95},
                        {"fixes", m.fixes}};
     if (m.offered > 0) methods[m.name]["offered"] = m.offered;
-    if (m.correct_block_rate) methods[m.name]["paper"] = {{"correct_block_rate", *m.correct_block_rate}};
+    json paper = json::object();
+    if (m.correct_block_rate) paper["correct_block_rate"] = *m.correct_block_rate;
+    if (const auto& a = m.at_stops) {
+      paper["stops"] = a->stops;
+      paper["mean_abs_dx_m"] = a->mean_abs_dx_m;
+      paper["mean_abs_dy_m"] = a->mean_abs_dy_m;
+      paper["mean_abs_dheading_deg"] = a->mean_abs_dheading_deg;
+      paper["mean_position_error_m"] = a->mean_position_error_m;
+    }
+    if (!paper.empty()) methods[m.name]["paper"] = paper;
   }
   out["methods"] = methods;
   if (l.fused.enabled) {
@@ -89,6 +98,20 @@ nlohmann::ordered_json vision_json(const VisionReport& v) {
                     {"head_angle_rmse_deg", v.head_angle_rmse_deg}};
   }
   return out;
+}
+
+nlohmann::ordered_json route_json(const RouteReport& r) {
+  if (!r.enabled) return nullptr;
+  return {{"source", r.source},
+          {"waypoints", r.waypoints},
+          {"stop_waypoints", r.stop_waypoints},
+          {"loop", r.loop},
+          {"finished", r.finished},
+          {"stops_made", r.stops_made},
+          {"stops_measured", r.stops_measured},
+          {"stop_position_error_mean_m", r.stop_position_error_mean_m},
+          {"stop_position_error_max_m", r.stop_position_error_max_m},
+          {"stop_heading_error_max_deg", r.stop_heading_error_max_deg}};
 }
 
 }  // namespace
@@ -150,6 +173,7 @@ std::string summary_json(const RunSummary& s) {
       {"match",
        {{"distance_driven_m", s.distance_driven_m},
         {"laps", s.laps},
+        {"route", route_json(s.route)},
         {"wall_contacts", s.wall_contacts},
         {"world_history_misses", s.world_history_misses},
         {"ball_held_s", s.ball_held_s},
@@ -211,6 +235,13 @@ std::string summary_text(const RunSummary& s) {
       out << line;
     }
     out << "\n";
+    if (const auto& a = m.at_stops) {
+      std::snprintf(line, sizeof line,
+                    "  %-11s at %llu stops: |dx| %.3f m, |dy| %.3f m, |dheading| %.2f deg, position error %.3f m\n", "",
+                    static_cast<unsigned long long>(a->stops), a->mean_abs_dx_m, a->mean_abs_dy_m,
+                    a->mean_abs_dheading_deg, a->mean_position_error_m);
+      out << line;
+    }
   }
   if (s.localization.fused.enabled) {
     const auto& f = s.localization.fused;
@@ -248,7 +279,16 @@ std::string summary_text(const RunSummary& s) {
       << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s";
   if (s.reverse_collision_s > 0.0) out << ", reverse collision " << s.reverse_collision_s << " s";
   if (s.lift_off_s > 0.0) out << ", lift-off " << s.lift_off_s << " s";
-  out << "\n\n";
+  out << "\n";
+  if (s.route.enabled && s.route.stop_waypoints > 0) {
+    const auto& r = s.route;
+    out << "route         " << r.source << ": " << r.waypoints << " waypoints, " << r.stop_waypoints << " stops, "
+        << (r.loop ? "looped" : r.finished ? "driven to its end" : "open, not finished") << "; " << r.stops_made
+        << " stops made, " << r.stops_measured << " measured; the truth at them " << std::setprecision(3)
+        << r.stop_position_error_mean_m << " m from the waypoint on average (worst " << r.stop_position_error_max_m
+        << " m), heading off by " << std::setprecision(2) << r.stop_heading_error_max_deg << " deg at worst\n";
+  }
+  out << "\n";
   out << "devices\n";
   for (const auto& d : s.devices) {
     char line[200];

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "touchline/boards/schema.hpp"
+#include "touchline/control/route.hpp"
 #include "touchline/field/field.hpp"
 #include "touchline/hal/device.hpp"
 
@@ -57,6 +58,7 @@ struct Board {
 
   ParamSet localization;  // [localization]
   ParamSet motion;        // [motion]
+  control::Route route;   // [motion] path or path_file, with [motion] loop
   ParamSet vision;        // [vision]: the camera task's colour table and features
   ParamSet world;         // [world]; defaults only when no device is simulated
   ParamSet run;           // [run]

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "touchline/boards/board.hpp"
+#include "touchline/control/route.hpp"
 #include "touchline/executive/realtime.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/sim_world.hpp"
@@ -45,6 +46,8 @@ struct RunOptions {
   executive::RealtimeSetup realtime_setup;  // priorities, locked memory, CPU (real clock only)
   // Called now and then with the fraction done (0..1); for a progress bar.
   std::function<void(double)> progress;
+  // The route to drive instead of the board's (--path; boards/route_file.hpp).
+  std::optional<control::Route> route;
 };
 
 struct TaskReport {
@@ -105,6 +108,17 @@ struct MethodScore {
   // The AVBSLS paper's measure, on a field with a grid: the share of estimates in the
   // truth's 30 cm block.
   std::optional<double> correct_block_rate;
+  // At the route's stops, standing and settled (the second half of each stop): the
+  // SanBot paper's Table 2 measures and the SAURO paper's Table 1 measure, each stop
+  // weighing the same (localization/stop_error_statistics.hpp). Absent without stops.
+  struct AtStops {
+    std::uint64_t stops = 0;  // stops measured
+    double mean_abs_dx_m = 0.0;
+    double mean_abs_dy_m = 0.0;
+    double mean_abs_dheading_deg = 0.0;
+    double mean_position_error_m = 0.0;
+  };
+  std::optional<AtStops> at_stops;
 };
 
 // What the fusing filter of method "fused" took in and made of it.
@@ -170,6 +184,23 @@ struct VisionReport {
   double head_angle_rmse_deg = 0.0;      // the head's angles the percepts used, against the true ones at capture
 };
 
+// The route the motion task drove, and where the robot truly stood at its stops.
+struct RouteReport {
+  bool enabled = false;  // the board has a motion task
+  std::string source;    // "[motion] path" or the route file
+  std::uint64_t waypoints = 0;
+  std::uint64_t stop_waypoints = 0;  // waypoints that are stops
+  bool loop = true;
+  bool finished = false;             // an open route driven to its end
+  std::uint64_t stops_made = 0;      // arrivals at stops
+  std::uint64_t stops_measured = 0;  // of them, held into their second half
+  // The truth, settled at each stop, against the stop's waypoint: the distance (the mean
+  // over stops of each stop's mean, and the worst stop), and the heading where one is set.
+  double stop_position_error_mean_m = 0.0;
+  double stop_position_error_max_m = 0.0;
+  double stop_heading_error_max_deg = 0.0;
+};
+
 struct RunSummary {
   std::string touchline_version;
   std::string board;
@@ -196,6 +227,7 @@ struct RunSummary {
   std::vector<DeviceReport> devices;  // by role
   double distance_driven_m = 0.0;     // ground truth
   std::uint64_t laps = 0;
+  RouteReport route;
   std::uint64_t wall_contacts = 0;
   std::uint64_t world_history_misses = 0;  // reads older than the world's history (should be 0)
   double ball_held_s = 0.0;          // the ball_held channel active (the ball_held ball sensors)
