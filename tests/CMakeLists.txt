@@ -43,7 +43,8 @@ touchline_test(wheel_controller_test SOURCES unit/wheel_controller_test.cpp supp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
-touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)
+touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp boards/route_file_test.cpp
+               DEPENDS touchline::boards)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp support/heap_counter.cpp DEPENDS touchline::boards)
 touchline_test(realtime_test SERIAL SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
 # Over pseudo-terminals (openpty is in glibc's libc since 2.34: no -lutil).

@@ -4,12 +4,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "temp_board.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/boards/route_file.hpp"
 #include "touchline/hal/compass.hpp"
 
 namespace boards = touchline::boards;
@@ -390,4 +392,73 @@ TEST(Run, TheAvbslsBoardFusesPoleBearingsAndScoresTheGridBlocks) {
   EXPECT_GT(*fused.correct_block_rate, 0.8);
   EXPECT_GT(*fused.correct_block_rate, *odometry.correct_block_rate);
   EXPECT_EQ(l.fused.frames_missed, 0u);
+}
+
+TEST(Run, ARouteFromRunOptionsStopsOnItsWaypointTurnsAndHolds) {
+  // A short open route on the default board (--path): a stop 0.9 m on, turned to +y for
+  // 3 s, then on to its end.
+  TempBoardDir dir;
+  const auto board = default_board();
+  boards::RunOptions o;
+  o.duration_s = 14.0;
+  o.route = boards::load_route_file(dir.write("r.csv", "x, y, heading_deg, stop_s\n"
+                                                       "-0.6, -0.35\n"
+                                                       " 0.3, -0.35, 90, 3\n"
+                                                       " 0.3,  0.30\n"),
+                                    board.field);
+  o.route->loop = false;
+  boards::Robot robot(board, o);
+  robot.start();
+  // The truth every 20 ms: how long it stood on the stop, turned.
+  double on_stop_s = 0.0, furthest_x = -1.0;
+  bool left_stop = false;
+  const std::uint64_t chunk = robot.ticks_for(0.02);
+  for (std::uint64_t done = 0; done < robot.ticks_for(o.duration_s); done += chunk) {
+    ASSERT_TRUE(robot.run_ticks(chunk));
+    const auto truth = robot.world_state()->pose;
+    const bool on = std::hypot(truth.x_m - 0.3, truth.y_m + 0.35) < 0.03 &&
+                    std::abs(touchline::hal::wrap_angle(truth.theta_rad - M_PI / 2)) < touchline::hal::deg_to_rad(3.0);
+    if (on) on_stop_s += 0.02;
+    if (on_stop_s > 0.0 && truth.y_m > -0.25) left_stop = true;
+    if (!left_stop) furthest_x = std::max(furthest_x, truth.x_m);
+  }
+  const auto s = robot.finish(0.0);
+  EXPECT_GE(on_stop_s, 3.0 - 0.021);  // held 3 s on it, turned (and a moment more, turning the last degrees)
+  EXPECT_LE(on_stop_s, 4.0);
+  EXPECT_LT(furthest_x, 0.3 + 0.02);  // braked onto it, not past
+  EXPECT_TRUE(left_stop);
+  EXPECT_TRUE(s.route.enabled);
+  EXPECT_EQ(s.route.waypoints, 3u);
+  EXPECT_FALSE(s.route.loop);
+  EXPECT_TRUE(s.route.finished);
+  EXPECT_EQ(s.route.stops_made, 2u);      // the stop, and the route's end
+  EXPECT_EQ(s.route.stops_measured, 1u);  // only the stop has a time to stand
+  EXPECT_LT(s.route.stop_position_error_max_m, 0.03);
+  EXPECT_LT(s.route.stop_heading_error_max_deg, 3.0);
+  EXPECT_EQ(s.laps, 1u);
+  // Every method is scored at the stop, in the papers' measures.
+  ASSERT_EQ(s.localization.methods.size(), 3u);  // fused, odometry, ballblaster
+  for (const auto& m : s.localization.methods) {
+    ASSERT_TRUE(m.at_stops.has_value()) << m.name;
+    EXPECT_EQ(m.at_stops->stops, 1u) << m.name;
+    EXPECT_GT(m.at_stops->mean_position_error_m, 0.0) << m.name;
+    EXPECT_LE(m.at_stops->mean_abs_dx_m, m.at_stops->mean_position_error_m + 1e-12) << m.name;
+    EXPECT_LE(m.at_stops->mean_abs_dy_m, m.at_stops->mean_position_error_m + 1e-12) << m.name;
+  }
+  EXPECT_LT(s.localization.methods[0].at_stops->mean_position_error_m, 0.05);
+  const auto j = nlohmann::json::parse(boards::summary_json(s));
+  const auto& paper = j.at("localization").at("methods").at("fused").at("paper");
+  EXPECT_EQ(paper.at("stops"), 1);
+  for (const char* k : {"mean_abs_dx_m", "mean_abs_dy_m", "mean_abs_dheading_deg", "mean_position_error_m"}) {
+    EXPECT_TRUE(paper.at(k).is_number()) << k;
+  }
+  EXPECT_EQ(j.at("match").at("route").at("stops_measured"), 1);
+}
+
+TEST(Run, ABoardsOwnPathHasNoStopsAndNoPaperMeasuresAtStops) {
+  const auto s = run(default_board(), 1, 2.0);
+  EXPECT_TRUE(s.route.enabled);
+  EXPECT_EQ(s.route.source, "[motion] path");
+  EXPECT_EQ(s.route.stop_waypoints, 0u);
+  for (const auto& m : s.localization.methods) EXPECT_FALSE(m.at_stops.has_value()) << m.name;
 }

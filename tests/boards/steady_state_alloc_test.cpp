@@ -31,6 +31,24 @@ TEST(SteadyState, TenThousandTicksAllocateNothing) {
   EXPECT_EQ(summary.ticks, 100 + kTicks);
 }
 
+TEST(SteadyState, ARouteWithStopsAllocatesNothingWhileStoppingTurningAndHolding) {
+  const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim.toml");
+  boards::RunOptions options;
+  options.route = touchline::control::Route{
+      {{-0.6, -0.35, std::nullopt, 0.0}, {0.0, -0.35, 1.5, 1.0}, {0.5, 0.0, std::nullopt, 0.5}, {0.0, 0.3, -3.0, 0.0}},
+      true,
+      "test"};
+  boards::Robot robot(board, options);
+  robot.start();
+  ASSERT_TRUE(robot.run_ticks(100));
+  const std::uint64_t before = touchline::testing::heap_allocations();
+  ASSERT_TRUE(robot.run_ticks(6'000));  // 30 s: laps of the four waypoints, with their stops
+  const std::uint64_t during = touchline::testing::heap_allocations() - before;
+  EXPECT_EQ(during, 0u);
+  const auto summary = robot.finish(0.0);
+  EXPECT_GE(summary.route.stops_measured, 2u);  // it did stop, turn and hold meanwhile (a lap takes about 20 s)
+}
+
 TEST(SteadyState, OnTheRealClockWithAThreadedGroupTicksAllocateNothing) {
   // The same board on the real clock: localization runs in its own thread, released by a
   // semaphore; 200 ticks (one second) after a warm-up allocate nothing either.

@@ -411,3 +411,31 @@ TEST(Cli, EachRealDeviceOfThePiBallBlasterNamesItsMissingHardware) {
     EXPECT_THAT(r.err, HasSubstr(message)) << device;
   }
 }
+
+TEST(Cli, RunWithABadPathFileNamesItsLineAndExitsWithTwo) {
+  TempBoardDir dir;
+  const auto bad = dir.write("route.csv", "x, y, heading_deg, stop_s\n-0.5, -0.3\n0.4, -0.3, 90, -2\n9.0, 0.0\n");
+  auto r = touchline_cli("run --quiet --duration 1 --board boards/sim.toml --path '" + bad.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr(bad.string() + ":3:16: error: field 4 (stop_s): expected a stop time of 0 s or more, found '-2'"));
+  EXPECT_THAT(r.err, HasSubstr(bad.string() + ":4:1: error: waypoint (9.0, 0.0) is outside the field 'ballblaster'"));
+  EXPECT_THAT(r.err, HasSubstr("2 errors in the route file"));
+  r = touchline_cli("run --quiet --duration 1 --board boards/sim.toml --path no/such/route.csv");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("no/such/route.csv: error: cannot read the route file: no such file"));
+}
+
+TEST(Cli, RunWithAPathFileDrivesItAndTheSummaryScoresTheStop) {
+  TempBoardDir dir;
+  const auto route = dir.write("route.csv", "-0.6, -0.35\n0.3, -0.35, 90, 2\n0.3, 0.3\n");
+  const auto summary = dir.path() / "s.json";
+  const auto r = touchline_cli("run --quiet --duration 10 --board boards/sim.toml --path '" + route.string() +
+                               "' --summary '" + summary.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream in(summary);
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(json, HasSubstr("\"source\": \"" + route.string() + "\""));
+  EXPECT_THAT(json, HasSubstr("\"stops_measured\": 1"));
+  EXPECT_THAT(json, HasSubstr("\"loop\": true"));  // sim.toml's [motion] loop, the default
+  EXPECT_THAT(json, HasSubstr("\"mean_abs_dheading_deg\""));
+}
