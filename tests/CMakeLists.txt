@@ -26,7 +26,8 @@ touchline_test(dxl_protocol_test SOURCES unit/dxl_protocol_test.cpp support/heap
 touchline_test(dxl_bus_test SOURCES unit/dxl_bus_test.cpp support/heap_counter.cpp DEPENDS touchline::dynamixel)
 touchline_test(image_test SOURCES unit/png_test.cpp DEPENDS touchline::image)
 touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
-touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchline::localization)
+touchline_test(localization_test SOURCES unit/odometry_test.cpp unit/stop_error_statistics_test.cpp
+               DEPENDS touchline::localization)
 # Geometry, the pose fix, SAURO and SanBot fixes: exact geometry on the papers' fields,
 # degenerate cases, and the percept oracle's noise against the fixes' covariances.
 touchline_test(localization_fixes_test SOURCES unit/localization_geometry_test.cpp unit/localization_sauro_test.cpp

@@ -123,6 +123,8 @@ struct Truth {
   // The same, settled at the route's stops; and the truth there against the waypoint.
   localization::StopErrorStatistics estimate_at_stops, odometry_at_stops, ballblaster_at_stops;
   localization::StopErrorStatistics truth_at_stops;
+  // The same two, waypoint by waypoint (sized to the route before the run).
+  std::vector<localization::StopErrorStatistics> truth_by_waypoint, estimate_by_waypoint;
   double distance = 0.0;
   hal::Pose2 last;
   bool have_last = false;
@@ -332,6 +334,8 @@ class Robot::Impl {
         pc.cruise_speed_m_s = board_.motion.number("cruise_speed_m_s");
         pc.wheels = wheels;
         follower_ = std::make_unique<control::PathFollower>(std::move(pc));
+        truth_.truth_by_waypoint.resize(follower_->route().waypoints.size());
+        truth_.estimate_by_waypoint.resize(follower_->route().waypoints.size());
         // It steers by the odometry's pose, fresh at its own rate; with the fused method,
         // corrected by the filter's latest estimate (the filter runs slower, and later).
         const auto id = exec_->add_task(cfg, [this, drive](const TickContext& ctx) {
@@ -551,7 +555,9 @@ class Robot::Impl {
     const std::uint64_t visit = at_stop ? follower_->stops_made() : 0;
     if (at_stop) {
       const auto& w = follower_->route().waypoints[follower_->stop_waypoint()];
-      truth_.truth_at_stops.add(visit, {w.x_m, w.y_m, w.heading_rad.value_or(truth_now.theta_rad)}, truth_now);
+      const hal::Pose2 waypoint{w.x_m, w.y_m, w.heading_rad.value_or(truth_now.theta_rad)};
+      truth_.truth_at_stops.add(visit, waypoint, truth_now);
+      truth_.truth_by_waypoint[follower_->stop_waypoint()].add(visit, waypoint, truth_now);
     }
     const auto& est = estimate_channel_->peek();
     if (est.version == last_estimate_version_) return;
@@ -563,6 +569,10 @@ class Robot::Impl {
       if (at_stop) at_stops.add(visit, e.value.pose, truth);
     };
     score(truth_.estimate, truth_.estimate_at_stops, est);
+    if (at_stop) {
+      truth_.estimate_by_waypoint[follower_->stop_waypoint()].add(visit, est.value.pose,
+                                                                  world_->state_at(est.stamp).pose);
+    }
     // Dead reckoning at the same instants, for comparison.
     if (fused_) {
       const auto& odom = odometry_channel_->peek();
@@ -755,6 +765,25 @@ class Robot::Impl {
     r.stop_position_error_mean_m = t.mean_position_error_m();
     r.stop_position_error_max_m = t.worst_position_error_m();
     r.stop_heading_error_max_deg = hal::rad_to_deg(t.worst_abs_dheading_rad());
+    for (std::size_t i = 0; i < route.waypoints.size(); ++i) {
+      const auto& w = route.waypoints[i];
+      if (!(w.stop_s > 0.0)) continue;  // no time to stand: never measured
+      const auto& truth = truth_.truth_by_waypoint[i];
+      const auto& e = truth_.estimate_by_waypoint[i];
+      RouteReport::Stop row;
+      row.waypoint = i + 1;
+      row.x_m = w.x_m;
+      row.y_m = w.y_m;
+      if (w.heading_rad) row.heading_deg = hal::rad_to_deg(*w.heading_rad);
+      row.stop_s = w.stop_s;
+      row.visits = truth.stops();
+      row.truth_error_m = truth.mean_position_error_m();
+      row.abs_dx_m = e.mean_abs_dx_m();
+      row.abs_dy_m = e.mean_abs_dy_m();
+      row.abs_dheading_deg = hal::rad_to_deg(e.mean_abs_dheading_rad());
+      row.position_error_m = e.mean_position_error_m();
+      r.stops.push_back(row);
+    }
   }
 
   void summarize_localization(LocalizationReport& l) const {

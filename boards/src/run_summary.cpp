@@ -101,7 +101,22 @@ nlohmann::ordered_json vision_json(const VisionReport& v) {
 }
 
 nlohmann::ordered_json route_json(const RouteReport& r) {
+  using json = nlohmann::ordered_json;
   if (!r.enabled) return nullptr;
+  json stops = json::array();
+  for (const auto& st : r.stops) {
+    stops.push_back({{"waypoint", st.waypoint},
+                     {"x_m", st.x_m},
+                     {"y_m", st.y_m},
+                     {"heading_deg", st.heading_deg ? json(*st.heading_deg) : json(nullptr)},
+                     {"stop_s", st.stop_s},
+                     {"visits", st.visits},
+                     {"truth_error_m", st.truth_error_m},
+                     {"abs_dx_m", st.abs_dx_m},
+                     {"abs_dy_m", st.abs_dy_m},
+                     {"abs_dheading_deg", st.abs_dheading_deg},
+                     {"position_error_m", st.position_error_m}});
+  }
   return {{"source", r.source},
           {"waypoints", r.waypoints},
           {"stop_waypoints", r.stop_waypoints},
@@ -111,7 +126,8 @@ nlohmann::ordered_json route_json(const RouteReport& r) {
           {"stops_measured", r.stops_measured},
           {"stop_position_error_mean_m", r.stop_position_error_mean_m},
           {"stop_position_error_max_m", r.stop_position_error_max_m},
-          {"stop_heading_error_max_deg", r.stop_heading_error_max_deg}};
+          {"stop_heading_error_max_deg", r.stop_heading_error_max_deg},
+          {"stops", stops}};
 }
 
 }  // namespace

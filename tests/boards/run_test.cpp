@@ -436,6 +436,11 @@ TEST(Run, ARouteFromRunOptionsStopsOnItsWaypointTurnsAndHolds) {
   EXPECT_LT(s.route.stop_position_error_max_m, 0.03);
   EXPECT_LT(s.route.stop_heading_error_max_deg, 3.0);
   EXPECT_EQ(s.laps, 1u);
+  ASSERT_EQ(s.route.stops.size(), 1u);  // waypoint by waypoint: the one with a stop time
+  EXPECT_EQ(s.route.stops[0].waypoint, 2u);
+  EXPECT_EQ(s.route.stops[0].visits, 1u);
+  EXPECT_NEAR(*s.route.stops[0].heading_deg, 90.0, 1e-9);
+  EXPECT_DOUBLE_EQ(s.route.stops[0].truth_error_m, s.route.stop_position_error_mean_m);
   // Every method is scored at the stop, in the papers' measures.
   ASSERT_EQ(s.localization.methods.size(), 3u);  // fused, odometry, ballblaster
   for (const auto& m : s.localization.methods) {
@@ -446,6 +451,7 @@ TEST(Run, ARouteFromRunOptionsStopsOnItsWaypointTurnsAndHolds) {
     EXPECT_LE(m.at_stops->mean_abs_dy_m, m.at_stops->mean_position_error_m + 1e-12) << m.name;
   }
   EXPECT_LT(s.localization.methods[0].at_stops->mean_position_error_m, 0.05);
+  EXPECT_DOUBLE_EQ(s.route.stops[0].position_error_m, s.localization.methods[0].at_stops->mean_position_error_m);
   const auto j = nlohmann::json::parse(boards::summary_json(s));
   const auto& paper = j.at("localization").at("methods").at("fused").at("paper");
   EXPECT_EQ(paper.at("stops"), 1);
@@ -453,6 +459,8 @@ TEST(Run, ARouteFromRunOptionsStopsOnItsWaypointTurnsAndHolds) {
     EXPECT_TRUE(paper.at(k).is_number()) << k;
   }
   EXPECT_EQ(j.at("match").at("route").at("stops_measured"), 1);
+  EXPECT_EQ(j.at("match").at("route").at("stops").at(0).at("waypoint"), 2);
+  EXPECT_TRUE(j.at("match").at("route").at("stops").at(0).at("truth_error_m").is_number());
 }
 
 TEST(Run, ABoardsOwnPathHasNoStopsAndNoPaperMeasuresAtStops) {

@@ -199,6 +199,19 @@ struct RouteReport {
   double stop_position_error_mean_m = 0.0;
   double stop_position_error_max_m = 0.0;
   double stop_heading_error_max_deg = 0.0;
+  // Each waypoint with a stop time, in route order, over its visits (a looped route visits
+  // each once a lap): where the robot truly stood against it, and the error of the
+  // estimate the robot acts on there (SAURO's Table 1 row by row).
+  struct Stop {
+    std::uint64_t waypoint = 0;  // 1-based, in route order
+    double x_m = 0.0, y_m = 0.0;
+    std::optional<double> heading_deg;
+    double stop_s = 0.0;
+    std::uint64_t visits = 0;    // measured
+    double truth_error_m = 0.0;  // the truth from the waypoint
+    double abs_dx_m = 0.0, abs_dy_m = 0.0, abs_dheading_deg = 0.0, position_error_m = 0.0;  // the estimate's
+  };
+  std::vector<Stop> stops;
 };
 
 struct RunSummary {
