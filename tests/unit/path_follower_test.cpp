@@ -212,3 +212,32 @@ TEST(PathFollower, RejectsANegativeStopTime) {
   c.route.waypoints[1].stop_s = -1.0;
   EXPECT_THROW(control::PathFollower{c}, std::invalid_argument);
 }
+
+TEST(PathFollower, ADifferentialDriveTurnsInPlaceTowardTheWayOnBeforeLeavingAStop) {
+  control::PathFollowerConfig c;
+  c.route.loop = false;
+  // Stop facing back the way it came (-x); the way on is +y.
+  c.route.waypoints = {via(-0.5, 0.0), {0.0, 0.0, hal::deg_to_rad(180.0), 0.5}, via(0.0, 0.5)};
+  c.lookahead_m = 0.2;
+  c.wheels = touchline::testing::small_differential_drive();
+  control::PathFollower f(c);
+  const hal::Pose2 on_stop{0.0, 0.0, hal::deg_to_rad(180.0)};
+  (void)f.update({-0.5, 0.0, 0.0}, hal::Timestamp::from_seconds(0.0));
+  (void)f.update({-0.001, 0.0, 0.0}, hal::Timestamp::from_seconds(1.0));  // arrived: turning to 180
+  EXPECT_EQ(f.phase(), control::FollowerPhase::turning);
+  (void)f.update(on_stop, hal::Timestamp::from_seconds(2.0));  // turned: holding
+  EXPECT_EQ(f.phase(), control::FollowerPhase::holding);
+  EXPECT_EQ(f.stops_made(), 1u);
+  (void)f.update(on_stop, hal::Timestamp::from_seconds(2.3));
+  EXPECT_TRUE(f.settled());  // past half of its 0.5 s
+  // Held out: it turns on the spot, to the right (from -x toward +y is -90 degrees).
+  (void)f.update(on_stop, hal::Timestamp::from_seconds(2.6));
+  EXPECT_EQ(f.phase(), control::FollowerPhase::departing);
+  EXPECT_FALSE(f.settled());
+  EXPECT_EQ(f.last_twist().vx_m_s, 0.0);
+  EXPECT_LT(f.last_twist().omega_rad_s, 0.0);
+  // Facing the way on, it drives.
+  (void)f.update({0.0, 0.0, hal::deg_to_rad(90.0)}, hal::Timestamp::from_seconds(3.5));
+  EXPECT_EQ(f.phase(), control::FollowerPhase::driving);
+  EXPECT_GT(f.last_twist().vx_m_s, 0.0);
+}
