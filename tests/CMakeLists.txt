@@ -27,7 +27,8 @@ touchline_test(dxl_bus_test SOURCES unit/dxl_bus_test.cpp support/heap_counter.c
 find_package(ZLIB REQUIRED)  # reads back the PNGs the tests write (support/png_decode.hpp)
 touchline_test(image_test SOURCES unit/png_test.cpp DEPENDS touchline::image ZLIB::ZLIB)
 touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
-touchline_test(localization_test SOURCES unit/odometry_test.cpp DEPENDS touchline::localization)
+touchline_test(localization_test SOURCES unit/odometry_test.cpp unit/stop_error_statistics_test.cpp
+               DEPENDS touchline::localization)
 # Geometry, the pose fix, SAURO and SanBot fixes: exact geometry on the papers' fields,
 # degenerate cases, and the percept oracle's noise against the fixes' covariances.
 touchline_test(localization_fixes_test SOURCES unit/localization_geometry_test.cpp unit/localization_sauro_test.cpp
@@ -44,7 +45,8 @@ touchline_test(wheel_controller_test SOURCES unit/wheel_controller_test.cpp supp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
-touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp DEPENDS touchline::boards)
+touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp boards/route_file_test.cpp
+               DEPENDS touchline::boards)
 # The run's track and its plot (touchline run --plot).
 touchline_test(run_plot_test SOURCES plot/run_plot_test.cpp DEPENDS touchline::plot ZLIB::ZLIB)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp support/heap_counter.cpp DEPENDS touchline::boards)

@@ -3,6 +3,7 @@
 
 #include "touchline/boards/robot.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -30,6 +31,7 @@
 #include "touchline/localization/error_statistics.hpp"
 #include "touchline/localization/odometry_steps.hpp"
 #include "touchline/localization/robot_localizer.hpp"
+#include "touchline/localization/stop_error_statistics.hpp"
 #include "touchline/localization/wheel_odometry.hpp"
 #include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_world.hpp"
@@ -118,6 +120,11 @@ struct Truth {
   localization::ErrorStatistics estimate;  // the estimate the robot acts on
   localization::ErrorStatistics odometry;  // dead reckoning, when the estimate is something else
   localization::ErrorStatistics ballblaster;  // the Ball Blaster EKF, when compared
+  // The same, settled at the route's stops; and the truth there against the waypoint.
+  localization::StopErrorStatistics estimate_at_stops, odometry_at_stops, ballblaster_at_stops;
+  localization::StopErrorStatistics truth_at_stops;
+  // The same two, waypoint by waypoint (sized to the route before the run).
+  std::vector<localization::StopErrorStatistics> truth_by_waypoint, estimate_by_waypoint;
   double distance = 0.0;
   hal::Pose2 last;
   bool have_last = false;
@@ -323,19 +330,21 @@ class Robot::Impl {
         });
       } else if (spec.name == "motion") {
         control::PathFollowerConfig pc;
-        for (const auto& p : board_.motion.points("path")) pc.waypoints.push_back({p[0], p[1], 0.0});
+        pc.route = options_.route ? *options_.route : board_.route;  // --path overrides the board's
         pc.lookahead_m = board_.motion.number("lookahead_m");
         pc.cruise_speed_m_s = board_.motion.number("cruise_speed_m_s");
         pc.wheels = wheels;
         follower_ = std::make_unique<control::PathFollower>(std::move(pc));
+        truth_.truth_by_waypoint.resize(follower_->route().waypoints.size());
+        truth_.estimate_by_waypoint.resize(follower_->route().waypoints.size());
         // It steers by the odometry's pose, fresh at its own rate; with the fused method,
         // corrected by the filter's latest estimate (the filter runs slower, and later).
-        const auto id = exec_->add_task(cfg, [this, drive](const TickContext&) {
+        const auto id = exec_->add_task(cfg, [this, drive](const TickContext& ctx) {
           const auto& pose = motion_reader_.read();
           if (!pose.written()) return;
           hal::Pose2 at = pose.value.pose;
           if (correction_channel_) at = hal::compose(correction_reader_.read().value, at);
-          const hal::WheelSpeeds speeds = follower_->update(at);
+          const hal::WheelSpeeds speeds = follower_->update(at, ctx.release);
           (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
           command_writer_.write(speeds, pose.stamp);
         });
@@ -372,9 +381,12 @@ class Robot::Impl {
     }
     // Every estimate scored against the truth, the acted-on one first, under the names the
     // summary's methods give them; the track keeps the same ones.
-    compared_.push_back({board_.localization.string("method"), estimate_channel_, &truth_.estimate});
-    if (fused_) compared_.push_back({"odometry", odometry_channel_, &truth_.odometry});
-    if (ballblaster_channel_) compared_.push_back({"ballblaster", ballblaster_channel_, &truth_.ballblaster});
+    compared_.push_back(
+        {board_.localization.string("method"), estimate_channel_, &truth_.estimate, &truth_.estimate_at_stops});
+    if (fused_) compared_.push_back({"odometry", odometry_channel_, &truth_.odometry, &truth_.odometry_at_stops});
+    if (ballblaster_channel_) {
+      compared_.push_back({"ballblaster", ballblaster_channel_, &truth_.ballblaster, &truth_.ballblaster_at_stops});
+    }
     if (options_.keep_track) {
       std::vector<std::string> names;
       for (const auto& c : compared_) names.push_back(c.name);
@@ -555,13 +567,29 @@ class Robot::Impl {
     }
     truth_.last = truth_now;
     truth_.have_last = true;
+    // Settled at a stop of the route: where the robot truly stands, against the waypoint.
+    const bool at_stop = follower_ && follower_->settled();
+    const std::uint64_t visit = at_stop ? follower_->stops_made() : 0;
+    if (at_stop) {
+      const auto& w = follower_->route().waypoints[follower_->stop_waypoint()];
+      const hal::Pose2 waypoint{w.x_m, w.y_m, w.heading_rad.value_or(truth_now.theta_rad)};
+      truth_.truth_at_stops.add(visit, waypoint, truth_now);
+      truth_.truth_by_waypoint[follower_->stop_waypoint()].add(visit, waypoint, truth_now);
+    }
     const auto& est = estimate_channel_->peek();
     if (est.version == last_estimate_version_) return;
     last_estimate_version_ = est.version;
-    // The others (dead reckoning, a compared method) at the same instants.
-    for (const auto& c : compared_) {
+    // Every compared estimate (the acted-on one first, then dead reckoning and a compared
+    // method) at the same instants; settled at a stop, against the truth there too.
+    for (std::size_t i = 0; i < compared_.size(); ++i) {
+      const auto& c = compared_[i];
       const auto& e = c.channel->peek();
-      if (e.written()) c.stats->add(e.value, world_->state_at(e.stamp).pose);
+      if (!e.written()) continue;
+      const hal::Pose2 truth = world_->state_at(e.stamp).pose;
+      c.stats->add(e.value, truth);
+      if (!at_stop) continue;
+      c.at_stops->add(visit, e.value.pose, truth);
+      if (i == 0) truth_.estimate_by_waypoint[follower_->stop_waypoint()].add(visit, e.value.pose, truth);
     }
   }
 
@@ -714,6 +742,7 @@ class Robot::Impl {
     }
     s.distance_driven_m = truth_.distance;
     s.laps = follower_ ? follower_->laps() : 0;
+    if (follower_) summarize_route(s.route);
     s.wall_contacts = world_ ? world_->wall_contacts() : 0;
     s.world_history_misses = world_ ? world_->history_misses() : 0;
     const double tick_s = static_cast<double>(board_.base_period_us) * 1e-6;
@@ -752,9 +781,48 @@ class Robot::Impl {
     return s;
   }
 
+  void summarize_route(RouteReport& r) const {
+    const auto& route = follower_->route();
+    r.enabled = true;
+    r.source = route.source;
+    r.waypoints = route.waypoints.size();
+    r.stop_waypoints = static_cast<std::uint64_t>(std::count_if(
+        route.waypoints.begin(), route.waypoints.end(), [](const control::Waypoint& w) { return w.is_stop(); }));
+    r.loop = route.loop;
+    r.finished = follower_->finished();
+    r.stops_made = follower_->stops_made();
+    const auto& t = truth_.truth_at_stops;
+    r.stops_measured = t.stops();
+    r.stop_position_error_mean_m = t.mean_position_error_m();
+    r.stop_position_error_max_m = t.worst_position_error_m();
+    r.stop_heading_error_max_deg = hal::rad_to_deg(t.worst_abs_dheading_rad());
+    for (std::size_t i = 0; i < route.waypoints.size(); ++i) {
+      const auto& w = route.waypoints[i];
+      if (!(w.stop_s > 0.0)) continue;  // no time to stand: never measured
+      const auto& truth = truth_.truth_by_waypoint[i];
+      const auto& e = truth_.estimate_by_waypoint[i];
+      RouteReport::Stop row;
+      row.waypoint = i + 1;
+      row.x_m = w.x_m;
+      row.y_m = w.y_m;
+      if (w.heading_rad) row.heading_deg = hal::rad_to_deg(*w.heading_rad);
+      row.stop_s = w.stop_s;
+      row.visits = truth.stops();
+      row.truth_error_m = truth.mean_position_error_m();
+      row.abs_dx_m = e.mean_abs_dx_m();
+      row.abs_dy_m = e.mean_abs_dy_m();
+      row.abs_dheading_deg = hal::rad_to_deg(e.mean_abs_dheading_rad());
+      row.position_error_m = e.mean_position_error_m();
+      r.stops.push_back(row);
+    }
+  }
+
   void summarize_localization(LocalizationReport& l) const {
     l.method = board_.localization.string("method");
-    const auto score = [](const std::string& name, const localization::ErrorStatistics& e) {
+    const bool has_stops = follower_ && std::any_of(follower_->route().waypoints.begin(), follower_->route().waypoints.end(),
+                                                    [](const control::Waypoint& w) { return w.is_stop(); });
+    const auto score = [has_stops](const std::string& name, const localization::ErrorStatistics& e,
+                                   const localization::StopErrorStatistics& at_stops) {
       MethodScore m;
       m.name = name;
       m.samples = e.samples();
@@ -767,9 +835,14 @@ class Robot::Impl {
       m.nees_mean = e.nees_mean();
       m.nees_within_95 = e.nees_within_95();
       m.correct_block_rate = e.correct_block_rate();
+      if (has_stops) {
+        m.at_stops = MethodScore::AtStops{at_stops.stops(), at_stops.mean_abs_dx_m(), at_stops.mean_abs_dy_m(),
+                                          hal::rad_to_deg(at_stops.mean_abs_dheading_rad()),
+                                          at_stops.mean_position_error_m()};
+      }
       return m;
     };
-    const MethodScore top = score(l.method, truth_.estimate);
+    const MethodScore top = score(l.method, truth_.estimate, truth_.estimate_at_stops);
     l.samples = top.samples;
     l.position_rmse_m = top.position_rmse_m;
     l.position_error_max_m = top.position_error_max_m;
@@ -783,12 +856,12 @@ class Robot::Impl {
     l.final_sigma_y_m = std::sqrt(std::max(0.0, final_estimate.cov(1, 1)));
     if (!world_) return;  // nothing to score against
     l.methods.push_back(top);
-    if (fused_) l.methods.push_back(score("odometry", truth_.odometry));
+    if (fused_) l.methods.push_back(score("odometry", truth_.odometry, truth_.odometry_at_stops));
     if (localizer_) {
       const auto& c = localizer_->counters();
       l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted;
       if (ballblaster_channel_) {
-        MethodScore b = score("ballblaster", truth_.ballblaster);
+        MethodScore b = score("ballblaster", truth_.ballblaster, truth_.ballblaster_at_stops);
         b.fixes = c.ballblaster_corners.accepted;
         b.offered = c.ballblaster_corners.offered;
         l.methods.push_back(b);
@@ -887,6 +960,7 @@ class Robot::Impl {
     std::string name;
     executive::Channel<PoseEstimate>* channel = nullptr;
     localization::ErrorStatistics* stats = nullptr;
+    localization::StopErrorStatistics* at_stops = nullptr;
   };
   std::vector<Compared> compared_;
   hal::Timestamp start_time_{};

@@ -180,7 +180,8 @@ TEST(RunPlot, AnUnwritablePathSaysSo) {
 TEST(RunPlot, EverySampleBoardDrawsItsTruth) {
   for (const char* name : {"sim-avbsls", "sim-ersow", "sim-sauro", "sim-sanbot"}) {
     const auto board = board_named(name);
-    const auto s = run(board, 3.0, true);
+    // Long enough to leave the start: the SAURO and SanBot routes begin with a stop.
+    const auto s = run(board, 8.0, true);
     ASSERT_FALSE(s.track.empty()) << name;
     const auto p = plot::plot_run(s, board);
     EXPECT_GE(truth_pixels_share(p, s.track), 0.97) << name;
