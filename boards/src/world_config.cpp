@@ -33,6 +33,8 @@ mocks::SimWorldConfig world_config(const Board& board, std::uint64_t seed, hal::
   c.ball.start_m = {w.numbers("ball")[0], w.numbers("ball")[1]};
   c.ball.radius_m = w.number("ball_radius_m");
   c.ball.rolling_decel_m_s2 = w.number("ball_rolling_decel_m_s2");
+  c.ball.roller_max_turn_rad_s = hal::deg_to_rad(w.number("roller_max_turn_deg_s"));
+  for (const auto& g : model.goals) c.goals.push_back({g.center, g.facing_rad, g.width_m, g.depth_m});
   for (const auto& o : w.points("other_robots")) {
     c.other_robots.push_back({{o[0], o[1]}, w.number("other_robot_radius_m"), w.number("other_robot_height_m")});
   }

@@ -31,6 +31,23 @@ SimWorld::SimWorld(const SimWorldConfig& config)
   if (config.ball.radius_m <= 0.0 || config.head.max_speed_rad_s <= 0.0) {
     throw std::invalid_argument("sim world: the ball radius and the head's speed must be positive");
   }
+  for (const auto& g : config.goals) {
+    if (!(g.width_m > 2.0 * config.ball.radius_m) || !(g.depth_m >= 0.0)) {
+      throw std::invalid_argument("sim world: a goal must be wider than the ball and of non-negative depth");
+    }
+  }
+  goal_events_.reserve(kMaxGoalEvents);
+  // Each goal's sides and back, as walls the sonar sees through the mouth.
+  for (const auto& g : config.goals) {
+    const double c = std::cos(g.facing_rad), s = std::sin(g.facing_rad);
+    const auto at = [&](double into, double across) -> std::array<double, 2> {
+      return {g.center[0] + c * into - s * across, g.center[1] + s * into + c * across};
+    };
+    const double half = g.width_m / 2.0;
+    recess_walls_.push_back({at(0.0, half), at(-g.depth_m, half)});
+    recess_walls_.push_back({at(-g.depth_m, half), at(-g.depth_m, -half)});
+    recess_walls_.push_back({at(-g.depth_m, -half), at(0.0, -half)});
+  }
   state_.time = config.start;
   state_.pose = config.robot.start;
   state_.ball_m = config.ball.start_m;
@@ -95,6 +112,16 @@ void SimWorld::command_roller(hal::Timestamp t, bool on) {
   if (!on) state_.ball_held = false;
 }
 
+std::vector<SimGoalEvent> SimWorld::goal_events() const {
+  std::lock_guard lock(mutex_);
+  return goal_events_;
+}
+
+std::uint64_t SimWorld::goals() const {
+  std::lock_guard lock(mutex_);
+  return goals_;
+}
+
 std::uint64_t SimWorld::kidnaps() const {
   std::lock_guard lock(mutex_);
   return kidnaps_;
@@ -154,6 +181,7 @@ std::uint64_t SimWorld::history_misses() const {
 void SimWorld::step_once(double dt) {
   step_robot(dt);
   step_ball(dt);
+  check_goal();
   step_head(dt);
   const auto& k = config_.kidnap;
   // step_index_ counts the steps before this one: this step ends at (step_index_ + 1) dt.
@@ -222,6 +250,15 @@ void SimWorld::step_robot(double dt) {
   const double max_y = config_.field.width_m / 2.0 - r.body_radius_m;
   double cx = std::clamp(x, -max_x, max_x);
   double cy = std::clamp(y, -max_y, max_y);
+  // Between a goal's posts the body may go on into the goal's recess.
+  if ((cx != x || cy != y) && in_goal_recess(x, y, r.body_radius_m)) {
+    cx = x;
+    cy = y;
+  } else if (in_goal_recess(pose.x_m, pose.y_m, r.body_radius_m) && !in_goal_recess(x, y, r.body_radius_m) &&
+             (std::abs(x) > max_x || std::abs(y) > max_y)) {
+    cx = pose.x_m;  // inside the recess, against its side or back: it stays
+    cy = pose.y_m;
+  }
   bool touching = cx != x || cy != y;
   if (blocked(cx, cy)) {  // an inner wall or a robot: the body stays where it was
     cx = pose.x_m;
@@ -245,6 +282,13 @@ void SimWorld::step_ball(double dt) {
   if (state_.ball_held) {  // in the roller: carried in front of the robot
     p = {pose.x_m + c * reach, pose.y_m + s * reach};
     v = {c * state_.speed_m_s - s * state_.lateral_m_s, s * state_.speed_m_s + c * state_.lateral_m_s};
+    // The body's turn rate from its wheels' speeds: the step's own displacement carries the
+    // slip's noise, which is no force on the ball.
+    const double turn = kinematics_.twist(hal::WheelSpeeds{state_.wheel_speed_rad_s}).omega_rad_s;
+    if (std::abs(turn) <= b.roller_max_turn_rad_s) return;
+    // Turned too fast: it slips out, flung along its circle round the robot's centre.
+    state_.ball_held = false;
+    v = {v[0] - s * reach * turn, v[1] + c * reach * turn};
     return;
   }
   // Rolling friction: a constant deceleration until it stops.
@@ -299,7 +343,8 @@ void SimWorld::step_ball(double dt) {
     if (into < 0.0) v = {v[0] - (1.0 + b.restitution) * into * nx, v[1] - (1.0 + b.restitution) * into * ny};
   }
   // The area's edges last, so nothing pushes the ball through them: a bounce off walls,
-  // else the ball stops at the carpet's edge.
+  // else the ball stops at the carpet's edge; between a goal's posts it rolls on in.
+  if (in_goal_recess(p[0], p[1], b.radius_m)) return;
   const std::array<double, 2> half = {config_.field.length_m / 2.0 - b.radius_m, config_.field.width_m / 2.0 - b.radius_m};
   for (std::size_t i = 0; i < 2; ++i) {
     if (std::abs(p[i]) > half[i]) {
@@ -307,6 +352,66 @@ void SimWorld::step_ball(double dt) {
       v[i] = config_.field.walled ? -v[i] * b.restitution : 0.0;
     }
   }
+}
+
+// Is a disc of `radius` at (x, y) inside a goal's recess: between its posts, from the
+// goal line (which it may overlap by its radius) back to the goal's back?
+bool SimWorld::in_goal_recess(double x, double y, double radius) const {
+  for (const auto& g : config_.goals) {
+    const double c = std::cos(g.facing_rad), s = std::sin(g.facing_rad);
+    const double dx = x - g.center[0], dy = y - g.center[1];
+    const double into = c * dx + s * dy;     // into the field from the goal line
+    const double across = -s * dx + c * dy;  // along the goal line
+    if (into <= radius && into >= -g.depth_m + radius && std::abs(across) <= g.width_m / 2.0 - radius) return true;
+  }
+  return false;
+}
+
+// Is a point of the area's edge between a goal's posts?
+bool SimWorld::in_goal_mouth(double x, double y) const {
+  for (const auto& g : config_.goals) {
+    const double c = std::cos(g.facing_rad), s = std::sin(g.facing_rad);
+    const double dx = x - g.center[0], dy = y - g.center[1];
+    if (std::abs(c * dx + s * dy) < 1e-6 && std::abs(-s * dx + c * dy) < g.width_m / 2.0) return true;
+  }
+  return false;
+}
+
+// A ball wholly behind a goal line, between the posts, is a goal.
+void SimWorld::check_goal() {
+  const auto& p = state_.ball_m;
+  for (std::size_t i = 0; i < config_.goals.size(); ++i) {
+    const auto& g = config_.goals[i];
+    const double c = std::cos(g.facing_rad), s = std::sin(g.facing_rad);
+    const double dx = p[0] - g.center[0], dy = p[1] - g.center[1];
+    const double into = c * dx + s * dy;
+    const double across = -s * dx + c * dy;
+    if (into >= -config_.ball.radius_m || std::abs(across) > g.width_m / 2.0) continue;
+    if (goal_events_.size() < kMaxGoalEvents) goal_events_.push_back({state_.time + config_.step, i, state_.ball_held});
+    ++goals_;
+    respawn_ball();
+    return;
+  }
+}
+
+// The referee puts the ball down at a random spot in the middle of the field (the middle
+// 60% of each side), away from the robot and from other robots.
+void SimWorld::respawn_ball() {
+  state_.ball_held = false;
+  state_.ball_velocity_m_s = {0.0, 0.0};
+  std::uniform_real_distribution<double> ux(-0.3 * config_.field.length_m, 0.3 * config_.field.length_m);
+  std::uniform_real_distribution<double> uy(-0.3 * config_.field.width_m, 0.3 * config_.field.width_m);
+  const double keep_off = config_.robot.body_radius_m + config_.ball.radius_m + 0.2;
+  std::array<double, 2> at{0.0, 0.0};
+  for (int attempt = 0; attempt < 32; ++attempt) {
+    at = {ux(rng_), uy(rng_)};
+    bool clear = std::hypot(at[0] - state_.pose.x_m, at[1] - state_.pose.y_m) > keep_off;
+    for (const auto& o : config_.other_robots) {
+      clear = clear && std::hypot(at[0] - o.position_m[0], at[1] - o.position_m[1]) > o.radius_m + 0.1;
+    }
+    if (clear) break;
+  }
+  state_.ball_m = at;
 }
 
 void SimWorld::step_head(double dt) {
@@ -328,26 +433,31 @@ double SimWorld::distance_to_obstacle(double x_m, double y_m, double bearing_rad
   const double dx = std::cos(bearing_rad);
   const double dy = std::sin(bearing_rad);
   double best = std::numeric_limits<double>::infinity();
-  if (config_.field.walled) {
-    const double hx = config_.field.length_m / 2.0;
-    const double hy = config_.field.width_m / 2.0;
-    if (dx > 1e-12) best = std::min(best, (hx - x_m) / dx);
-    if (dx < -1e-12) best = std::min(best, (-hx - x_m) / dx);
-    if (dy > 1e-12) best = std::min(best, (hy - y_m) / dy);
-    if (dy < -1e-12) best = std::min(best, (-hy - y_m) / dy);
-  }
-  for (const auto& w : config_.field.walls) {
-    // Ray (x, y) + t (dx, dy) against the segment from + u (to - from), 0 <= u <= 1.
+  // Ray (x, y) + t (dx, dy) against the segment from + u (to - from), 0 <= u <= 1.
+  const auto hit = [&](const SimWall& w) {
     const double ex = w.to[0] - w.from[0];
     const double ey = w.to[1] - w.from[1];
     const double denom = dx * ey - dy * ex;
-    if (std::abs(denom) < 1e-12) continue;
+    if (std::abs(denom) < 1e-12) return;
     const double fx = w.from[0] - x_m;
     const double fy = w.from[1] - y_m;
     const double t = (fx * ey - fy * ex) / denom;
     const double u = (fx * dy - fy * dx) / denom;
     if (t >= 0.0 && u >= 0.0 && u <= 1.0) best = std::min(best, t);
+  };
+  if (config_.field.walled) {
+    const double hx = config_.field.length_m / 2.0;
+    const double hy = config_.field.width_m / 2.0;
+    double edge = std::numeric_limits<double>::infinity();
+    if (dx > 1e-12) edge = std::min(edge, (hx - x_m) / dx);
+    if (dx < -1e-12) edge = std::min(edge, (-hx - x_m) / dx);
+    if (dy > 1e-12) edge = std::min(edge, (hy - y_m) / dy);
+    if (dy < -1e-12) edge = std::min(edge, (-hy - y_m) / dy);
+    // Between a goal's posts there is no wall: the ray goes on to the goal's back or sides.
+    if (!in_goal_mouth(x_m + edge * dx, y_m + edge * dy)) best = std::min(best, edge);
+    for (const auto& w : recess_walls_) hit(w);
   }
+  for (const auto& w : config_.field.walls) hit(w);
   for (const auto& o : config_.other_robots) {
     // |p + t d - c| = r: the nearer root ahead of the ray.
     const double fx = x_m - o.position_m[0], fy = y_m - o.position_m[1];

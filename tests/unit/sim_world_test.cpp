@@ -349,3 +349,104 @@ TEST(SimWorld, TheBallBouncesOffAnotherRobot) {
   }
   EXPECT_TRUE(came_back);
 }
+
+// Goals: a 0.5 m goal, 0.1 m deep, in the +x wall of the 4 m x 3 m field.
+namespace {
+mocks::SimWorldConfig with_goal() {
+  auto c = ideal();
+  c.robot.body_radius_m = 0.1;
+  c.goals.push_back({{2.0, 0.0}, std::numbers::pi, 0.5, 0.1});
+  c.ball.radius_m = 0.02;
+  c.ball.rolling_decel_m_s2 = 0.0;
+  return c;
+}
+}  // namespace
+
+TEST(SimWorldGoals, ABallRolledBetweenThePostsScoresAndIsPutBackAwayFromTheRobot) {
+  auto c = with_goal();
+  c.ball.start_m = {0.5, 0.0};
+  mocks::SimWorld w(c);
+  // Hit by the robot at 1 m/s: it rolls on at 1.6 m/s through the mouth.
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);
+  w.advance_to(at(0.6));
+  w.command_wheel_speeds(w.time(), 0.0, 0.0);
+  w.advance_to(at(3.0));
+  ASSERT_EQ(w.goals(), 1u);
+  const auto events = w.goal_events();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].goal, 0u);
+  EXPECT_FALSE(events[0].carried);
+  // Hit at 0.38 s, it rolls 1.5 m at 1.6 m/s to x = 2 + r.
+  EXPECT_NEAR(hal::to_seconds(events[0].time - at(0.0)), 0.38 + 1.5 / 1.6, 0.05);
+  const auto s = w.current();
+  EXPECT_LE(std::abs(s.ball_m[0]), 0.3 * 4.0 + 1e-9);  // back in the middle of the field
+  EXPECT_LE(std::abs(s.ball_m[1]), 0.3 * 3.0 + 1e-9);
+  EXPECT_GT(std::hypot(s.ball_m[0] - s.pose.x_m, s.ball_m[1] - s.pose.y_m), 0.3);
+  EXPECT_EQ(s.ball_velocity_m_s[0], 0.0);
+}
+
+TEST(SimWorldGoals, ABallBesideThePostsBouncesOffTheWall) {
+  auto c = with_goal();
+  c.ball.start_m = {0.5, 0.6};  // 0.35 m off the goal's edge
+  c.robot.start = {0.0, 0.6, 0.0};
+  mocks::SimWorld w(c);
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);
+  w.advance_to(at(0.6));
+  w.command_wheel_speeds(w.time(), -40.0, -40.0);  // back off, so the bounce is free
+  w.advance_to(at(1.5));
+  EXPECT_EQ(w.goals(), 0u);
+  EXPECT_LT(w.current().ball_velocity_m_s[0], 0.0);
+}
+
+TEST(SimWorldGoals, TheRobotEntersTheGoalUpToItsBackButNotBesideIt) {
+  auto c = with_goal();
+  c.ball.start_m = {-1.5, 1.0};
+  mocks::SimWorld in_mouth(c);
+  in_mouth.command_wheel_speeds(in_mouth.time(), 40.0, 40.0);
+  in_mouth.advance_to(at(4.0));
+  EXPECT_NEAR(in_mouth.robot_pose().x_m, 2.0, 1e-3);  // its front at the goal's back
+  auto beside = c;
+  beside.robot.start = {0.0, 0.5, 0.0};
+  mocks::SimWorld w(beside);
+  w.command_wheel_speeds(w.time(), 40.0, 40.0);
+  w.advance_to(at(4.0));
+  EXPECT_NEAR(w.robot_pose().x_m, 1.9, 1e-9);  // stopped by the wall
+}
+
+TEST(SimWorldGoals, TheSonarSeesThroughTheMouthToTheGoalsBack) {
+  mocks::SimWorld w(with_goal());
+  EXPECT_NEAR(w.distance_to_obstacle(1.0, 0.0, 0.0), 1.1, 1e-9);  // the back, 0.1 behind the line
+  EXPECT_NEAR(w.distance_to_obstacle(1.0, 0.5, 0.0), 1.0, 1e-9);  // the wall beside the post
+  // Across the mouth at an angle: the goal's side.
+  EXPECT_NEAR(w.distance_to_obstacle(1.95, 0.0, std::atan2(0.25, 0.1)), std::hypot(0.1, 0.25), 1e-6);
+}
+
+TEST(SimWorldGoals, ACarriedBallScoresWithTheRobotInTheMouth) {
+  auto c = with_goal();
+  c.ball.start_m = {0.13, 0.0};
+  mocks::SimWorld w(c);
+  w.command_roller(w.time(), true);
+  w.command_wheel_speeds(w.time(), 8.0, 8.0);  // 0.2 m/s: takes the ball, carries it in
+  w.advance_to(at(12.0));
+  ASSERT_EQ(w.goals(), 1u);
+  EXPECT_TRUE(w.goal_events()[0].carried);
+  EXPECT_FALSE(w.current().ball_held);
+}
+
+TEST(SimWorldGoals, TurningFasterThanTheRollerHoldsFlingsTheBallOut) {
+  for (const double turn_rad_s : {1.0, 3.0}) {
+    auto c = with_goal();
+    c.ball.start_m = {0.13, 0.0};
+    c.ball.roller_max_turn_rad_s = 2.0;
+    mocks::SimWorld w(c);
+    w.command_roller(w.time(), true);
+    w.command_wheel_speeds(w.time(), 4.0, 4.0);
+    w.advance_to(at(0.3));
+    ASSERT_TRUE(w.current().ball_held);
+    // omega = 2 r u / b: u = omega * 0.15 / 0.05
+    const double u = turn_rad_s * 0.15 / 0.05;
+    w.command_wheel_speeds(w.time(), -u, u);
+    w.advance_to(at(1.0));
+    EXPECT_EQ(w.current().ball_held, turn_rad_s < 2.0) << turn_rad_s << " rad/s";
+  }
+}

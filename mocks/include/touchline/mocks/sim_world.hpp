@@ -27,6 +27,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <mutex>
 #include <random>
 #include <vector>
@@ -64,6 +65,25 @@ struct SimBallConfig {
   double radius_m = 0.021;            // a golf ball, as the small leagues use
   double rolling_decel_m_s2 = 0.3;    // rolling friction on carpet
   double restitution = 0.6;           // of the speed, at a wall or the robot
+  // A held ball slips out of the roller when the robot turns faster than this (the Ball
+  // Blaster report, 3.1: "extra care had to be taken not to drop the ball while turning").
+  double roller_max_turn_rad_s = std::numeric_limits<double>::infinity();
+};
+
+// A goal: the ball scores when the whole of it crosses the goal line between the posts.
+// A goal in the area's edge is a recess `depth_m` deep between its posts, which the ball
+// and the robot may enter. After a goal the referee puts the ball back on the field.
+struct SimGoal {
+  std::array<double, 2> center{};  // the middle of the goal line
+  double facing_rad = 0.0;         // from the goal into the field
+  double width_m = 0.0;            // between the posts
+  double depth_m = 0.0;
+};
+
+struct SimGoalEvent {
+  hal::Timestamp time;
+  std::size_t goal = 0;  // index into SimWorldConfig::goals
+  bool carried = false;  // the ball was in the roller as it crossed the line
 };
 
 struct SimHeadConfig {
@@ -98,6 +118,7 @@ struct SimWorldConfig {
   SimHeadConfig head;
   SimKidnap kidnap;
   std::vector<SimOtherRobot> other_robots;
+  std::vector<SimGoal> goals;
   std::uint64_t seed = 1;
   hal::Duration step = std::chrono::milliseconds(1);
   hal::Timestamp start;
@@ -159,6 +180,10 @@ class SimWorld {
   std::uint64_t wall_contacts() const;
   std::uint64_t history_misses() const;
   std::uint64_t kidnaps() const;
+  // Every goal so far, in order (the first kMaxGoalEvents; goals() counts them all).
+  std::vector<SimGoalEvent> goal_events() const;
+  std::uint64_t goals() const;
+  static constexpr std::size_t kMaxGoalEvents = 1024;
 
   // Distance from (x, y) along `bearing_rad` (field frame) to the nearest wall or other
   // robot; infinite when nothing is there.
@@ -177,6 +202,10 @@ class SimWorld {
   void step_ball(double dt);
   void step_head(double dt);
   bool blocked(double x, double y) const;
+  bool in_goal_recess(double x, double y, double radius) const;
+  bool in_goal_mouth(double x, double y) const;
+  void check_goal();
+  void respawn_ball();
   static constexpr double kSlipCorrelation_s = 0.1;
 
   SimWorldConfig config_;
@@ -193,6 +222,9 @@ class SimWorld {
   std::uint64_t wall_contacts_ = 0;
   std::uint64_t history_misses_ = 0;
   std::uint64_t kidnaps_ = 0;
+  std::vector<SimGoalEvent> goal_events_;  // reserved to kMaxGoalEvents
+  std::vector<SimWall> recess_walls_;      // each goal's sides and back
+  std::uint64_t goals_ = 0;
   bool roller_on_ = false;
   std::array<double, 2> head_goal_{};
   double head_speed_ = 0.0;
