@@ -22,10 +22,11 @@ touchline_library(boards SOURCES
   src/vision_config.cpp
   src/localization_config.cpp
   src/route_file.cpp
+  src/strategy_config.cpp
   src/robot.cpp
   src/run_summary.cpp
   src/run_track.cpp
-  DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control
+  DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control touchline::behaviour
           touchline::drivers touchline::mocks touchline::vision
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 target_include_directories(touchline_boards PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)

@@ -11,6 +11,7 @@
 #include "field_loader.hpp"
 #include "toml_schema.hpp"
 #include "touchline/boards/localization_config.hpp"
+#include "touchline/boards/strategy_config.hpp"
 #include "touchline/boards/vision_config.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/drive_geometry.hpp"
@@ -21,8 +22,8 @@
 namespace touchline::boards {
 namespace {
 
-const std::vector<std::string> kTopLevelTables = {"board", "executive", "localization", "motion",
-                                                  "vision", "world", "run", "devices"};
+const std::vector<std::string> kTopLevelTables = {"board",  "executive", "localization", "motion", "strategy",
+                                                  "vision", "world",     "run",          "devices"};
 
 const std::vector<ParamSpec>& board_keys() {
   static const std::vector<ParamSpec> keys = {
@@ -72,6 +73,8 @@ const std::vector<ParamSpec>& world_keys() {
                 {}, "the ball's position at the start [x_m, y_m]"},
       optional_number("ball_radius_m", 0.021, 0.005, 0.5, "the ball's radius (a golf ball: 0.021)"),
       optional_number("ball_rolling_decel_m_s2", 0.3, 0.0, 20.0, "rolling friction on the carpet"),
+      optional_number("roller_max_turn_deg_s", 1e6, 1.0, 1e6,
+                      "a held ball slips out of the roller when the robot turns faster (1e6: never)"),
       optional_number("kidnap_at_s", -1.0, -1.0, 1e6, "carry the robot away at this time (negative: never)"),
       ParamSpec{"kidnap_to", ParamType::number_array, false, ParamValue(std::vector<double>{0.0, 0.0, 0.0}), -1000.0,
                 1000.0, 3, {}, "where it is put down [x_m, y_m, theta_deg]"},
@@ -126,15 +129,22 @@ class Loader {
     apply_simulate_options();
     load_executive(root);
     load_section(root, "localization", localization_keys(), board_.localization, false);
-    load_section(root, "motion", motion_keys(), board_.motion, true);
+    // The path is needed by the motion task; a board whose strategy drives has none.
+    if (board_.task("motion") != nullptr || root.get("motion") != nullptr) {
+      load_section(root, "motion", motion_keys(), board_.motion, true);
+    }
+    if (board_.task("strategy") != nullptr || root.get("strategy") != nullptr) {
+      load_section(root, "strategy", strategy_keys(), board_.strategy, true);
+    }
     load_section(root, "vision", vision_keys(), board_.vision, false);
     load_section(root, "run", run_keys(), board_.run, false);
     load_world(root);
     diags_.throw_if_any();
     check_world_against_field();
-    load_route();
+    if (board_.task("motion") != nullptr) load_route();
     if (board_.task("camera") != nullptr) check_vision(board_, diags_);
     check_localization(board_, diags_);
+    check_strategy(board_, diags_);
     diags_.throw_if_any();
     return std::move(board_);
   }
@@ -674,8 +684,14 @@ std::string describe_board(const Board& board) {
   }
   out << "\n[localization]\n";
   describe_params(out, board.localization);
-  out << "\n[motion]\n";
-  describe_params(out, board.motion);
+  if (board.task("motion") != nullptr) {
+    out << "\n[motion]\n";
+    describe_params(out, board.motion);
+  }
+  if (board.task("strategy") != nullptr) {
+    out << "\n[strategy]\n";
+    describe_params(out, board.strategy);
+  }
   if (board.task("camera") != nullptr) {
     out << "\n[vision]\n";
     describe_params(out, board.vision);

@@ -12,6 +12,7 @@
 #include <memory>
 #include <numbers>
 
+#include "touchline/behaviour/ball_blaster_strategy.hpp"
 #include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
@@ -39,6 +40,7 @@
 #include "touchline/vision/frame_pipeline.hpp"
 #include "touchline/vision/head_history.hpp"
 #include "touchline/boards/localization_config.hpp"
+#include "touchline/boards/strategy_config.hpp"
 #include "touchline/boards/vision_config.hpp"
 
 // Channel values are hashed into the trace through hash_append, found by argument-dependent
@@ -62,6 +64,14 @@ template <class H> void hash_append(H& h, const HeadHistory& history) {
   hash_append(h, history.out_of_order());
 }
 }  // namespace touchline::vision
+
+namespace touchline::behaviour {
+template <class H> void hash_append(H& h, const HeadRequest& r) {
+  hash_append(h, static_cast<std::uint32_t>(r.mode));
+  hash_append(h, r.pan_rad);
+  hash_append(h, r.tilt_rad);
+}
+}  // namespace touchline::behaviour
 
 namespace touchline::localization {
 // The steps travel in full (the localization task predicts with each one it has not
@@ -87,7 +97,7 @@ constexpr auto kHeadReadTimeout = std::chrono::milliseconds(10);
 const std::vector<TaskInfo>& task_catalog() {
   static const std::vector<TaskInfo> catalog = {
       {"odometry", {"drive"}, {}, true, false, "reads the wheel encoders and integrates the pose"},
-      {"motion", {"drive"}, {}, true, false, "follows the [motion] path by pure pursuit on the odometry pose, corrected by the fused estimate when "
+      {"motion", {"drive"}, {}, false, false, "follows the [motion] path by pure pursuit on the odometry pose, corrected by the fused estimate when "
        "[localization] method = \"fused\""},
       {"wheels", {"drive"}, {}, false, false,
        "runs the drive's wheel-speed loops (a drive with loop = \"pid\" or the pid backend), in the fast rate group"},
@@ -96,7 +106,11 @@ const std::vector<TaskInfo>& task_catalog() {
        "odometry's steps, the compass and the camera's goal corners"},
       {"compass", {"compass"}, {}, false, true, "reads the compass"},
       {"sensors", {}, {"ball_sensors", "sonar"}, false, false, "reads ball sensors (driving the roller) and sonar"},
-      {"head", {"pan_tilt"}, {}, false, false, "sweeps the pan/tilt head across its pan range"},
+      {"head", {"pan_tilt"}, {}, false, false,
+       "sweeps the pan/tilt head across its pan range, or points it where the strategy task asks"},
+      {"strategy", {"drive"}, {}, false, false,
+       "plays by [strategy] (the Ball Blaster state machine) instead of the motion task's path: finds the ball with "
+       "the head camera, takes it with the roller, scores; steers by the pose the motion task would"},
       {"camera", {"head_camera"}, {}, false, true,
        "runs the vision pipeline ([vision]) on each head-camera frame and publishes the percepts, stamped with the "
        "capture time, bearings taken with the head's angles at that time"},
@@ -310,6 +324,9 @@ class Robot::Impl {
     if (board_.task("head") != nullptr) head_history_channel_ = &exec_->channel<vision::HeadHistory>("head_history");
     if (board_.task("compass") != nullptr) compass_channel_ = &exec_->channel<hal::CompassSample>("compass_heading");
     if (board_.task("camera") != nullptr) percepts_channel_ = &exec_->channel<vision::Percepts>("percepts");
+    if (board_.task("strategy") != nullptr) {
+      head_request_channel_ = &exec_->channel<behaviour::HeadRequest>("head_request");
+    }
     for (const auto& spec : board_.tasks) {
       const auto cfg = task_config(spec);
       if (spec.name == "odometry") {
@@ -377,6 +394,8 @@ class Robot::Impl {
         add_head_task(cfg);
       } else if (spec.name == "camera") {
         add_camera_task(cfg);
+      } else if (spec.name == "strategy") {
+        add_strategy_task(cfg, wheels);
       }
     }
     // Every estimate scored against the truth, the acted-on one first, under the names the
@@ -470,6 +489,7 @@ class Robot::Impl {
       if (!lift_off_lines_.empty()) lift_off_channel_ = &exec_->channel<hal::DigitalSample>("lift_off");
     }
     auto* range_channel = sonar ? &exec_->channel<hal::RangeSample>("sonar_range") : nullptr;
+    range_channel_ = range_channel;
     const auto id = exec_->add_task(cfg, [this, balls, sonar, roller](const TickContext& ctx) {
       if (balls) {
         std::array<hal::DigitalEdge, 16> edges{};
@@ -543,6 +563,20 @@ class Robot::Impl {
       head_writer_.write(*s, s->stamp);
       head_history_.record(*s);
       head_history_writer_.write(head_history_, s->stamp);
+      if (head_request_channel_ != nullptr) {
+        const auto& request = head_request_reader_.read();
+        if (request.written() && request.value.mode == behaviour::HeadRequest::Mode::look) {
+          // A new goal only when it moved: a servo commanded to where it goes keeps going.
+          const auto& r = request.value;
+          if (!head_looking_ || std::abs(r.pan_rad - head_goal_[0]) > 0.005 || std::abs(r.tilt_rad - head_goal_[1]) > 0.005) {
+            head_goal_ = {r.pan_rad, r.tilt_rad};
+            head_looking_ = true;
+            (void)head->command({r.pan_rad, r.tilt_rad, 0.0});
+          }
+          return;
+        }
+        head_looking_ = false;
+      }
       if (!s->moving) {
         sweep_index_ = 1 - sweep_index_;
         (void)head->command({targets[sweep_index_], level, 0.0});
@@ -550,6 +584,56 @@ class Robot::Impl {
     });
     head_writer_ = exec_->writes(id, state);
     head_history_writer_ = exec_->writes(id, *head_history_channel_);
+    head_state_channel_ = &state;
+    if (head_request_channel_ != nullptr) head_request_reader_ = exec_->reads(id, *head_request_channel_);
+  }
+
+  // The strategy: what the robot perceives and the pose it acts on (the odometry's,
+  // corrected by the fused estimate as the motion task's is) in; a body twist and a
+  // head request out.
+  void add_strategy_task(const executive::TaskConfig& cfg, const hal::WheelGeometry& wheels) {
+    auto* drive = as<hal::WheelDrive>(devices_, "drive");
+    strategy_ = std::make_unique<behaviour::BallBlasterStrategy>(ball_blaster_config(board_));
+    strategy_kinematics_ = std::make_unique<hal::WheelKinematics>(hal::WheelKinematics::checked(wheels, "strategy"));
+    const auto id = exec_->add_task(cfg, [this, drive](const TickContext& ctx) {
+      const auto& pose = strategy_pose_reader_.read();
+      if (!pose.written()) return;
+      behaviour::StrategyInput in;
+      in.now = ctx.release;
+      in.pose = pose.value.pose;
+      if (correction_channel_) in.pose = hal::compose(strategy_correction_reader_.read().value, in.pose);
+      if (percepts_channel_) {
+        const auto& p = strategy_percepts_reader_.read();
+        if (p.written()) {
+          const auto& ball = p.value.ball;
+          in.ball = {p.value.sequence, ball.seen && ball.on_floor, p.value.capture_time, ball.bearing_rad,
+                     ball.distance_m};
+        }
+      }
+      if (ball_channel_) in.ball_held = strategy_ball_reader_.read().value.active;
+      if (range_channel_) {
+        const auto& r = strategy_range_reader_.read();
+        if (r.written() && r.value.valid) in.sonar_m = r.value.distance_m;
+      }
+      if (head_state_channel_) {
+        const auto& h = strategy_head_reader_.read().value;
+        in.head_pan_rad = h.pan_rad;
+        in.head_moving = h.moving;
+      }
+      const behaviour::StrategyOutput out = strategy_->step(in);
+      const hal::WheelSpeeds speeds = strategy_kinematics_->limited_wheel_speeds(out.twist);
+      (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
+      command_writer_.write(speeds, ctx.release);
+      head_request_writer_.write(out.head, ctx.release);
+    });
+    strategy_pose_reader_ = exec_->reads(id, *odometry_channel_);
+    if (correction_channel_) strategy_correction_reader_ = exec_->reads(id, *correction_channel_);
+    if (percepts_channel_) strategy_percepts_reader_ = exec_->reads(id, *percepts_channel_);
+    if (ball_channel_) strategy_ball_reader_ = exec_->reads(id, *ball_channel_);
+    if (range_channel_) strategy_range_reader_ = exec_->reads(id, *range_channel_);
+    if (head_state_channel_) strategy_head_reader_ = exec_->reads(id, *head_state_channel_);
+    command_writer_ = exec_->writes(id, exec_->channel<hal::WheelSpeeds>("wheel_command"));
+    head_request_writer_ = exec_->writes(id, *head_request_channel_);
   }
 
   // Outside the schedule and the trace, on the tick thread: compares each newly published
@@ -776,6 +860,7 @@ class Robot::Impl {
         v.ball_distance_rel_rmse = std::sqrt(truth_.ball_distance_rel_sq_sum / n);
       }
     }
+    if (strategy_) summarize_strategy(s);
     s.trace_hash = exec_->trace_hex();
     if (track_) s.track = track_->track();
     return s;
@@ -815,6 +900,34 @@ class Robot::Impl {
       row.position_error_m = e.mean_position_error_m();
       r.stops.push_back(row);
     }
+  }
+
+  void summarize_strategy(RunSummary& s) const {
+    StrategyReport& r = s.strategy;
+    r.enabled = true;
+    r.kind = board_.strategy.string("kind");
+    r.attack_goal = board_.strategy.string("attack_goal");
+    r.planner = board_.strategy.string("planner");
+    const auto& c = strategy_->counters();
+    r.balls_taken = c.balls_taken;
+    r.balls_lost = c.balls_lost;
+    r.goals_believed = c.goals_believed;
+    r.obstacle_stops = c.obstacle_stops;
+    r.timeouts = c.timeouts;
+    for (std::size_t i = 0; i < behaviour::kBallBlasterStates; ++i) {
+      r.states.push_back({std::string(behaviour::to_string(static_cast<behaviour::BallBlasterState>(i))), c.entered[i],
+                          c.seconds[i]});
+    }
+    r.final_state = std::string(behaviour::to_string(strategy_->state()));
+    if (!world_) return;
+    const std::size_t attacked = attack_goal_index(board_);
+    for (const auto& e : world_->goal_events()) {
+      if (e.goal != attacked) continue;
+      r.goal_times_s.push_back(hal::to_seconds(e.time - world_->config().start));
+    }
+    r.goals = r.goal_times_s.size();
+    r.own_goals = world_->goals() - r.goals;
+    if (r.goals > 0) r.seconds_per_goal = s.duration_s / static_cast<double>(r.goals);
   }
 
   void summarize_localization(LocalizationReport& l) const {
@@ -926,6 +1039,21 @@ class Robot::Impl {
   executive::Channel<PoseEstimate>* ballblaster_channel_ = nullptr;  // compare = ["ballblaster"]
   executive::Writer<PoseEstimate> ballblaster_writer_;
   std::unique_ptr<control::PathFollower> follower_;
+  std::unique_ptr<behaviour::BallBlasterStrategy> strategy_;
+  std::unique_ptr<hal::WheelKinematics> strategy_kinematics_;
+  executive::Reader<PoseEstimate> strategy_pose_reader_;
+  executive::Reader<hal::Pose2> strategy_correction_reader_;
+  executive::Reader<vision::Percepts> strategy_percepts_reader_;
+  executive::Reader<hal::DigitalSample> strategy_ball_reader_;
+  executive::Reader<hal::RangeSample> strategy_range_reader_;
+  executive::Reader<hal::PanTiltState> strategy_head_reader_;
+  executive::Channel<hal::RangeSample>* range_channel_ = nullptr;
+  executive::Channel<hal::PanTiltState>* head_state_channel_ = nullptr;
+  executive::Channel<behaviour::HeadRequest>* head_request_channel_ = nullptr;  // with a strategy task
+  executive::Writer<behaviour::HeadRequest> head_request_writer_;
+  executive::Reader<behaviour::HeadRequest> head_request_reader_;
+  bool head_looking_ = false;  // the head task follows a look request
+  std::array<double, 2> head_goal_{};
   std::size_t sweep_index_ = 0;
 
   executive::Writer<PoseEstimate> odom_writer_;

@@ -158,6 +158,26 @@ std::string summary_json(const RunSummary& s) {
                        {"errors", d.errors},         {"timeouts", d.timeouts}, {"operations", d.operations},
                        {"last_error", d.last_error}};
   }
+  json strategy = nullptr;
+  if (s.strategy.enabled) {
+    const auto& g = s.strategy;
+    json states = json::object();
+    for (const auto& st : g.states) states[st.name] = {{"entered", st.entered}, {"seconds", st.seconds}};
+    strategy = {{"kind", g.kind},
+                {"attack_goal", g.attack_goal},
+                {"planner", g.planner},
+                {"goals", g.goals},
+                {"own_goals", g.own_goals},
+                {"seconds_per_goal", g.goals > 0 ? json(g.seconds_per_goal) : json(nullptr)},
+                {"goal_times_s", g.goal_times_s},
+                {"balls_taken", g.balls_taken},
+                {"balls_lost", g.balls_lost},
+                {"goals_believed", g.goals_believed},
+                {"obstacle_stops", g.obstacle_stops},
+                {"timeouts", g.timeouts},
+                {"final_state", g.final_state},
+                {"states", states}};
+  }
   json out = {
       {"touchline_version", s.touchline_version},
       {"board", s.board},
@@ -186,6 +206,7 @@ std::string summary_json(const RunSummary& s) {
       {"localization", localization_json(s.localization)},
       {"devices", devices},
       {"vision", vision_json(s.vision)},
+      {"strategy", strategy},
       {"match",
        {{"distance_driven_m", s.distance_driven_m},
         {"laps", s.laps},
@@ -198,6 +219,11 @@ std::string summary_json(const RunSummary& s) {
       {"wall_time_s", s.wall_time_s},
       {"trace_hash", s.trace_hash},
   };
+  // The Ball Blaster's measures at the top level, as scripts compare boards by them.
+  if (s.strategy.enabled) {
+    out["goals"] = s.strategy.goals;
+    out["seconds_per_goal"] = strategy["seconds_per_goal"];
+  }
   return out.dump(2) + "\n";
 }
 
@@ -290,6 +316,18 @@ std::string summary_text(const RunSummary& s) {
           << " deg, distance RMSE " << std::setprecision(1) << 100.0 * v.ball_distance_rel_rmse
           << "%; head angles at capture off by " << std::setprecision(2) << v.head_angle_rmse_deg << " deg RMS\n";
     }
+  }
+  if (s.strategy.enabled) {
+    const auto& g = s.strategy;
+    out << "strategy      " << g.kind << " (" << g.planner << "): " << g.goals << (g.goals == 1 ? " goal" : " goals") << " in the "
+        << g.attack_goal << " goal";
+    if (g.goals > 0) out << " (" << std::setprecision(1) << g.seconds_per_goal << " s per goal)";
+    out << ", " << g.own_goals << " own; ball taken " << g.balls_taken << " times, lost " << g.balls_lost << ", "
+        << g.obstacle_stops << " sonar stops, " << g.timeouts << " timeouts\n              time in";
+    for (const auto& st : g.states) {
+      if (st.entered > 0) out << ' ' << st.name << ' ' << std::setprecision(1) << st.seconds << " s";
+    }
+    out << "\n";
   }
   out << "match         drove " << std::setprecision(1) << s.distance_driven_m << " m, " << s.laps << " laps, "
       << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s";

@@ -708,3 +708,36 @@ TEST(Board, AComparedMethodNeedsWhatItRunsOn) {
   d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"balblaster\"]"));
   EXPECT_EQ(d.message, "'compare'[0] in [localization] must be one of 'ballblaster', found 'balblaster'");
 }
+
+namespace {
+std::string ballblaster_board_text() {
+  std::ifstream in(touchline::testing::source_dir() / "boards" / "sim-ballblaster.toml");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+}  // namespace
+
+TEST(Board, TheStrategyBoardLoadsWithoutAMotionPath) {
+  const auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "sim-ballblaster.toml");
+  EXPECT_EQ(board.task("motion"), nullptr);
+  ASSERT_NE(board.task("strategy"), nullptr);
+  EXPECT_EQ(board.strategy.string("attack_goal"), "yellow");
+  EXPECT_EQ(board.strategy.string("kind"), "ballblaster");
+  EXPECT_FALSE(board.motion.has("path"));
+}
+
+TEST(Board, AStrategyNeedsAGoalOfTheFieldAndOneTaskThatDrives) {
+  auto d = single(replaced(ballblaster_board_text(), "attack_goal = \"yellow\"", "attack_goal = \"red\""));
+  EXPECT_EQ(d.message, "attack_goal 'red' is not a goal of field 'ballblaster'");
+  EXPECT_EQ(d.hint, "its goals: blue, yellow");
+  EXPECT_EQ(d.position.line, line_of(ballblaster_board_text(), "attack_goal = \"yellow\""));
+  d = single(replaced(replaced(ballblaster_board_text(), "strategy     = { divisor = 4 }",
+                               "strategy     = { divisor = 4 }\nmotion = { divisor = 4, offset = 2 }"),
+                      "[strategy]\n", "[motion]\npath = [[0.0, 0.0], [0.5, 0.0]]\n\n[strategy]\n"));
+  EXPECT_EQ(d.message, "tasks 'motion' and 'strategy' both drive the wheels; a board has one of them");
+  d = single(replaced(ballblaster_board_text(), "strategy     = { divisor = 4 }", ""));
+  EXPECT_EQ(d.message, "[executive.tasks] has no task that drives: neither 'motion' nor 'strategy'");
+  d = single(replaced(ballblaster_board_text(), "attack_goal = \"yellow\"\n", ""));
+  EXPECT_EQ(d.message, "[strategy] is missing 'attack_goal' (a string)");
+  d = single(replaced(ballblaster_board_text(), "sensors      = { divisor = 2, offset = 1 }", ""));
+  EXPECT_THAT(d.message, HasSubstr("the strategy knows it holds the ball from the ball sensors"));
+}

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "temp_board.hpp"
@@ -469,4 +470,46 @@ TEST(Run, ABoardsOwnPathHasNoStopsAndNoPaperMeasuresAtStops) {
   EXPECT_EQ(s.route.source, "[motion] path");
   EXPECT_EQ(s.route.stop_waypoints, 0u);
   for (const auto& m : s.localization.methods) EXPECT_FALSE(m.at_stops.has_value()) << m.name;
+// The Ball Blaster playing a 5-minute match (issue #10's goals): at least a goal a minute,
+// none in its own goal, the fused estimate within 5 cm RMS while dead reckoning on the
+// same run drifts past 30 cm, and every state of the report's machine used.
+TEST(Run, TheBallBlasterScoresAGoalAMinuteOnTheFusedPose) {
+  const auto s = run(boards::load_board(touchline::testing::source_dir() / "boards" / "sim-ballblaster.toml"), 1, 300.0);
+  const auto& g = s.strategy;
+  ASSERT_TRUE(g.enabled);
+  EXPECT_GE(g.goals, 5u);
+  EXPECT_EQ(g.own_goals, 0u);
+  EXPECT_EQ(g.goal_times_s.size(), g.goals);
+  EXPECT_NEAR(g.seconds_per_goal, 300.0 / static_cast<double>(g.goals), 1e-9);
+  // The strategy saw each goal happen (the ball left the roller at the goal line).
+  EXPECT_GE(g.goals_believed, g.goals);
+  EXPECT_LE(g.goals_believed, g.goals + 1);
+  for (const auto& st : g.states) EXPECT_GT(st.entered, 0u) << st.name;
+  const auto& l = s.localization;
+  ASSERT_GE(l.methods.size(), 2u);
+  EXPECT_LT(l.position_rmse_m, 0.05);
+  EXPECT_EQ(l.methods[1].name, "odometry");
+  EXPECT_GT(l.methods[1].position_error_max_m, 0.30);
+  EXPECT_EQ(s.wall_contacts, 0u);
+  EXPECT_EQ(s.overruns, 0u);
+  const auto json = nlohmann::json::parse(boards::summary_json(s));
+  EXPECT_EQ(json["goals"], g.goals);
+  EXPECT_DOUBLE_EQ(json["seconds_per_goal"].get<double>(), g.seconds_per_goal);
+  EXPECT_EQ(json["strategy"]["states"]["score"]["entered"], g.states[6].entered);
+}
+
+// The report's advanced strategy on the same board: the potential field drives GO TO BALL
+// and SCORE, and scores as the straight lines do.
+TEST(Run, ThePotentialFieldPlannerScoresToo) {
+  TempBoardDir dir;
+  std::ifstream in(touchline::testing::source_dir() / "boards" / "sim-ballblaster.toml");
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const auto s = run(boards::load_board(dir.write("pf.toml", replaced(text, "kind = \"ballblaster\"\n",
+                                                                       "kind = \"ballblaster\"\nplanner = \"potential_field\"\n"))),
+                     1, 120.0);
+  EXPECT_EQ(s.strategy.planner, "potential_field");
+  EXPECT_GE(s.strategy.goals, 4u);
+  EXPECT_EQ(s.strategy.own_goals, 0u);
+  EXPECT_EQ(s.wall_contacts, 0u);
+  EXPECT_LT(s.localization.position_rmse_m, 0.05);
 }

@@ -217,6 +217,28 @@ struct RouteReport {
     double abs_dx_m = 0.0, abs_dy_m = 0.0, abs_dheading_deg = 0.0, position_error_m = 0.0;  // the estimate's
   };
   std::vector<Stop> stops;
+// The strategy task's match: goals, and how it spent its time.
+struct StrategyReport {
+  bool enabled = false;  // the board has a strategy task
+  std::string kind;
+  std::string attack_goal;
+  std::string planner;          // straight or potential_field
+  std::uint64_t goals = 0;      // the world's: the ball wholly in the attacked goal
+  std::uint64_t own_goals = 0;  // in any other goal
+  double seconds_per_goal = 0.0;  // the duration over the goals (0 without one)
+  std::vector<double> goal_times_s;  // since the start, into the attacked goal
+  std::uint64_t balls_taken = 0;     // the roller took the ball
+  std::uint64_t balls_lost = 0;      // out of the roller other than at the goal
+  std::uint64_t goals_believed = 0;  // the strategy lost the ball at the goal line (GOAL GESTURE)
+  std::uint64_t obstacle_stops = 0;  // the sonar stopped it
+  std::uint64_t timeouts = 0;        // a state lasted too long
+  struct State {
+    std::string name;
+    std::uint64_t entered = 0;
+    double seconds = 0.0;
+  };
+  std::vector<State> states;  // in the state machine's order
+  std::string final_state;
 };
 
 struct RunSummary {
@@ -252,6 +274,7 @@ struct RunSummary {
   double reverse_collision_s = 0.0;  // a reverse_collision ball sensor active (0 without one)
   double lift_off_s = 0.0;           // a lift_off ball sensor active (0 without one)
   VisionReport vision;
+  StrategyReport strategy;
 
   std::string trace_hash;
 
