@@ -470,6 +470,8 @@ TEST(Run, ABoardsOwnPathHasNoStopsAndNoPaperMeasuresAtStops) {
   EXPECT_EQ(s.route.source, "[motion] path");
   EXPECT_EQ(s.route.stop_waypoints, 0u);
   for (const auto& m : s.localization.methods) EXPECT_FALSE(m.at_stops.has_value()) << m.name;
+}
+
 // The Ball Blaster playing a 5-minute match (issue #10's goals): at least a goal a minute,
 // none in its own goal, the fused estimate within 5 cm RMS while dead reckoning on the
 // same run drifts past 30 cm, and every state of the report's machine used.

@@ -4,15 +4,28 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string>
+
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/robot.hpp"
 
 namespace boards = touchline::boards;
 
-TEST(SteadyState, TenThousandTicksAllocateNothing) {
-  const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim.toml");
-  ASSERT_EQ(board.tasks.size(), boards::task_catalog().size()) << "the board should run every kind of task";
+// The default board runs every kind of task but the strategy, which drives in the motion
+// task's place on the Ball Blaster's board: between them, the whole catalogue.
+TEST(SteadyState, TheTwoBoardsRunEveryKindOfTask) {
+  std::set<std::string> names;
+  for (const char* file : {"/boards/sim.toml", "/boards/sim-ballblaster.toml"}) {
+    for (const auto& t : boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + file).tasks) names.insert(t.name);
+  }
+  EXPECT_EQ(names.size(), boards::task_catalog().size());
+}
+
+namespace {
+void ten_thousand_ticks_allocate_nothing(const std::string& file) {
+  const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + file);
   boards::RunOptions options;
   options.seed = 3;
   boards::Robot robot(board, options);
@@ -29,6 +42,13 @@ TEST(SteadyState, TenThousandTicksAllocateNothing) {
   EXPECT_EQ(during, 0u);
   const auto summary = robot.finish(0.0);
   EXPECT_EQ(summary.ticks, 100 + kTicks);
+}
+}  // namespace
+
+TEST(SteadyState, TenThousandTicksAllocateNothing) { ten_thousand_ticks_allocate_nothing("/boards/sim.toml"); }
+
+TEST(SteadyState, TenThousandTicksOfTheBallBlasterPlayingAllocateNothing) {
+  ten_thousand_ticks_allocate_nothing("/boards/sim-ballblaster.toml");
 }
 
 TEST(SteadyState, KeepingTheTrackForAPlotAllocatesNothing) {

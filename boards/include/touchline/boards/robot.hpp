@@ -217,6 +217,8 @@ struct RouteReport {
     double abs_dx_m = 0.0, abs_dy_m = 0.0, abs_dheading_deg = 0.0, position_error_m = 0.0;  // the estimate's
   };
   std::vector<Stop> stops;
+};
+
 // The strategy task's match: goals, and how it spent its time.
 struct StrategyReport {
   bool enabled = false;  // the board has a strategy task
