@@ -40,7 +40,7 @@ if(GPIOD_VERSION VERSION_GREATER_EQUAL 2)
 endif()
 
 # Folders are libraries, and the link graph is the dependency rule of docs/architecture.md:
-#   apps -> boards -> executive, localization, control, drivers, mocks -> hal
+#   apps -> boards -> executive, localization, control, drivers, mocks, recording -> hal
 add_subdirectory(hal)
 add_subdirectory(dynamixel)
 add_subdirectory(field)
@@ -51,6 +51,7 @@ add_subdirectory(localization)
 add_subdirectory(control)
 add_subdirectory(drivers)
 add_subdirectory(mocks)
+add_subdirectory(recording)
 add_subdirectory(boards)
 add_subdirectory(plot)
 add_subdirectory(apps)

@@ -16,6 +16,8 @@
 #include "devices_command.hpp"
 #include "dxl_command.hpp"
 #include "exit_status.hpp"
+#include "log_command.hpp"
+#include "summary_output.hpp"
 #include "pid_command.hpp"
 #include "vision_command.hpp"
 #include "touchline/boards/board.hpp"
@@ -77,10 +79,11 @@ struct RunArgs {
   bool realtime = false;
   bool quiet = false;
   touchline::executive::RealtimeSetup rt;
+  std::string record_file;
 };
 
 int run_command(const RunArgs& a) {
-  const auto& [board_file, sim, duration, duration_set, seed, summary_file, plot_file, path_file, realtime, quiet, rt] = a;
+  const auto& [board_file, sim, duration, duration_set, seed, summary_file, plot_file, path_file, realtime, quiet, rt, record] = a;
   const auto board = touchline::boards::load_board(board_file, {sim});
   touchline::boards::RunOptions options;
   if (!path_file.empty()) {
@@ -107,18 +110,10 @@ int run_command(const RunArgs& a) {
     options.keep_track = true;
   }
 
+  options.record_file = record;
+
   const auto summary = touchline::boards::run_robot(board, options);
-  if (!quiet) std::cout << touchline::boards::summary_text(summary);
-  if (!summary_file.empty()) {
-    std::ofstream out(summary_file);
-    out << touchline::boards::summary_json(summary);
-    out.close();
-    if (!out) {
-      std::cerr << "touchline: cannot write the summary to " << summary_file << '\n';
-      return kFailure;
-    }
-    if (!quiet) std::cout << "summary written to " << summary_file << '\n';
-  }
+  if (const int status = touchline::apps::report_summary(summary, summary_file, quiet); status != kOk) return status;
   if (!plot_file.empty()) {
     if (const auto err = touchline::plot::write_run_plot(plot_file, summary, board); !err.empty()) {
       std::cerr << "touchline: cannot write the plot: " << err << '\n';
@@ -248,6 +243,8 @@ int main(int argc, char** argv) {
   run->add_flag("--realtime", ra.realtime, "Pace the schedule on the real clock (virtual time is the default when every device is simulated)");
   run->add_option("--sim", ra.sim, "Switch a device to its sim backend (repeatable): --sim pan_tilt");
   run->add_flag("--quiet,-q", ra.quiet, "Print nothing but errors");
+  run->add_option("--record", ra.record_file,
+                  "Record every device input (frames included) and output command into this log (docs/log-format.md)");
   auto add_rt_options = [](CLI::App* cmd, touchline::executive::RealtimeSetup& rt) {
     cmd->add_option("--rt-priority", rt.priority, "SCHED_FIFO priority of the tick thread (slower groups run below it)")
         ->check(CLI::Range(1, 99));
@@ -313,6 +310,9 @@ int main(int argc, char** argv) {
   touchline::apps::VisionArgs vision_args;
   touchline::apps::VisionCommands vision_commands;
   touchline::apps::add_vision_commands(app, vision_args, vision_commands);
+  touchline::apps::LogArgs log_args;
+  touchline::apps::LogCommands log_commands;
+  touchline::apps::add_log_commands(app, log_args, log_commands);
   touchline::apps::DevicesArgs devices_args;
   auto* devices = touchline::apps::add_devices_command(app, devices_args);
 
@@ -340,6 +340,7 @@ int main(int argc, char** argv) {
     if (touchline::apps::localize_command_chosen(localize_commands))
       return touchline::apps::run_localize_command(localize_args, localize_commands);
     if (*devices) return touchline::apps::run_devices_command(devices_args);
+    if (touchline::apps::log_command_chosen(log_commands)) return touchline::apps::run_log_command(log_args, log_commands);
     if (touchline::apps::vision_command_chosen(vision_commands)) {
       return touchline::apps::run_vision_command(vision_args, vision_commands);
     }

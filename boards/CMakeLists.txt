@@ -25,7 +25,9 @@ touchline_library(boards SOURCES
   src/robot.cpp
   src/run_summary.cpp
   src/run_track.cpp
+  src/recorded_run.cpp
   DEPENDS touchline::hal touchline::field touchline::executive touchline::localization touchline::control
           touchline::drivers touchline::mocks touchline::vision
+          touchline::recording
   PRIVATE_DEPENDS tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 target_include_directories(touchline_boards PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)

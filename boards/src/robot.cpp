@@ -15,6 +15,7 @@
 #include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
+#include "recorded_run.hpp"
 #include "touchline/boards/world_config.hpp"
 #include "touchline/control/path_follower.hpp"
 #include "touchline/drivers/monotonic_clock.hpp"
@@ -113,7 +114,10 @@ using localization::PoseEstimate;
 template <class T>
 T* as(std::map<std::string, std::unique_ptr<hal::Device>>& devices, const std::string& role) {
   auto it = devices.find(role);
-  return it == devices.end() ? nullptr : dynamic_cast<T*>(it->second.get());
+  if (it == devices.end()) return nullptr;
+  if (auto* d = dynamic_cast<T*>(it->second.get())) return d;
+  // Under --record, a simulated backend (for the monitor) is inside its recording device.
+  return dynamic_cast<T*>(recorded_backend(it->second.get()));
 }
 
 struct Truth {
@@ -148,7 +152,8 @@ struct Truth {
 class Robot::Impl {
  public:
   Impl(const Board& board, const RunOptions& options) : board_(board), options_(options) {
-    realtime_ = options.realtime || !board.all_simulated();
+    // A replay runs in virtual time whatever the board's devices were.
+    realtime_ = options.replay == nullptr && (options.realtime || !board.all_simulated());
     if (realtime_) {
       clock_ = std::make_unique<drivers::MonotonicClock>();
     } else {
@@ -173,6 +178,7 @@ class Robot::Impl {
     if (world_) world_->set_start(t0);
     exec_->set_start_time(t0);
     start_time_ = t0;
+    begin_recording_or_replay(recorder_.get(), options_.replay, t0);
     {
       const executive::LogicalTimeScope at_start(t0);
       start_devices();
@@ -204,7 +210,9 @@ class Robot::Impl {
   RunSummary finish(double wall_s) {
     exec_->shutdown();
     stop_devices();
-    return summarize(wall_s);
+    RunSummary s = summarize(wall_s);
+    if (recorder_) finish_recording(*recorder_, s);
+    return s;
   }
 
   std::array<std::uint32_t, 2> render_view(const std::string& role, const hal::Pose2& robot, double pan, double tilt,
@@ -230,16 +238,22 @@ class Robot::Impl {
 
  private:
   void build_world() {
-    if (!board_simulates_any(board_)) return;
+    if (!board_simulates_any(board_) || options_.replay != nullptr) return;  // a replay has no world
     world_ = std::make_unique<mocks::SimWorld>(world_config(board_, options_.seed, device_clock_->now()));
   }
 
   void build_devices() {
     BuildContext ctx{*device_clock_, world_.get(), &board_.field.model, &board_};
+    if (!options_.record_file.empty()) recorder_ = open_recorder(board_, options_, !realtime_);
     for (const auto& [role, spec] : board_.devices) {
+      if (options_.replay != nullptr) {
+        devices_[role] = replay_device(*options_.replay, role, *device_clock_);
+        continue;
+      }
       const Registry& registry = board_.registry ? *board_.registry : Registry::builtin();
       const BackendSpec* backend = registry.backend(spec.kind, spec.backend);
       devices_[role] = backend->make(spec, ctx);
+      if (recorder_) devices_[role] = record_device(*recorder_, spec, std::move(devices_[role]), *device_clock_);
     }
   }
 
@@ -905,6 +919,7 @@ class Robot::Impl {
   std::unique_ptr<hal::Clock> clock_;
   std::unique_ptr<hal::Clock> device_clock_;
   std::unique_ptr<mocks::SimWorld> world_;
+  std::unique_ptr<recording::Recorder> recorder_;  // --record; outlives the devices that write to it
   std::map<std::string, std::unique_ptr<hal::Device>> devices_;
   std::unique_ptr<Executive> exec_;
   std::vector<std::string> adjustments_;

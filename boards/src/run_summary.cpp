@@ -1,5 +1,6 @@
 // The run summary as JSON (for scripts and CI) and as text (for people).
 
+#include <algorithm>
 #include <cstdio>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -198,6 +199,25 @@ std::string summary_json(const RunSummary& s) {
       {"wall_time_s", s.wall_time_s},
       {"trace_hash", s.trace_hash},
   };
+  if (s.recording.enabled) {
+    const auto& r = s.recording;
+    out["recording"] = {{"file", r.file},
+                        {"records", r.records},
+                        {"stored_bytes", r.stored_bytes},
+                        {"frames", r.frames},
+                        {"frame_raw_bytes", r.frame_raw_bytes},
+                        {"frame_stored_bytes", r.frame_stored_bytes},
+                        {"dropped", r.dropped},
+                        {"waits", r.waits}};
+  }
+  if (s.replay.enabled) {
+    const auto& r = s.replay;
+    out["replay"] = {{"log", r.log},
+                     {"log_complete", r.log_complete},
+                     {"recorded_trace_hash", r.recorded_trace_hash},
+                     {"trace_hash_matches", r.trace_hash_matches},
+                     {"divergence", r.divergence.empty() ? json(nullptr) : json(r.divergence)}};
+  }
   return out.dump(2) + "\n";
 }
 
@@ -315,7 +335,29 @@ std::string summary_text(const RunSummary& s) {
     if (!d.last_error.empty()) out << "  last: " << d.last_error;
     out << '\n';
   }
+  if (s.recording.enabled) {
+    const auto& r = s.recording;
+    out << "\nrecorded      " << r.records << " records, " << r.stored_bytes << " bytes into " << r.file;
+    if (r.frames > 0) {
+      out << " (" << r.frames << " frames compressed " << std::setprecision(2)
+          << static_cast<double>(r.frame_raw_bytes) / static_cast<double>(std::max<std::uint64_t>(1, r.frame_stored_bytes))
+          << ":1)";
+    }
+    if (r.dropped > 0) out << "; " << r.dropped << " DROPPED (the queue was full: a replay will diverge)";
+    out << "\n";
+  }
   out << "\ntrace hash    " << s.trace_hash << "\n";
+  if (s.replay.enabled) {
+    const auto& r = s.replay;
+    if (!r.log_complete) {
+      out << "replay        of a log cut short (its run did not finish): no trace hash to compare\n";
+    } else {
+      out << "replay        " << (r.trace_hash_matches ? "the same trace hash as the recorded run"
+                                                       : "a trace hash other than the recorded run's " + r.recorded_trace_hash)
+          << "\n";
+    }
+    if (!r.divergence.empty()) out << "divergence    " << r.divergence << "\n";
+  }
   return out.str();
 }
 

@@ -19,6 +19,10 @@
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
+namespace touchline::recording {
+class ReplaySession;
+}
+
 namespace touchline::boards {
 
 // A task the schedule of a board may name, and the devices it needs.
@@ -53,6 +57,11 @@ struct RunOptions {
   double track_interval_s = 0.1;
   // The route to drive instead of the board's (--path; boards/route_file.hpp).
   std::optional<control::Route> route;
+  // --record: every device's calls go into this log (docs/log-format.md); empty: none.
+  std::string record_file;
+  // A replay (replay_robot()): the devices answer from this session's log, in virtual
+  // time, with no simulated world.
+  recording::ReplaySession* replay = nullptr;
 };
 
 struct TaskReport {
@@ -219,6 +228,29 @@ struct RouteReport {
   std::vector<Stop> stops;
 };
 
+// --record: what went into the log.
+struct RecordingReport {
+  bool enabled = false;
+  std::string file;
+  std::uint64_t records = 0;
+  std::uint64_t stored_bytes = 0;  // args and results as stored, frames compressed
+  std::uint64_t frames = 0;
+  std::uint64_t frame_raw_bytes = 0;
+  std::uint64_t frame_stored_bytes = 0;
+  std::uint64_t dropped = 0;  // real clock: records lost to a full queue (a replay then diverges)
+  std::uint64_t waits = 0;    // virtual time: the control loop waited for the writer
+};
+
+// `touchline replay`: the log and whether the run it recorded came out again.
+struct ReplayReport {
+  bool enabled = false;
+  std::string log;
+  bool log_complete = true;  // false: a killed run's log, replayed as far as it goes
+  std::string recorded_trace_hash;
+  bool trace_hash_matches = false;
+  std::string divergence;  // the first call that was not the recorded one; empty: none
+};
+
 struct RunSummary {
   std::string touchline_version;
   std::string board;
@@ -252,6 +284,8 @@ struct RunSummary {
   double reverse_collision_s = 0.0;  // a reverse_collision ball sensor active (0 without one)
   double lift_off_s = 0.0;           // a lift_off ball sensor active (0 without one)
   VisionReport vision;
+  RecordingReport recording;
+  ReplayReport replay;
 
   std::string trace_hash;
 
@@ -293,6 +327,15 @@ class Robot {
 
 // Plays one match. Throws RunError when a device cannot be configured or started.
 RunSummary run_robot(const Board& board, const RunOptions& options);
+
+struct ReplayOptions {
+  std::function<void(double)> progress;
+};
+// Runs the robot's software again on a log's inputs (`touchline replay`): the board and
+// the files it named come from the log, the devices answer from its records. Throws
+// recording::LogError for a file that is not a log it can replay, BoardError or
+// RunError as run_robot() does.
+RunSummary replay_robot(const std::string& log_file, const ReplayOptions& options = {});
 
 // The summary as the JSON object of `touchline run --summary`.
 std::string summary_json(const RunSummary& summary);

@@ -57,7 +57,8 @@ class Device {
   Result<void> stop();
 
   LifecycleState state() const { return state_; }
-  const DeviceHealth& health() const { return health_.health(); }
+  // Virtual for a decorator (a recording device) that reports the health of the device it wraps.
+  virtual const DeviceHealth& health() const { return health_.health(); }
 
  protected:
   virtual Result<ConfigureReport> on_configure() = 0;
