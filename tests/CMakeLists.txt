@@ -180,3 +180,8 @@ touchline_test(localization_ballblaster_test SOURCES unit/localization_ballblast
 # The Ball Blaster EKF on rendered frames through the frame pipeline's goal corners.
 touchline_test(localization_ballblaster_frames_test SOURCES unit/localization_ballblaster_frames_test.cpp
                support/heap_counter.cpp DEPENDS touchline::localization touchline::vision touchline::mocks touchline::boards)
+# Record and replay (issue #10, item 5): logs of sim.toml and the paper boards replay to
+# their trace hashes; log info; foreign, newer, damaged and changed logs.
+find_package(SQLite3 REQUIRED)
+touchline_test(record_replay_test SOURCES recording/record_replay_test.cpp
+               DEPENDS touchline::boards touchline::recording SQLite::SQLite3)

@@ -4,6 +4,7 @@
 
 #include "recorded_run.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -191,10 +192,10 @@ RunSummary replay_robot(const std::string& log_file, const ReplayOptions& option
   run.progress = options.progress;
   const auto period_ns = board.base_period_us * 1000;
   // A whole log: the ticks it played. A killed run's: the ticks its records cover.
-  const std::int64_t ticks = log.complete() ? std::stoll(log.meta("ticks")) : log.recorded_through_ns() / period_ns;
-  if (ticks <= 0) {
-    throw recording::LogError(log_file + ": no whole tick recorded (the run was killed in its first second?)");
-  }
+  // A run that failed to start has no tick: its start is replayed (one tick asked), and
+  // fails again as it did.
+  const std::int64_t ticks = std::max<std::int64_t>(
+      1, log.complete() ? std::stoll(log.meta("ticks")) : log.recorded_through_ns() / period_ns);
   run.duration_s = static_cast<double>(ticks) * static_cast<double>(board.base_period_us) * 1e-6;
   RunSummary s = run_robot(board, run);
   s.board = log.meta("board_file");

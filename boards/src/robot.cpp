@@ -868,13 +868,14 @@ class Robot::Impl {
     const auto& final_estimate = estimate_channel_->peek().value;
     l.final_sigma_x_m = std::sqrt(std::max(0.0, final_estimate.cov(0, 0)));
     l.final_sigma_y_m = std::sqrt(std::max(0.0, final_estimate.cov(1, 1)));
-    if (!world_) return;  // nothing to score against
-    l.methods.push_back(top);
-    if (fused_) l.methods.push_back(score("odometry", truth_.odometry, truth_.odometry_at_stops));
+    // Without a world (a replay) there is nothing to score against; the filter's own
+    // counts are still its own.
+    if (world_) l.methods.push_back(top);
+    if (world_ && fused_) l.methods.push_back(score("odometry", truth_.odometry, truth_.odometry_at_stops));
     if (localizer_) {
       const auto& c = localizer_->counters();
-      l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted;
-      if (ballblaster_channel_) {
+      if (world_) l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted;
+      if (world_ && ballblaster_channel_) {
         MethodScore b = score("ballblaster", truth_.ballblaster, truth_.ballblaster_at_stops);
         b.fixes = c.ballblaster_corners.accepted;
         b.offered = c.ballblaster_corners.offered;

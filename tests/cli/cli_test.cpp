@@ -458,4 +458,47 @@ TEST(Cli, RunWithAPathFileDrivesItAndTheSummaryScoresTheStop) {
   EXPECT_THAT(json, HasSubstr("\"stops_measured\": 1"));
   EXPECT_THAT(json, HasSubstr("\"loop\": true"));  // sim.toml's [motion] loop, the default
   EXPECT_THAT(json, HasSubstr("\"mean_abs_dheading_deg\""));
+
+// run --record, log info and replay (docs/log-format.md).
+TEST(Cli, RecordThenReplayToTheSameTraceHash) {
+  TempBoardDir dir;
+  const auto log = (dir.path() / "sim.tlog").string();
+  auto r = touchline_cli("run --quiet --duration 2 --board boards/sim.toml --record " + log);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = touchline_cli("log info " + log);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("board         sim (boards/sim.toml), seed 1, virtual time"));
+  EXPECT_THAT(r.out, HasSubstr("2.000 s played (400 ticks of 5000 us)"));
+  EXPECT_THAT(r.out, HasSubstr("head_camera    camera          sim"));
+  EXPECT_THAT(r.out, HasSubstr("40 frames"));
+  r = touchline_cli("replay " + log + " --summary " + (dir.path() / "replay.json").string());
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("replay        the same trace hash as the recorded run"));
+  std::ifstream json(dir.path() / "replay.json");
+  const std::string text(std::istreambuf_iterator<char>(json), {});
+  EXPECT_THAT(text, HasSubstr("\"trace_hash_matches\": true"));
+  EXPECT_THAT(text, HasSubstr("\"divergence\": null"));
+
+  r = touchline_cli("replay boards/sim.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("boards/sim.toml: not a touchline log: expected an SQLite 3 database"));
+  r = touchline_cli("log info " + (dir.path() / "absent.tlog").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("absent.tlog: no such log file"));
+}
+
+// A device's error is in the log: a run whose compass could not be configured replays to
+// the same failure, with no device.
+TEST(Cli, AReplayFailsAsTheRecordedRunFailed) {
+  if (std::filesystem::exists("/dev/serial0")) GTEST_SKIP() << "this machine has /dev/serial0";
+  TempBoardDir dir;
+  const auto log = (dir.path() / "pi.tlog").string();
+  const std::string sims =
+      " --sim drive --sim ball_sensors --sim roller --sim status_led --sim head_camera --sim pan_tilt";
+  auto r = touchline_cli("run --quiet --duration 1 --board boards/pi-ballblaster.toml" + sims + " --record " + log);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("configuring compass: /dev/serial0: no such device"));
+  r = touchline_cli("replay --quiet " + log);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("configuring compass: /dev/serial0: no such device"));
 }

@@ -83,7 +83,8 @@ class Recorder {
   // again once it has started (a camera's format after configure).
   void set_facts(int device, const std::string& json);
 
-  // Tick 0: times in the log are relative to it. Starts the writer thread.
+  // Tick 0: times in the log are relative to it. Starts the writer thread (records
+  // made before wait in the queue).
   void begin(hal::Timestamp t0);
   hal::Timestamp t0() const { return t0_; }
 

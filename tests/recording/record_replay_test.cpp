@@ -1,0 +1,361 @@
+// Record and replay (issue #10, item 5): a recorded run replays to its trace hash; the
+// log says what it holds; a log that is not one, or is damaged or changed, says so.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "temp_board.hpp"
+#include "touchline/boards/board.hpp"
+#include "touchline/boards/robot.hpp"
+#include "touchline/recording/log_file.hpp"
+#include "touchline/recording/recorder.hpp"
+
+using ::testing::HasSubstr;
+using touchline::boards::load_board;
+using touchline::boards::replay_robot;
+using touchline::boards::run_robot;
+using touchline::boards::RunOptions;
+using touchline::boards::RunSummary;
+using touchline::recording::LogError;
+using touchline::recording::LogFile;
+using touchline::testing::source_dir;
+using touchline::testing::TempBoardDir;
+
+namespace {
+
+RunSummary record(const std::string& board, const std::filesystem::path& log, double seconds = 3.0) {
+  RunOptions o;
+  o.duration_s = seconds;
+  o.record_file = log.string();
+  return run_robot(load_board(source_dir() / "boards" / board), o);
+}
+
+// Runs `sql` on a log, as a user's tool would.
+void edit(const std::filesystem::path& log, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(log.c_str(), &db), SQLITE_OK);
+  char* message = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &message);
+  EXPECT_EQ(rc, SQLITE_OK) << (message ? message : "");
+  sqlite3_free(message);
+  sqlite3_close(db);
+}
+
+std::string log_error(const std::filesystem::path& file) {
+  try {
+    const LogFile log(file.string());
+  } catch (const LogError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+const touchline::boards::TaskReport& task(const RunSummary& s, const std::string& name) {
+  for (const auto& t : s.tasks) {
+    if (t.name == name) return t;
+  }
+  throw std::runtime_error("no task " + name);
+}
+
+class Recorded : public ::testing::Test {
+ protected:
+  TempBoardDir dir_;
+  std::filesystem::path log_ = dir_.path() / "run.tlog";
+};
+
+}  // namespace
+
+TEST_F(Recorded, SimReplaysToTheRecordedTraceHash) {
+  RunOptions plain;
+  plain.duration_s = 3.0;
+  const auto unrecorded = run_robot(load_board(source_dir() / "boards" / "sim.toml"), plain);
+  const auto recorded = record("sim.toml", log_);
+  // Recording changes nothing the robot does, nor what the monitor scores.
+  EXPECT_EQ(recorded.trace_hash, unrecorded.trace_hash);
+  EXPECT_EQ(recorded.localization.position_rmse_m, unrecorded.localization.position_rmse_m);
+  EXPECT_EQ(recorded.vision.ball_in_view, unrecorded.vision.ball_in_view);
+  EXPECT_TRUE(recorded.recording.enabled);
+  EXPECT_EQ(recorded.recording.dropped, 0U);
+  EXPECT_EQ(recorded.recording.frames, recorded.vision.frames);
+
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
+  EXPECT_TRUE(replayed.replay.trace_hash_matches);
+  EXPECT_EQ(replayed.replay.recorded_trace_hash, recorded.trace_hash);
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_EQ(replayed.ticks, recorded.ticks);
+  EXPECT_EQ(replayed.board, recorded.board);
+  // The software saw the same frames and found the same things in them.
+  EXPECT_EQ(replayed.vision.processed, recorded.vision.processed);
+  EXPECT_EQ(replayed.vision.ball_seen, recorded.vision.ball_seen);
+  EXPECT_EQ(replayed.localization.fused.goal_corners_accepted, recorded.localization.fused.goal_corners_accepted);
+  // No world: nothing to score the estimate against.
+  EXPECT_TRUE(replayed.localization.methods.empty());
+  EXPECT_FALSE(replayed.vision.scored);
+  EXPECT_EQ(replayed.distance_driven_m, 0.0);
+}
+
+// The AVBSLS robot's head is the real Dynamixel driver on the bus emulator.
+TEST_F(Recorded, AvbslsReplaysToTheRecordedTraceHash) {
+  const auto recorded = record("sim-avbsls.toml", log_);
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
+  EXPECT_TRUE(replayed.replay.trace_hash_matches);
+  EXPECT_EQ(replayed.replay.divergence, "");
+}
+
+TEST_F(Recorded, ErsowReplaysItsOmniFramesToTheRecordedTraceHash) {
+  const auto recorded = record("sim-ersow.toml", log_, 2.0);
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_GT(recorded.recording.frames, 0U);
+}
+
+TEST_F(Recorded, TheLogSaysWhatItHolds) {
+  const auto s = record("sim.toml", log_);
+  const LogFile log(log_.string());
+  EXPECT_TRUE(log.complete());
+  EXPECT_EQ(log.meta("board_name"), "sim");
+  EXPECT_EQ(log.meta("seed"), "1");
+  EXPECT_EQ(log.meta("trace_hash"), s.trace_hash);
+  EXPECT_EQ(log.meta("ticks"), std::to_string(s.ticks));
+  ASSERT_GE(log.files().size(), 2U);
+  EXPECT_EQ(log.files()[0].path, "sim.toml");
+  EXPECT_EQ(log.files()[1].path, "fields/ballblaster.toml");
+  std::ifstream board(source_dir() / "boards" / "sim.toml");
+  EXPECT_EQ(log.files()[0].content, std::string(std::istreambuf_iterator<char>(board), {}));
+
+  // A record per call: the drive's are configure, start, stop, and one per release of
+  // the odometry (read_encoders), wheels (run_loops) and motion (set_wheel_speeds) tasks,
+  // but motion's first, which has no pose yet to steer by.
+  const auto* drive = log.device("drive");
+  ASSERT_NE(drive, nullptr);
+  EXPECT_EQ(drive->kind, "wheel_drive");
+  EXPECT_EQ(drive->backend, "sim");
+  EXPECT_EQ(drive->records,
+            3 + task(s, "odometry").releases + task(s, "wheels").releases + task(s, "motion").releases - 1);
+  EXPECT_EQ(drive->first_ns, 0);
+  EXPECT_EQ(drive->last_ns, static_cast<std::int64_t>(s.ticks - 1) * 5'000'000);
+  const auto* camera = log.device("head_camera");
+  ASSERT_NE(camera, nullptr);
+  EXPECT_EQ(camera->frames, s.vision.frames);
+  EXPECT_EQ(camera->records, 3 + task(s, "camera").releases);
+  // 320 x 240 YUYV frames, deflated.
+  EXPECT_GT(camera->raw_bytes, camera->frames * 320 * 240 * 2);
+  EXPECT_LT(camera->stored_bytes, camera->raw_bytes);
+  EXPECT_EQ(log.device("compass")->records, 3 + task(s, "compass").releases);
+
+  const auto text = describe_log(log);
+  for (const char* role : {"drive", "head_camera", "compass", "pan_tilt", "sonar", "ball_sensors", "roller"}) {
+    EXPECT_THAT(text, HasSubstr(role));
+  }
+  EXPECT_THAT(text, HasSubstr(std::to_string(drive->records)));
+  EXPECT_THAT(text, HasSubstr(std::to_string(camera->frames) + " frames"));
+  EXPECT_THAT(text, HasSubstr("compression"));
+  EXPECT_THAT(text, HasSubstr(s.trace_hash));
+}
+
+TEST_F(Recorded, AChangedEncoderValueChangesTheReplay) {
+  const auto recorded = record("sim.toml", log_);
+  // The drive's 100th encoder reading, its left wheel 40 counts further.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(log_.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* read = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db,
+                               "SELECT r.seq, r.result FROM records r JOIN devices d ON d.id = r.device "
+                               "WHERE d.role = 'drive' AND r.call = 4 ORDER BY r.seq LIMIT 1 OFFSET 100",
+                               -1, &read, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(read), SQLITE_ROW);
+  const auto seq = sqlite3_column_int64(read, 0);
+  std::vector<unsigned char> result(static_cast<const unsigned char*>(sqlite3_column_blob(read, 1)),
+                                    static_cast<const unsigned char*>(sqlite3_column_blob(read, 1)) +
+                                        sqlite3_column_bytes(read, 1));
+  sqlite3_finalize(read);
+  ASSERT_EQ(result.size(), 40U);  // four counts and the stamp
+  std::int64_t left = 0;
+  std::memcpy(&left, result.data(), sizeof left);
+  left += 40;
+  std::memcpy(result.data(), &left, sizeof left);
+  sqlite3_stmt* write = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db,
+                               "UPDATE records SET result = ? WHERE seq = ? AND device = "
+                               "(SELECT id FROM devices WHERE role = 'drive')",
+                               -1, &write, nullptr),
+            SQLITE_OK);
+  sqlite3_bind_blob(write, 1, result.data(), static_cast<int>(result.size()), SQLITE_TRANSIENT);
+  sqlite3_bind_int64(write, 2, seq);
+  ASSERT_EQ(sqlite3_step(write), SQLITE_DONE);
+  sqlite3_finalize(write);
+  sqlite3_close(db);
+
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_NE(replayed.trace_hash, recorded.trace_hash);
+  EXPECT_FALSE(replayed.replay.trace_hash_matches);
+  // The odometry moved, so the motion task steered otherwise than it did when recorded.
+  EXPECT_THAT(replayed.replay.divergence, HasSubstr("drive: record"));
+  EXPECT_THAT(replayed.replay.divergence, HasSubstr("set_wheel_speeds("));
+}
+
+TEST_F(Recorded, AMissingRecordIsADivergence) {
+  record("sim.toml", log_);
+  edit(log_, "DELETE FROM records WHERE seq = 20 AND device = (SELECT id FROM devices WHERE role = 'compass')");
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_THAT(replayed.replay.divergence, HasSubstr("compass: record"));
+  EXPECT_THAT(replayed.replay.divergence, HasSubstr("record 20 is missing"));
+  EXPECT_FALSE(replayed.replay.trace_hash_matches);
+}
+
+TEST_F(Recorded, ACallAtAnotherTimeIsADivergence) {
+  record("sim.toml", log_);
+  edit(log_, "UPDATE records SET t_ns = t_ns + 1000 WHERE seq = 30 AND device = "
+             "(SELECT id FROM devices WHERE role = 'sonar')");
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_THAT(replayed.replay.divergence, HasSubstr("sonar: record 30: the software called range_read() at "));
+  EXPECT_THAT(replayed.replay.divergence, HasSubstr("the log has it at "));
+}
+
+TEST_F(Recorded, ARecordedErrorIsReplayed) {
+  record("sim.toml", log_);
+  edit(log_, "UPDATE records SET error_code = 'timeout', error_message = 'compass: no sentence in 50 ms', "
+             "result = x'' WHERE seq = 10 AND device = (SELECT id FROM devices WHERE role = 'compass')");
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.replay.divergence, "");
+  for (const auto& d : replayed.devices) {
+    if (d.role != "compass") continue;
+    EXPECT_EQ(d.errors, 1U);
+    EXPECT_EQ(d.timeouts, 1U);
+    EXPECT_EQ(d.last_error, "compass: no sentence in 50 ms");
+  }
+}
+
+// A run killed while recording: its log is whole up to its last committed second, and
+// replays to the trace hash of a run of that length.
+TEST_F(Recorded, ALogCutShortReplaysAsFarAsItGoes) {
+  record("sim.toml", log_);
+  edit(log_, "DELETE FROM records WHERE t_ns >= 2000000000; UPDATE meta SET value = '0' WHERE key = 'complete';"
+             "UPDATE meta SET value = '2000000000' WHERE key = 'recorded_through_ns'");
+  RunOptions two;
+  two.duration_s = 2.0;
+  const auto run2 = run_robot(load_board(source_dir() / "boards" / "sim.toml"), two);
+  const LogFile log(log_.string());
+  EXPECT_FALSE(log.complete());
+  EXPECT_THAT(describe_log(log), HasSubstr("incomplete"));
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_FALSE(replayed.replay.log_complete);
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_EQ(replayed.ticks, 400U);
+  EXPECT_EQ(replayed.trace_hash, run2.trace_hash);
+}
+
+TEST_F(Recorded, AFileThatIsNotALogSaysWhatItIs) {
+  const auto board = source_dir() / "boards" / "sim.toml";
+  EXPECT_THAT(log_error(board), HasSubstr("sim.toml: not a touchline log: expected an SQLite 3 database"));
+  EXPECT_THAT(log_error(board), HasSubstr("found a file starting \"# The default si\""));
+  EXPECT_THAT(log_error(dir_.path() / "absent.tlog"), HasSubstr("absent.tlog: no such log file"));
+  std::ofstream(dir_.path() / "empty.tlog");
+  EXPECT_THAT(log_error(dir_.path() / "empty.tlog"), HasSubstr("found an empty file"));
+
+  const auto other = dir_.path() / "other.db";
+  edit(other, "CREATE TABLE x (a)");
+  EXPECT_THAT(log_error(other), HasSubstr("other.db: not a touchline log: expected an SQLite database with "
+                                          "application_id 0x544c4f47 (\"TLOG\"), found one with application_id 0x00000000"));
+  EXPECT_THROW(replay_robot(other.string()), LogError);
+}
+
+TEST_F(Recorded, ANewerSchemaOrADamagedLogIsRefused) {
+  record("sim.toml", log_, 1.0);
+  const auto newer = dir_.path() / "newer.tlog";
+  std::filesystem::copy_file(log_, newer);
+  edit(newer, "PRAGMA user_version = 7");
+  EXPECT_THAT(log_error(newer), HasSubstr("newer.tlog: a touchline log of schema version 7, newer than this "
+                                          "touchline reads (version 1)"));
+
+  // Cut to half its length, as a copy that did not finish.
+  const auto cut = dir_.path() / "cut.tlog";
+  const auto size = std::filesystem::file_size(log_);
+  std::filesystem::copy_file(log_, cut);
+  std::filesystem::resize_file(cut, size / 2);
+  const auto message = log_error(cut);
+  EXPECT_THAT(message, HasSubstr("cut.tlog: cut short: its header says"));
+  EXPECT_THAT(message, HasSubstr("the file has " + std::to_string(size / 2) + " bytes"));
+
+  const auto foreign_meta = dir_.path() / "meta.tlog";
+  std::filesystem::copy_file(log_, foreign_meta);
+  edit(foreign_meta, "UPDATE meta SET value = 'other' WHERE key = 'format'");
+  EXPECT_THAT(log_error(foreign_meta), HasSubstr("expected meta format = 'touchline-log', found 'other'"));
+}
+
+// The queue in virtual time: the producer waits for the writer, nothing is lost.
+TEST(Recorder, InVirtualTimeAFullQueueWaitsAndLosesNothing) {
+  TempBoardDir dir;
+  const auto path = (dir.path() / "q.tlog").string();
+  touchline::recording::LogHeader h;
+  h.base_period_us = 5000;
+  {
+    touchline::recording::Recorder r(path, h, true, 4096);
+    const int id = r.add_device("compass", "compass", "sim", "sim");
+    r.begin({});
+    std::array<std::byte, 1000> payload{};
+    for (int i = 0; i < 500; ++i) {
+      payload[0] = static_cast<std::byte>(i);
+      r.record(id, touchline::recording::Call::compass_read, touchline::hal::Timestamp::from_ns(std::int64_t{i} * 5'000'000), {},
+               nullptr, payload);
+    }
+    r.finish({500, 2.5, "0", 0.0});
+    EXPECT_EQ(r.stats().records, 500U);
+    EXPECT_EQ(r.stats().dropped, 0U);
+    EXPECT_GT(r.stats().waits, 0U);
+    EXPECT_EQ(r.stats().commits, 3U);  // on reaching 1 s and 2 s, and the rest
+  }
+  const LogFile log(path);
+  EXPECT_EQ(log.device("compass")->records, 500U);
+  EXPECT_EQ(log.device("compass")->last_ns, std::int64_t{499} * 5'000'000);
+  touchline::recording::RecordCursor cursor(path, 1);
+  touchline::recording::LogRecord rec;
+  for (int i = 0; i < 500; ++i) {
+    ASSERT_TRUE(cursor.next(rec));
+    EXPECT_EQ(rec.seq, i);
+    ASSERT_EQ(rec.result.size(), 1000U);
+    EXPECT_EQ(rec.result[0], static_cast<std::byte>(i));
+  }
+  EXPECT_FALSE(cursor.next(rec));
+}
+
+// On the real clock a full queue drops the record and counts it; its number is left out.
+TEST(Recorder, OnTheRealClockAFullQueueDropsAndCounts) {
+  TempBoardDir dir;
+  const auto path = (dir.path() / "q.tlog").string();
+  touchline::recording::LogHeader h;
+  h.base_period_us = 5000;
+  touchline::recording::Recorder r(path, h, false, 4096);
+  const int id = r.add_device("compass", "compass", "sim", "sim");
+  // Queued before the writer starts, so that what fits is known: 100 + 3000 bytes do,
+  // another 3000 do not, another 100 still do.
+  std::array<std::byte, 100> small{};
+  std::array<std::byte, 3000> big{};
+  using touchline::hal::Timestamp;
+  const auto compass_read = touchline::recording::Call::compass_read;
+  r.record(id, compass_read, Timestamp::from_ns(0), {}, nullptr, small);
+  r.record(id, compass_read, Timestamp::from_ns(1), {}, nullptr, big);
+  r.record(id, compass_read, Timestamp::from_ns(2), {}, nullptr, big);
+  r.record(id, compass_read, Timestamp::from_ns(3), {}, nullptr, small);
+  EXPECT_EQ(r.stats().dropped, 1U);
+  r.begin({});
+  r.finish({1, 0.005, "0", 0.0});
+  EXPECT_EQ(r.stats().records, 3U);
+  const LogFile log(path);
+  EXPECT_EQ(log.meta("dropped_records"), "1");
+  touchline::recording::RecordCursor cursor(path, id);
+  touchline::recording::LogRecord rec;
+  std::vector<std::int64_t> seqs;
+  while (cursor.next(rec)) seqs.push_back(rec.seq);
+  EXPECT_EQ(seqs, (std::vector<std::int64_t>{0, 1, 3}));
+}
