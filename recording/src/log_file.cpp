@@ -279,21 +279,28 @@ bool RecordCursor::next(LogRecord& out) {
   const auto stored = s.blob(6);
   const auto encoding = s.text(7);
   const auto raw_size = static_cast<std::size_t>(s.integer(8));
-  if (encoding == "raw") {
+  const auto how = encoding_from_name(encoding);
+  if (!how) {
+    throw LogError(impl_->db.path() + ": record " + std::to_string(out.seq) + " of device " +
+                   std::to_string(impl_->device_id) + ": expected encoding 'raw', 'zlib' or 'deltaN+zlib', found '" +
+                   encoding + "'");
+  }
+  if (!how->deflate) {
     out.result.assign(stored.begin(), stored.end());
-  } else if (encoding == "zlib") {
-    out.result.resize(raw_size);
-    uLongf size = static_cast<uLongf>(raw_size);
-    const int rc = uncompress(reinterpret_cast<Bytef*>(out.result.data()), &size,
-                              reinterpret_cast<const Bytef*>(stored.data()), static_cast<uLong>(stored.size()));
-    if (rc != Z_OK || size != raw_size) {
-      throw LogError(impl_->db.path() + ": record " + std::to_string(out.seq) + " of device " +
-                     std::to_string(impl_->device_id) + ": its zlib result does not inflate to the " +
-                     std::to_string(raw_size) + " bytes its raw_size says (zlib: " + zError(rc) + ")");
-    }
-  } else {
-    throw LogError(impl_->db.path() + ": record " + std::to_string(out.seq) +
-                   ": expected encoding 'raw' or 'zlib', found '" + encoding + "'");
+    return true;
+  }
+  out.result.resize(raw_size);
+  uLongf size = static_cast<uLongf>(raw_size);
+  const int rc = uncompress(reinterpret_cast<Bytef*>(out.result.data()), &size,
+                            reinterpret_cast<const Bytef*>(stored.data()), static_cast<uLong>(stored.size()));
+  if (rc != Z_OK || size != raw_size) {
+    throw LogError(impl_->db.path() + ": record " + std::to_string(out.seq) + " of device " +
+                   std::to_string(impl_->device_id) + ": its zlib result does not inflate to the " +
+                   std::to_string(raw_size) + " bytes its raw_size says (zlib: " + zError(rc) + ")");
+  }
+  for (std::size_t i = how->delta; i < raw_size && how->delta != 0; ++i) {
+    out.result[i] = static_cast<std::byte>(std::to_integer<unsigned>(out.result[i]) +
+                                           std::to_integer<unsigned>(out.result[i - how->delta]));
   }
   return true;
 }

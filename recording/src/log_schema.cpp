@@ -4,6 +4,28 @@
 
 namespace touchline::recording {
 
+std::string encoding_name(Encoding encoding) {
+  if (!encoding.deflate) return "raw";
+  if (encoding.delta == 0) return "zlib";
+  return "delta" + std::to_string(encoding.delta) + "+zlib";
+}
+
+std::optional<Encoding> encoding_from_name(std::string_view name) {
+  if (name == "raw") return Encoding{};
+  if (name == "zlib") return Encoding{true, 0};
+  constexpr std::string_view prefix = "delta", suffix = "+zlib";
+  if (!name.starts_with(prefix) || !name.ends_with(suffix)) return std::nullopt;
+  const auto digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  if (digits.empty() || digits.size() > 2) return std::nullopt;
+  unsigned d = 0;
+  for (const char c : digits) {
+    if (c < '0' || c > '9') return std::nullopt;
+    d = d * 10 + static_cast<unsigned>(c - '0');
+  }
+  if (d == 0) return std::nullopt;
+  return Encoding{true, static_cast<std::uint8_t>(d)};
+}
+
 std::string_view to_string(Call call) {
   switch (call) {
     case Call::configure: return "configure";

@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstring>
@@ -16,9 +17,37 @@ namespace touchline::recording {
 namespace {
 
 constexpr std::int64_t kCommitEveryNs = 1'000'000'000;  // a transaction per second of robot time
-// Frames are deflated at zlib's fastest level: on a sim camera's noisy YUYV frames level 6
-// saves a few per cent more for about three times the writer's time (measured: docs/log-format.md).
+// Frames are deflated at zlib's fastest level; after the delta filter, by Huffman coding
+// alone: on the simulated cameras' noisy YUYV frames that packs 2.7:1 against plain level
+// 1's 2.2:1 (and level 6's 2.4:1), in less than half the time (docs/log-format.md).
 constexpr int kDeflateLevel = 1;
+
+// One deflate stream, reset for each result.
+class Deflater {
+ public:
+  explicit Deflater(int strategy) {
+    if (deflateInit2(&z_, kDeflateLevel, Z_DEFLATED, 15, 8, strategy) != Z_OK) throw LogError("zlib: deflateInit2 failed");
+  }
+  ~Deflater() { deflateEnd(&z_); }
+  Deflater(const Deflater&) = delete;
+  Deflater& operator=(const Deflater&) = delete;
+
+  // Deflates `in` into `out` (grown as needed); the stored length.
+  std::size_t run(std::span<const std::byte> in, std::vector<std::byte>& out) {
+    deflateReset(&z_);
+    const auto bound = deflateBound(&z_, static_cast<uLong>(in.size()));
+    if (out.size() < bound) out.resize(bound);
+    z_.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
+    z_.avail_in = static_cast<uInt>(in.size());
+    z_.next_out = reinterpret_cast<Bytef*>(out.data());
+    z_.avail_out = static_cast<uInt>(out.size());
+    if (deflate(&z_, Z_FINISH) != Z_STREAM_END) return 0;
+    return static_cast<std::size_t>(z_.total_out);
+  }
+
+ private:
+  z_stream z_{};
+};
 
 constexpr const char* kSchema = R"sql(
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -54,7 +83,8 @@ std::string exact(double v) {
 struct Recorder::EntryHeader {
   std::uint32_t device = 0;
   std::uint8_t call = 0;  // 0: the device's facts (args hold the JSON)
-  std::uint8_t compress = 0;
+  std::uint8_t deflate = 0;
+  std::uint8_t delta = 0;
   std::uint8_t has_error = 0;
   std::uint8_t error_code = 0;
   std::int64_t t_ns = 0;  // relative to t0
@@ -77,7 +107,10 @@ class Recorder::Writer {
   RecordStats stats;
   std::int64_t next_commit_ns = kCommitEveryNs;
   std::vector<std::byte> entry;       // one entry copied out of the ring
-  std::vector<std::byte> compressed;  // its result deflated
+  std::vector<std::byte> filtered;    // its result through the delta filter
+  std::vector<std::byte> compressed;  // and deflated
+  Deflater plain{Z_DEFAULT_STRATEGY};
+  Deflater huffman{Z_HUFFMAN_ONLY};
 
   void meta(std::string_view key, std::string_view value) {
     set_meta->bind(1, key);
@@ -109,11 +142,19 @@ class Recorder::Writer {
       next_commit_ns = (h.t_ns / kCommitEveryNs + 1) * kCommitEveryNs;
     }
     std::span<const std::byte> stored = result;
-    if (h.compress != 0) {
-      uLongf size = compressBound(static_cast<uLong>(result.size()));
-      if (compressed.size() < size) compressed.resize(size);
-      if (compress2(reinterpret_cast<Bytef*>(compressed.data()), &size, reinterpret_cast<const Bytef*>(result.data()),
-                    static_cast<uLong>(result.size()), kDeflateLevel) != Z_OK) {
+    if (h.deflate != 0) {
+      std::span<const std::byte> in = result;
+      if (h.delta != 0) {
+        if (filtered.size() < result.size()) filtered.resize(result.size());
+        const std::size_t d = std::min<std::size_t>(h.delta, result.size());
+        std::copy_n(result.data(), d, filtered.data());
+        for (std::size_t i = d; i < result.size(); ++i) {
+          filtered[i] = static_cast<std::byte>(std::to_integer<unsigned>(result[i]) - std::to_integer<unsigned>(result[i - d]));
+        }
+        in = std::span<const std::byte>(filtered.data(), result.size());
+      }
+      const std::size_t size = (h.delta != 0 ? huffman : plain).run(in, compressed);
+      if (size == 0) {
         throw LogError(db.path() + ": zlib could not compress a frame of " + std::to_string(result.size()) + " bytes");
       }
       stored = std::span<const std::byte>(compressed.data(), size);
@@ -135,7 +176,7 @@ class Recorder::Writer {
       s.bind_null(7);
     }
     s.bind_blob(8, stored);
-    s.bind(9, std::string_view(h.compress != 0 ? "zlib" : "raw"));
+    s.bind(9, encoding_name({h.deflate != 0, h.delta}));
     s.bind(10, static_cast<std::int64_t>(result.size()));
     s.run();
     ++stats.records;
@@ -144,7 +185,10 @@ class Recorder::Writer {
 };
 
 Recorder::Recorder(const std::string& path, const LogHeader& header, bool wait_when_full, std::size_t queue_bytes)
-    : wait_when_full_(wait_when_full), base_period_us_(header.base_period_us), ring_(queue_bytes) {
+    : wait_when_full_(wait_when_full),
+      base_period_us_(header.base_period_us),
+      ring_(std::make_unique_for_overwrite<std::byte[]>(queue_bytes)),
+      ring_size_(queue_bytes) {
   std::error_code ec;
   std::filesystem::remove(path, ec);
   std::filesystem::remove(path + "-wal", ec);
@@ -226,7 +270,8 @@ void Recorder::set_facts(int device, const std::string& json) {
   // Facts are never dropped: a replay needs them.
   std::unique_lock lock(mutex_);
   const std::size_t need = sizeof h + json.size();
-  has_space_.wait(lock, [&] { return ring_.size() - used_ >= need; });
+  has_space_.wait(lock, [&] { return ring_size_ - used_ >= need || ring_size_ == 0; });
+  if (ring_size_ == 0) return;  // the writer failed; finish() reports it
   (void)push(h, parts);
   lock.unlock();
   has_data_.notify_one();
@@ -243,9 +288,9 @@ void Recorder::begin(hal::Timestamp t0) {
 void Recorder::copy_in(std::span<const std::byte> bytes) {
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const std::size_t n = std::min(bytes.size() - done, ring_.size() - head_);
-    std::memcpy(ring_.data() + head_, bytes.data() + done, n);
-    head_ = (head_ + n) % ring_.size();
+    const std::size_t n = std::min(bytes.size() - done, ring_size_ - head_);
+    std::memcpy(ring_.get() + head_, bytes.data() + done, n);
+    head_ = (head_ + n) % ring_size_;
     done += n;
   }
   used_ += bytes.size();
@@ -260,11 +305,12 @@ bool Recorder::push(const EntryHeader& header, std::span<const std::span<const s
 
 void Recorder::record(int device, Call call, hal::Timestamp at, std::span<const std::byte> args,
                       const hal::Error* error, std::span<const std::byte> result_head,
-                      std::span<const std::byte> result_body, bool compress) {
+                      std::span<const std::byte> result_body, Encoding encoding) {
   EntryHeader h;
   h.device = static_cast<std::uint32_t>(device);
   h.call = static_cast<std::uint8_t>(call);
-  h.compress = compress ? 1 : 0;
+  h.deflate = encoding.deflate ? 1 : 0;
+  h.delta = encoding.deflate ? encoding.delta : 0;
   h.t_ns = (at - t0_).count();
   h.args_size = static_cast<std::uint32_t>(args.size());
   const std::string_view message = error != nullptr ? error->message() : std::string_view();
@@ -280,13 +326,13 @@ void Recorder::record(int device, Call call, hal::Timestamp at, std::span<const 
   std::unique_lock lock(mutex_);
   auto& seq = next_seq_[static_cast<std::size_t>(device - 1)];
   h.seq = seq++;  // a dropped record leaves its number unused
-  if (ring_.size() - used_ < need) {
-    if (!wait_when_full_ || need > ring_.size() || closing_) {
+  if (ring_size_ - used_ < need) {
+    if (!wait_when_full_ || need > ring_size_ || closing_) {
       ++dropped_;
       return;
     }
     ++waits_;
-    has_space_.wait(lock, [&] { return ring_.size() - used_ >= need || closing_; });
+    has_space_.wait(lock, [&] { return ring_size_ - used_ >= need || closing_; });
     if (closing_) {
       ++dropped_;
       return;
@@ -309,9 +355,9 @@ void Recorder::writer_loop() {
         const auto copy_out = [&](std::byte* to, std::size_t n) {
           std::size_t done = 0;
           while (done < n) {
-            const std::size_t k = std::min(n - done, ring_.size() - tail_);
-            std::memcpy(to + done, ring_.data() + tail_, k);
-            tail_ = (tail_ + k) % ring_.size();
+            const std::size_t k = std::min(n - done, ring_size_ - tail_);
+            std::memcpy(to + done, ring_.get() + tail_, k);
+            tail_ = (tail_ + k) % ring_size_;
             done += k;
           }
           used_ -= n;
@@ -333,8 +379,8 @@ void Recorder::writer_loop() {
     used_ = 0;
     head_ = tail_ = 0;
     wait_when_full_ = false;
-    ring_.clear();
-    ring_.shrink_to_fit();
+    ring_.reset();
+    ring_size_ = 0;
     has_space_.notify_all();
   }
 }

@@ -55,6 +55,19 @@ namespace {
 constexpr std::size_t kSmallPayload = 256;  // every payload but a frame's bytes and read_edges'
 
 // What every recording device shares: where its records go.
+// Uncompressed pixels through the delta filter at the distance of one pixel's same
+// component (a YUYV pair's four bytes), MJPEG's already compressed bytes deflated as they are.
+Encoding frame_encoding(const hal::Result<hal::FrameView>& r) {
+  if (!r.ok()) return {};
+  switch (r->pixel_format) {
+    case hal::PixelFormat::yuyv: return {true, 4};
+    case hal::PixelFormat::rgb24: return {true, 3};
+    case hal::PixelFormat::grey: return {true, 1};
+    case hal::PixelFormat::mjpeg: return {true, 0};
+  }
+  return {true, 0};
+}
+
 class Tap {
  public:
   Tap(Recorder& recorder, int id, const hal::Clock& clock) : recorder_(recorder), id_(id), clock_(clock) {}
@@ -78,7 +91,7 @@ class Tap {
     PayloadWriter w(buf);
     if (r.ok()) codec::put_frame_fields(w, *r, dropped, t0());
     recorder_.record(id_, Call::acquire, clock_.now(), args, r.ok() ? nullptr : &r.error(), w.written(),
-                     r.ok() ? r->data : std::span<const std::byte>(), r.ok());
+                     r.ok() ? r->data : std::span<const std::byte>(), frame_encoding(r));
   }
   void facts(const hal::Device& device) { recorder_.set_facts(id_, codec::facts_of(device).dump()); }
 

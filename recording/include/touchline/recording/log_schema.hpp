@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <string_view>
 
 #include "touchline/hal/error.hpp"
@@ -39,6 +40,20 @@ enum class Call : std::uint8_t {
   read_edges = 13,       // DigitalInputs
   output_write = 14,     // DigitalOutput (an output)
 };
+
+// How a record's result is stored (column records.encoding): as it is ("raw"), deflated
+// ("zlib"), or with each byte first replaced by its difference from the byte `delta`
+// before it, modulo 256 ("delta4+zlib": the same component of the previous YUYV pixel
+// pair), which leaves a camera's smooth and noisy pixels small numbers that Huffman
+// coding alone packs well.
+struct Encoding {
+  bool deflate = false;
+  std::uint8_t delta = 0;  // 0: none; only with deflate
+
+  friend bool operator==(const Encoding&, const Encoding&) = default;
+};
+std::string encoding_name(Encoding encoding);
+std::optional<Encoding> encoding_from_name(std::string_view name);
 
 std::string_view to_string(Call call);
 std::optional<Call> call_from_number(std::int64_t number);

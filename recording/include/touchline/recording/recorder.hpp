@@ -71,7 +71,7 @@ class Recorder {
   // Creates `path` (replacing a file there) and writes the header. Throws LogError.
   // `wait_when_full`: virtual time (see above).
   Recorder(const std::string& path, const LogHeader& header, bool wait_when_full,
-           std::size_t queue_bytes = std::size_t{64} << 20);
+           std::size_t queue_bytes = std::size_t{32} << 20);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
@@ -89,11 +89,11 @@ class Recorder {
   hal::Timestamp t0() const { return t0_; }
 
   // One call of a device made at `at` (the caller's logical time). The result is
-  // result_head followed by result_body (a frame's fields, then its pixels); `compress`
-  // stores it deflated. `error` is the call's error, or null when it succeeded.
+  // result_head followed by result_body (a frame's fields, then its pixels), stored as
+  // `encoding` says (the writer thread deflates). `error` is the call's error, or null when it succeeded.
   void record(int device, Call call, hal::Timestamp at, std::span<const std::byte> args, const hal::Error* error,
               std::span<const std::byte> result_head, std::span<const std::byte> result_body = {},
-              bool compress = false);
+              Encoding encoding = {});
 
   // Writes what is queued and the end of the run, and closes the file. Throws LogError.
   void finish(const LogEnd& end);
@@ -117,7 +117,8 @@ class Recorder {
   mutable std::mutex mutex_;
   std::condition_variable has_data_;
   std::condition_variable has_space_;
-  std::vector<std::byte> ring_;
+  std::unique_ptr<std::byte[]> ring_;  // not zeroed: its pages are touched as it fills
+  std::size_t ring_size_;
   std::size_t head_ = 0;  // where the next entry is written
   std::size_t tail_ = 0;  // where the writer reads
   std::size_t used_ = 0;
