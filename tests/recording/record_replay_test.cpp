@@ -110,7 +110,8 @@ TEST_F(Recorded, AvbslsReplaysToTheRecordedTraceHash) {
   EXPECT_EQ(replayed.replay.divergence, "");
 }
 
-TEST_F(Recorded, ErsowReplaysItsOmniFramesToTheRecordedTraceHash) {
+// The ERSOW robot: an omni base (three wheels) and a compass with drift.
+TEST_F(Recorded, ErsowReplaysToTheRecordedTraceHash) {
   const auto recorded = record("sim-ersow.toml", log_, 2.0);
   const auto replayed = replay_robot(log_.string());
   EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
