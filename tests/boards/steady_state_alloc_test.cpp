@@ -3,6 +3,9 @@
 // and checks that 10,000 ticks in steady state allocate nothing.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
 
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
@@ -85,6 +88,27 @@ TEST(SteadyState, OnTheRealClockWithAThreadedGroupTicksAllocateNothing) {
   const std::uint64_t during = touchline::testing::heap_allocations() - before;
   EXPECT_EQ(during, 0u);
   (void)robot.finish(0.0);
+}
+
+TEST(SteadyState, RecordingTicksAllocateNothing) {
+  // --record: the recording devices copy each call into the recorder's queue; its writer
+  // thread reuses its buffers (SQLite and zlib allocate with malloc, not counted here).
+  const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim.toml");
+  boards::RunOptions options;
+  const auto log = std::filesystem::temp_directory_path() / ("touchline-steady-" + std::to_string(getpid()) + ".tlog");
+  options.record_file = log.string();
+  {
+    boards::Robot robot(board, options);
+    robot.start();
+    ASSERT_TRUE(robot.run_ticks(100));
+    const std::uint64_t before = touchline::testing::heap_allocations();
+    ASSERT_TRUE(robot.run_ticks(2'000));
+    const std::uint64_t during = touchline::testing::heap_allocations() - before;
+    EXPECT_EQ(during, 0u);
+    const auto summary = robot.finish(0.0);
+    EXPECT_GT(summary.recording.records, 10'000u);
+  }
+  std::filesystem::remove(log);
 }
 
 TEST(SteadyState, TheCounterCountsAllocations) {
