@@ -132,7 +132,8 @@ void begin_recording_or_replay(recording::Recorder* recorder, recording::ReplayS
 
 void finish_recording(recording::Recorder& recorder, RunSummary& summary) {
   try {
-    recorder.finish({summary.ticks, summary.duration_s, summary.trace_hash, summary.wall_time_s});
+    recorder.finish({summary.ticks, summary.duration_s, summary.trace_hash, summary.wall_time_s, summary.slips,
+                     summary.overruns});
   } catch (const recording::LogError& e) {
     throw RunError(std::string("--record: ") + e.what());
   }

@@ -205,6 +205,10 @@ std::string describe_log(const LogFile& log) {
                   log.meta("ticks").c_str(), log.meta("base_period_us").c_str());
     out << "duration      " << buf << ", recorded " << log.meta("started_utc") << "\n";
     out << "trace hash    " << log.meta("trace_hash") << "\n";
+    if (log.meta("time_mode") == "real") {
+      out << "real clock    " << log.meta("slips") << " slips, " << log.meta("overruns")
+          << " overruns (with none, a replay gives the recorded trace hash)\n";
+    }
     if (log.meta("dropped_records") != "0") {
       out << "dropped       " << log.meta("dropped_records") << " records (the queue was full on the real clock)\n";
     }

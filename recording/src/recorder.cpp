@@ -401,6 +401,8 @@ void Recorder::finish(const LogEnd& end) {
   w.meta("recorded_through_ns", std::to_string(static_cast<std::int64_t>(end.ticks) * base_period_us_ * 1000));
   w.meta("trace_hash", end.trace_hash);
   w.meta("wall_time_s", exact(end.wall_time_s));
+  w.meta("slips", std::to_string(end.slips));
+  w.meta("overruns", std::to_string(end.overruns));
   w.meta("dropped_records", std::to_string(dropped_));
   w.meta("ended_utc", utc_now());
   w.db.exec("COMMIT");

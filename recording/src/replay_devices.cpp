@@ -101,6 +101,11 @@ class Source {
       why = "the software called " + called() + ", the log has " + recorded();
     } else if (record_.t_ns != now) {
       why = "the software called " + called() + ", the log has it at " + seconds(record_.t_ns);
+      const auto& log = session_.log();
+      if (log.meta("time_mode") == "real" && (log.meta("slips") != "0" || log.meta("overruns") != "0")) {
+        why += " (the recorded run, on the real clock, had " + log.meta("slips") + " slips and " +
+               log.meta("overruns") + " overruns: the ticks and releases it skipped, a replay in virtual time runs)";
+      }
     } else if (record_.args.size() != args.size() ||
                !std::equal(args.begin(), args.end(), record_.args.begin())) {
       why = "the software called " + called() + ", the log has " + recorded();

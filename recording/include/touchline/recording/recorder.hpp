@@ -53,6 +53,8 @@ struct LogEnd {
   double duration_s = 0.0;  // played (an overrun with policy stop may end a run early)
   std::string trace_hash;
   double wall_time_s = 0.0;
+  std::uint64_t slips = 0;     // real clock: ticks skipped (a replay in virtual time does not skip them)
+  std::uint64_t overruns = 0;
 };
 
 struct RecordStats {
