@@ -185,3 +185,4 @@ touchline_test(localization_ballblaster_frames_test SOURCES unit/localization_ba
 find_package(SQLite3 REQUIRED)
 touchline_test(record_replay_test SOURCES recording/record_replay_test.cpp
                DEPENDS touchline::boards touchline::recording SQLite::SQLite3)
+add_dependencies(record_replay_test touchline)  # a run killed while recording

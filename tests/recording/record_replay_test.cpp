@@ -3,11 +3,17 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
 
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <chrono>
 #include <thread>
 
 #include "temp_board.hpp"
@@ -254,6 +260,48 @@ TEST_F(Recorded, ALogCutShortReplaysAsFarAsItGoes) {
   EXPECT_EQ(replayed.replay.divergence, "");
   EXPECT_EQ(replayed.ticks, 400U);
   EXPECT_EQ(replayed.trace_hash, run2.trace_hash);
+}
+
+// The same with a real SIGKILL: `touchline run --record` killed once its log holds two
+// seconds; the log (with its -wal) replays, up to its last committed second, to the
+// hash of an unrecorded run of that length.
+TEST_F(Recorded, ALogOfAKilledRunReplays) {
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    dup2(null, STDOUT_FILENO);
+    dup2(null, STDERR_FILENO);
+    const std::string board = (source_dir() / "boards" / "sim.toml").string();
+    execl(TOUCHLINE_BINARY, TOUCHLINE_BINARY, "run", "--board", board.c_str(), "--duration", "600", "--quiet",
+          "--record", log_.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::int64_t through = 0;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (through < 2'000'000'000 && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    try {
+      through = LogFile(log_.string()).recorded_through_ns();
+    } catch (const LogError&) {
+      // not there yet
+    }
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  ASSERT_GE(through, 2'000'000'000);
+
+  const LogFile log(log_.string());
+  EXPECT_FALSE(log.complete());
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_FALSE(replayed.replay.log_complete);
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_EQ(replayed.ticks, static_cast<std::uint64_t>(log.recorded_through_ns() / 5'000'000));
+  RunOptions same;
+  same.duration_s = static_cast<double>(replayed.ticks) * 0.005;
+  EXPECT_EQ(replayed.trace_hash, run_robot(load_board(source_dir() / "boards" / "sim.toml"), same).trace_hash);
 }
 
 TEST_F(Recorded, AFileThatIsNotALogSaysWhatItIs) {
