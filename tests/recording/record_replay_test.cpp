@@ -19,6 +19,7 @@
 #include "temp_board.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/robot.hpp"
+#include "touchline/boards/vision_config.hpp"
 #include "touchline/recording/log_file.hpp"
 #include "touchline/recording/recorder.hpp"
 
@@ -30,6 +31,8 @@ using touchline::boards::RunOptions;
 using touchline::boards::RunSummary;
 using touchline::recording::LogError;
 using touchline::recording::LogFile;
+using touchline::testing::replaced;
+using touchline::testing::sim_board_text;
 using touchline::testing::source_dir;
 using touchline::testing::TempBoardDir;
 
@@ -123,6 +126,42 @@ TEST_F(Recorded, ErsowReplaysToTheRecordedTraceHash) {
   EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
   EXPECT_EQ(replayed.replay.divergence, "");
   EXPECT_GT(recorded.recording.frames, 0U);
+}
+
+TEST_F(Recorded, SanbotAndSauroReplayToTheirTraceHashes) {
+  for (const char* board : {"sim-sanbot.toml", "sim-sauro.toml"}) {
+    const auto recorded = record(board, log_, 2.0);
+    const auto replayed = replay_robot(log_.string());
+    EXPECT_EQ(replayed.trace_hash, recorded.trace_hash) << board;
+    EXPECT_EQ(replayed.replay.divergence, "") << board;
+  }
+}
+
+// The log holds the files the board names beside it (here a trained colour table): the
+// replay needs neither the board nor them.
+TEST_F(Recorded, TheLogIsSelfContained) {
+  TempBoardDir boards_dir;
+  const std::string boxes = "orange_hsi = [10.0, 35.0, 0.6, 1.0]\nyellow_hsi = [40.0, 70.0, 0.5, 1.0]\n"
+                            "green_hsi = [100.0, 160.0, 0.4, 1.0]\nblue_hsi = [200.0, 250.0, 0.5, 1.0]\n"
+                            "white_hsi = [0.0, 360.0, 0.0, 0.12, 0.8, 1.0]\n";
+  touchline::boards::vision_table(load_board(boards_dir.write("boxes.toml", sim_board_text())))
+      .save(boards_dir.path() / "field.lut");
+  const auto board = boards_dir.write("table.toml", replaced(sim_board_text(), boxes, "table = \"field.lut\"\n"));
+  RunOptions o;
+  o.duration_s = 1.0;
+  o.record_file = log_.string();
+  const auto recorded = run_robot(load_board(board), o);
+  {
+    const LogFile log(log_.string());
+    ASSERT_EQ(log.files().size(), 3U);
+    EXPECT_EQ(log.files()[2].path, "field.lut");
+    EXPECT_EQ(log.files()[2].what, "beside");
+  }
+  std::filesystem::remove_all(boards_dir.path());
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_EQ(replayed.board, board.string());
 }
 
 TEST_F(Recorded, TheLogSaysWhatItHolds) {
