@@ -67,6 +67,38 @@ class TempDir {
   fs::path path_;
 };
 
+// A route (--path) as the log keeps it: every number exact.
+std::string route_json(const control::Route& route) {
+  nlohmann::json waypoints = nlohmann::json::array();
+  for (const auto& w : route.waypoints) {
+    nlohmann::json j = {{"x_m", w.x_m}, {"y_m", w.y_m}, {"stop_s", w.stop_s}};
+    if (w.heading_rad) j["heading_rad"] = *w.heading_rad;
+    waypoints.push_back(j);
+  }
+  return nlohmann::json{{"waypoints", waypoints}, {"loop", route.loop}, {"source", route.source}}.dump();
+}
+
+control::Route route_from(const std::string& log_file, const std::string& text) {
+  try {
+    const auto j = nlohmann::json::parse(text);
+    control::Route route;
+    for (const auto& w : j.at("waypoints")) {
+      control::Waypoint p;
+      p.x_m = w.at("x_m").get<double>();
+      p.y_m = w.at("y_m").get<double>();
+      p.stop_s = w.at("stop_s").get<double>();
+      if (w.contains("heading_rad")) p.heading_rad = w["heading_rad"].get<double>();
+      route.waypoints.push_back(p);
+    }
+    route.loop = j.at("loop").get<bool>();
+    route.source = j.at("source").get<std::string>();
+    return route;
+  } catch (const nlohmann::json::exception& e) {
+    throw recording::LogError(log_file + ": meta 'route': expected the JSON route of --path (waypoints, loop, "
+                              "source), found '" + text + "' (" + e.what() + ")");
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<recording::Recorder> open_recorder(const Board& board, const RunOptions& options, bool virtual_time) {
@@ -81,6 +113,7 @@ std::unique_ptr<recording::Recorder> open_recorder(const Board& board, const Run
   h.base_period_us = board.base_period_us;
   h.duration_s = options.duration_s;
   h.virtual_time = virtual_time;
+  if (options.route) h.route = route_json(*options.route);
   const fs::path board_path(board.file);
   const fs::path dir = board_path.parent_path();
   h.files.push_back({board_path.filename().string(), "board", read_text(board_path)});
@@ -191,6 +224,7 @@ RunSummary replay_robot(const std::string& log_file, const ReplayOptions& option
   run.seed = std::stoull(log.meta("seed"));
   run.replay = &session;
   run.progress = options.progress;
+  if (const auto route = log.meta("route"); !route.empty()) run.route = route_from(log_file, route);
   const auto period_ns = board.base_period_us * 1000;
   // A whole log: the ticks it played. A killed run's: the ticks its records cover.
   // A run that failed to start has no tick: its start is replayed (one tick asked), and

@@ -220,6 +220,7 @@ Recorder::Recorder(const std::string& path, const LogHeader& header, bool wait_w
   w.meta("duration_s", exact(header.duration_s));
   w.meta("time_mode", header.virtual_time ? "virtual" : "real");
   w.meta("started_utc", utc_now());
+  if (!header.route.empty()) w.meta("route", header.route);
   w.meta("complete", "0");
   w.meta("recorded_through_ns", "0");
   sql::Statement file(db, "INSERT INTO files (path, what, content) VALUES (?, ?, ?)");

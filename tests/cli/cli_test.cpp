@@ -458,6 +458,7 @@ TEST(Cli, RunWithAPathFileDrivesItAndTheSummaryScoresTheStop) {
   EXPECT_THAT(json, HasSubstr("\"stops_measured\": 1"));
   EXPECT_THAT(json, HasSubstr("\"loop\": true"));  // sim.toml's [motion] loop, the default
   EXPECT_THAT(json, HasSubstr("\"mean_abs_dheading_deg\""));
+}
 
 // run --record, log info and replay (docs/log-format.md).
 TEST(Cli, RecordThenReplayToTheSameTraceHash) {

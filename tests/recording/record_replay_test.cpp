@@ -164,6 +164,28 @@ TEST_F(Recorded, TheLogIsSelfContained) {
   EXPECT_EQ(replayed.board, board.string());
 }
 
+// A route given on the command line (--path) is in the log: the replay drives it too.
+TEST_F(Recorded, ARouteFromThePathOptionReplays) {
+  RunOptions o;
+  o.duration_s = 3.0;
+  o.record_file = log_.string();
+  touchline::control::Route route;
+  route.waypoints = {{-0.6, -0.35, std::nullopt, 0.0}, {0.1, -0.35, 1.5707963267948966, 0.5}, {0.1, 0.3, std::nullopt, 0.0}};
+  route.loop = false;
+  route.source = "route.csv";
+  o.route = route;
+  const auto board = load_board(source_dir() / "boards" / "sim.toml");
+  const auto recorded = run_robot(board, o);
+  RunOptions plain;
+  plain.duration_s = 3.0;
+  ASSERT_NE(run_robot(board, plain).trace_hash, recorded.trace_hash) << "the route should change the run";
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.trace_hash, recorded.trace_hash);
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_EQ(replayed.route.source, "route.csv");
+  EXPECT_EQ(replayed.route.waypoints, 3U);
+}
+
 TEST_F(Recorded, TheLogSaysWhatItHolds) {
   const auto s = record("sim.toml", log_);
   const LogFile log(log_.string());

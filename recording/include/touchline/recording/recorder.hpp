@@ -45,6 +45,7 @@ struct LogHeader {
   double duration_s = 0.0;  // asked for
   bool virtual_time = true;
   std::vector<StoredFile> files;  // the board's first
+  std::string route;  // JSON: the route --path gave instead of the board's; empty: none
 };
 
 // What the log says about the run once it has ended.
