@@ -3,4 +3,5 @@
 touchline_library(behaviour SOURCES
   src/ball_blaster_strategy.cpp
   src/potential_field.cpp
+  src/landmark_search.cpp
   DEPENDS touchline::hal)

@@ -43,7 +43,8 @@ touchline_test(debounce_test SOURCES unit/debounce_test.cpp DEPENDS touchline::d
 touchline_test(velocity_pid_test SOURCES unit/velocity_pid_test.cpp support/heap_counter.cpp DEPENDS touchline::control)
 touchline_test(wheel_controller_test SOURCES unit/wheel_controller_test.cpp support/heap_counter.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
-touchline_test(behaviour_test SOURCES unit/ball_blaster_strategy_test.cpp unit/potential_field_test.cpp support/heap_counter.cpp
+touchline_test(behaviour_test SOURCES unit/ball_blaster_strategy_test.cpp unit/potential_field_test.cpp unit/landmark_search_test.cpp
+               support/heap_counter.cpp
                DEPENDS touchline::behaviour)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)

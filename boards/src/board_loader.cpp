@@ -23,7 +23,7 @@ namespace touchline::boards {
 namespace {
 
 const std::vector<std::string> kTopLevelTables = {"board",  "executive", "localization", "motion", "strategy",
-                                                  "vision", "world",     "run",          "devices"};
+                                                  "head",   "vision",    "world",        "run",    "devices"};
 
 const std::vector<ParamSpec>& board_keys() {
   static const std::vector<ParamSpec> keys = {
@@ -45,6 +45,20 @@ const std::vector<ParamSpec>& task_keys() {
                       {"tick", "own"}),
       optional_integer("inject_exec_us", 0, 0, 100'000'000,
                        "virtual time only: the execution time to assume, to test overrun policies"),
+  };
+  return keys;
+}
+
+const std::vector<ParamSpec>& head_keys() {
+  static const std::vector<ParamSpec> keys = {
+      optional_string("mode", "sweep",
+                      "the head task without a strategy: sweep (across 80% of the pan range and back, without "
+                      "stopping) or landmark_search (AVBSLS 3.2: steps, still looks, a cut landmark re-centred)",
+                      {"sweep", "landmark_search"}),
+      optional_number("step_deg", 35.0, 1.0, 180.0, "landmark_search: the pan step, less than the lens's view"),
+      optional_number("hold_s", 0.15, 0.0, 10.0,
+                      "landmark_search: still at each look this long, and until a frame exposed after the stop"),
+      optional_number("tilt_deg", 0.0, -90.0, 90.0, "landmark_search: the head's tilt"),
   };
   return keys;
 }
@@ -136,6 +150,7 @@ class Loader {
     if (board_.task("strategy") != nullptr || root.get("strategy") != nullptr) {
       load_section(root, "strategy", strategy_keys(), board_.strategy, true);
     }
+    load_section(root, "head", head_keys(), board_.head, false);
     load_section(root, "vision", vision_keys(), board_.vision, false);
     load_section(root, "run", run_keys(), board_.run, false);
     load_world(root);
@@ -691,6 +706,10 @@ std::string describe_board(const Board& board) {
   if (board.task("strategy") != nullptr) {
     out << "\n[strategy]\n";
     describe_params(out, board.strategy);
+  }
+  if (board.task("head") != nullptr) {
+    out << "\n[head]\n";
+    describe_params(out, board.head);
   }
   if (board.task("camera") != nullptr) {
     out << "\n[vision]\n";

@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "touchline/behaviour/ball_blaster_strategy.hpp"
+#include "touchline/behaviour/landmark_search.hpp"
 #include "touchline/boards/ball_sensors.hpp"
 #include "touchline/boards/drive_geometry.hpp"
 #include "touchline/boards/registry.hpp"
@@ -571,14 +572,24 @@ class Robot::Impl {
     // Sweep between 80% of the pan limits, level, the way a robot looks for landmarks.
     const std::array<double, 2> targets = {0.8 * limits.pan_min_rad, 0.8 * limits.pan_max_rad};
     const double level = std::clamp(0.0, limits.tilt_min_rad, limits.tilt_max_rad);
-    const auto id = exec_->add_task(cfg, [this, head, targets, level](const TickContext&) {
+    // [head] mode = "landmark_search" (without a strategy, which points the head itself).
+    if (head_request_channel_ == nullptr && board_.head.string("mode") == "landmark_search" && percepts_channel_) {
+      behaviour::LandmarkSearchConfig c;
+      c.pan_min_rad = 0.9 * limits.pan_min_rad;
+      c.pan_max_rad = 0.9 * limits.pan_max_rad;
+      c.tilt_rad = std::clamp(hal::deg_to_rad(board_.head.number("tilt_deg")), limits.tilt_min_rad, limits.tilt_max_rad);
+      c.step_rad = hal::deg_to_rad(board_.head.number("step_deg"));
+      c.hold_s = board_.head.number("hold_s");
+      landmark_search_ = std::make_unique<behaviour::LandmarkSearch>(c);
+    }
+    const auto id = exec_->add_task(cfg, [this, head, targets, level](const TickContext& ctx) {
       auto s = head->read_state(kHeadReadTimeout);
       if (!s) return;
       head_writer_.write(*s, s->stamp);
       head_history_.record(*s);
       head_history_writer_.write(head_history_, s->stamp);
-      if (head_request_channel_ != nullptr) {
-        const auto& request = head_request_reader_.read();
+      if (head_request_channel_ != nullptr || landmark_search_) {
+        const auto& request = landmark_search_ ? landmark_request(ctx, *s) : head_request_reader_.read();
         if (request.written() && request.value.mode == behaviour::HeadRequest::Mode::look) {
           // A new goal only when it moved: a servo commanded to where it goes keeps going.
           const auto& r = request.value;
@@ -600,6 +611,28 @@ class Robot::Impl {
     head_history_writer_ = exec_->writes(id, *head_history_channel_);
     head_state_channel_ = &state;
     if (head_request_channel_ != nullptr) head_request_reader_ = exec_->reads(id, *head_request_channel_);
+    if (landmark_search_) head_percepts_reader_ = exec_->reads(id, *percepts_channel_);
+  }
+
+  // The landmark search's look for this cycle, from the newest frame's poles and beacons.
+  const executive::Sample<behaviour::HeadRequest>& landmark_request(const TickContext& ctx, const hal::PanTiltState& s) {
+    const auto& p = head_percepts_reader_.read();
+    behaviour::LandmarkView view;
+    if (p.written()) {
+      view.frame = p.value.sequence;
+      view.capture_time = p.value.capture_time;
+      for (std::size_t i = 0; i < p.value.pole_count && view.count < view.kMax; ++i, ++view.count) {
+        view.bearing_rad[view.count] = p.value.poles[i].bearing_rad;
+        view.complete[view.count] = p.value.poles[i].observation.complete;
+      }
+      for (std::size_t i = 0; i < p.value.beacon_count && view.count < view.kMax; ++i, ++view.count) {
+        view.bearing_rad[view.count] = p.value.beacons[i].bearing_rad;
+        view.complete[view.count] = true;  // a spot is whole or not there
+      }
+    }
+    landmark_look_.value = landmark_search_->step(ctx.release, s.pan_rad, s.moving, view);
+    landmark_look_.version = 1;
+    return landmark_look_;
   }
 
   // The strategy: what the robot perceives and the pose it acts on (the odometry's,
@@ -1069,6 +1102,9 @@ class Robot::Impl {
   executive::Writer<behaviour::HeadRequest> head_request_writer_;
   executive::Reader<behaviour::HeadRequest> head_request_reader_;
   bool head_looking_ = false;  // the head task follows a look request
+  std::unique_ptr<behaviour::LandmarkSearch> landmark_search_;  // [head] mode = "landmark_search"
+  executive::Reader<vision::Percepts> head_percepts_reader_;
+  executive::Sample<behaviour::HeadRequest> landmark_look_;
   std::array<double, 2> head_goal_{};
   std::size_t sweep_index_ = 0;
 

@@ -60,6 +60,7 @@ struct Board {
   ParamSet motion;        // [motion]
   control::Route route;   // [motion] path or path_file, with [motion] loop
   ParamSet strategy;      // [strategy]
+  ParamSet head;          // [head]: the head task's behaviour
   ParamSet vision;        // [vision]: the camera task's colour table and features
   ParamSet world;         // [world]; defaults only when no device is simulated
   ParamSet run;           // [run]
