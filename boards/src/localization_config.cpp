@@ -30,6 +30,10 @@ const std::vector<ParamSpec>& localization_keys() {
                        "oldest measurement it can still apply"),
       ParamSpec{"start_std", ParamType::number_array, false, ParamValue(std::vector<double>{0.05, 0.05, 5.0}), 0.0,
                 1000.0, 3, {}, "fused: the start pose's standard deviations [x_m, y_m, theta_deg]"},
+      optional_integer("widen_after_gated", 0, 0, 100000,
+                       "fused: after this many measurements of the position gated in a row, widen the covariance "
+                       "(by 0.3 m and 0.2 rad) so that the landmarks are let in again: a robot pushed or pushing "
+                       "while its wheels turn is lost, not sure (0: never)"),
       optional_boolean("compass", true, "fused: use the compass task's headings, when the board has one"),
       optional_number("compass_offset_deg", 0.0, -360.0, 360.0,
                       "fused: what the compass reads when the robot faces the field's +x axis"),
@@ -86,6 +90,7 @@ localization::RobotLocalizerConfig robot_localizer_config(const Board& board, co
   const double st = hal::deg_to_rad(sd[2]);
   c.start.covariance = {sd[0] * sd[0], 0.0, 0.0, 0.0, sd[1] * sd[1], 0.0, 0.0, 0.0, st * st};
   c.multi_hypothesis = l.string("method") == "multi_hypothesis";
+  c.filter.widen_after_gated = static_cast<std::uint32_t>(l.integer("widen_after_gated"));
   c.use_compass = l.boolean("compass");
   c.compass_offset_rad = hal::deg_to_rad(l.number("compass_offset_deg"));
   c.compass_min_std_rad = hal::deg_to_rad(l.number("compass_min_std_deg"));

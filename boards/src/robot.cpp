@@ -1043,6 +1043,7 @@ class Robot::Impl {
         r.gated = one->counters().gated;
         r.late = one->counters().late;
         r.too_old = one->counters().too_old;
+        r.widened = one->counters().widened;
       }
       if (const auto* multi = localizer_->multi_hypothesis()) {
         r.multi_hypothesis = true;

@@ -62,6 +62,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                     {"gated", f.gated},
                     {"late", f.late},
                     {"too_old", f.too_old},
+                    {"widened", f.widened},
                     {"health", f.health},
                     {"health_message", f.health_message}};
     if (f.multi_hypothesis) {
@@ -311,7 +312,9 @@ std::string summary_text(const RunSummary& s) {
         << f.goal_corners_accepted << " of " << f.goal_corners_offered << " goal corners, " << f.poles_accepted
         << " of " << f.poles_offered << " pole bearings and " << f.compass_accepted
         << " of " << f.compass_offered << " compass headings accepted, " << f.gated << " gated, " << f.late
-        << " late, " << f.too_old << " too old; " << f.frames << " frames read, " << f.frames_missed
+        << " late, " << f.too_old << " too old";
+    if (f.widened > 0) out << ", widened " << f.widened << " times";
+    out << "; " << f.frames << " frames read, " << f.frames_missed
         << " missed; health " << f.health;
     if (!f.health_message.empty()) out << " (" << f.health_message << ")";
     out << "\n";

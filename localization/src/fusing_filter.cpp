@@ -371,7 +371,26 @@ FilterOutcome FusingFilter::submit(const Stored& m) {
     outcome = step.measurements[at].outcome;
   }
   counters_.consecutive_rejections = outcome == FilterOutcome::accepted ? 0 : counters_.consecutive_rejections + 1;
+  note_position_outcome(m, outcome);
   return outcome;
+}
+
+void FusingFilter::note_position_outcome(const Stored& m, FilterOutcome outcome) {
+  if (m.kind == Kind::compass) return;
+  if (outcome == FilterOutcome::accepted) {
+    counters_.consecutive_position_gated = 0;
+    return;
+  }
+  if (outcome != FilterOutcome::gated) return;
+  if (++counters_.consecutive_position_gated < config_.widen_after_gated || config_.widen_after_gated == 0) return;
+  counters_.consecutive_position_gated = 0;
+  ++counters_.widened;
+  const double xy = config_.widen_std_xy_m * config_.widen_std_xy_m;
+  const double th = config_.widen_std_theta_rad * config_.widen_std_theta_rad;
+  const Eigen::Matrix3d wider = Eigen::Vector3d(xy, xy, th).asDiagonal();
+  p_ += wider;
+  for (std::size_t a = 0; a < count_; ++a) step_at_age(a).prior_p += wider;
+  condition();
 }
 
 // From the prior of the step `age` steps back: its measurements, then every later step's

@@ -639,3 +639,36 @@ TEST(FusingFilter, ABearingFromASensorAheadOfTheCentreIsPredictedFromTheSensor) 
   m.sensor_forward_m = std::nan("");
   EXPECT_EQ(filter.update(m), FilterOutcome::non_finite);
 }
+
+// A robot pushing against an obstacle while its wheels turn: odometry carries the estimate
+// 0.5 m on while the robot stays, and then every landmark is gated. With
+// widen_after_gated, the covariance widens after that many in a row (the compass
+// accepted in between does not count), the landmarks are let in again and the estimate
+// comes back; without it, it stays lost.
+TEST(FusingFilter, AfterARunOfGatedLandmarksItWidensAndComesBack) {
+  for (const std::uint32_t widen : {0u, 10u}) {
+    loc::FusingFilterConfig c;
+    c.widen_after_gated = widen;
+    loc::FusingFilter filter(c);
+    filter.reset(start_at(0.0, 0.0, 0.0, 1e-4, 1e-4), ms(0));
+    // 50 steps of 20 ms, 1 cm each by the wheels, with the small variance of wheels that
+    // believe themselves: 0.5 m of travel that did not happen.
+    for (int i = 1; i <= 50; ++i) ASSERT_EQ(filter.predict(step(20 * i, 0.01, 0.0, 1e-8)), FilterOutcome::accepted);
+    // Standing at the origin: the landmark at (2, 0) is 2 m straight ahead; the compass agrees.
+    for (int i = 51; i <= 100; ++i) {
+      ASSERT_EQ(filter.predict(step(20 * i, 0.0, 0.0, 1e-8)), FilterOutcome::accepted);
+      (void)filter.update(range_bearing(20 * i, 2.0, 0.0, 2.0, 0.0));
+      (void)filter.update(loc::CompassMeasurement{ms(20 * i), 0.0, 1e-4});
+    }
+    if (widen == 0) {
+      EXPECT_GT(filter.state()(0), 0.45) << "without widening it stays lost";
+      EXPECT_EQ(filter.counters().widened, 0u);
+      EXPECT_GE(filter.counters().gated, 50u);
+    } else {
+      EXPECT_NEAR(filter.state()(0), 0.0, 0.02) << "widened, the landmark brought it back";
+      EXPECT_EQ(filter.counters().widened, 1u);
+      EXPECT_EQ(filter.counters().gated, 10u);  // the run that triggered it, and none after
+      EXPECT_TRUE(healthy_covariance(filter.covariance()));
+    }
+  }
+}

@@ -148,6 +148,7 @@ struct FusedReport {
   std::uint64_t gated = 0;    // rejected by the Mahalanobis gate
   std::uint64_t late = 0;     // applied at their capture time, in the history
   std::uint64_t too_old = 0;  // older than the history
+  std::uint64_t widened = 0;  // [localization] widen_after_gated: times the covariance was widened
   // Method multi_hypothesis: the hypotheses at the end, how many were started from fixes,
   // merged and pruned, the best one's validity, and the goal-pair fixes.
   bool multi_hypothesis = false;

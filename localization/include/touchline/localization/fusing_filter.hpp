@@ -113,6 +113,14 @@ struct FusingFilterConfig {
   double healthy_std_xy_m = 0.5;
   double healthy_std_theta_rad = 0.5;
   std::uint32_t degraded_after_rejections = 10;
+  // Lost: this many measurements of the position gated in a row, with none accepted in
+  // between (the compass does not count: it says nothing of where the robot is), and the
+  // covariance is widened by these standard deviations, back to where the measurements
+  // are let in again. A robot pushing against an obstacle while its wheels turn has
+  // odometry that drives it off, and then gates every landmark for good. 0: never.
+  std::uint32_t widen_after_gated = 0;
+  double widen_std_xy_m = 0.3;
+  double widen_std_theta_rad = 0.2;
   // An odometry step beyond these is a broken encoder or a wrapped counter, not motion.
   double max_step_m = 2.0;
   double max_step_rad = 3.2;
@@ -135,6 +143,8 @@ struct FilterCounters {
   std::uint64_t floor_applied = 0;   // covariance raised to the floor
   std::uint64_t ceiling_applied = 0; // covariance cut to the ceiling
   std::uint32_t consecutive_rejections = 0;
+  std::uint32_t consecutive_position_gated = 0;  // since the last accepted measurement of the position
+  std::uint64_t widened = 0;                     // times widen_after_gated widened the covariance
 };
 
 // The Kalman innovation of one measurement, for a caller that weighs filters against each
@@ -225,6 +235,9 @@ class FusingFilter {
   // Replays from the step `age` steps back; the innovation of that step's measurement
   // number `target` becomes last_innovation_.
   void replay_from(std::size_t age, std::size_t target = kMeasurementsPerStep);
+  // Counts a gated measurement of the position, and widens the covariance (now and in the
+  // history's priors, so a replay keeps it) after widen_after_gated of them in a row.
+  void note_position_outcome(const Stored& m, FilterOutcome outcome);
   void count(FilterOutcome outcome, int delta);
   Step& step_at_age(std::size_t age);  // 0: the newest
   const Step& step_at_age(std::size_t age) const;
