@@ -29,6 +29,7 @@
 #include "touchline/hal/geometry.hpp"
 #include "touchline/hal/kinematics.hpp"
 #include "touchline/hal/time.hpp"
+#include "touchline/behaviour/head_request.hpp"
 #include "touchline/behaviour/potential_field.hpp"
 
 namespace touchline::behaviour {
@@ -45,14 +46,6 @@ enum class BallBlasterState : std::uint8_t {
 };
 inline constexpr std::size_t kBallBlasterStates = 8;
 std::string_view to_string(BallBlasterState s);
-
-// What the head should do: sweep its pan range on its own, or look at given angles.
-struct HeadRequest {
-  enum class Mode : std::uint8_t { sweep, look };
-  Mode mode = Mode::sweep;
-  double pan_rad = 0.0;
-  double tilt_rad = 0.0;
-};
 
 // The camera's newest ball, in the robot's frame when the frame was exposed.
 struct BallPercept {

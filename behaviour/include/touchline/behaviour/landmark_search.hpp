@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "touchline/behaviour/ball_blaster_strategy.hpp"
+#include "touchline/behaviour/head_request.hpp"
 #include "touchline/hal/time.hpp"
 
 namespace touchline::behaviour {

@@ -52,8 +52,7 @@ class PotentialField {
   // An echo `range_m` ahead of a sonar `forward_m` ahead of the centre of a robot at `pose`.
   void add_echo(hal::Timestamp now, const hal::Pose2& pose, double forward_m, double range_m);
 
-  // The potential at `pose` for `target`; `gap` lets the target through one wall: the
-  // goal mouth of width `gap_width_m` centred at `gap_center` (none when the width is 0).
+  // The potential at `pose` for `target` (the gap of set_gap() in its wall, if any).
   double potential(const hal::Pose2& pose, std::array<double, 2> target, hal::Timestamp now) const;
 
   // Down the field at up to `speed`, turning at up to `max_turn`.
