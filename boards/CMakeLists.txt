@@ -23,6 +23,7 @@ touchline_library(boards SOURCES
   src/localization_config.cpp
   src/route_file.cpp
   src/strategy_config.cpp
+  src/paper_methods.cpp
   src/robot.cpp
   src/run_summary.cpp
   src/run_track.cpp

@@ -4,11 +4,18 @@
 #include <stdexcept>
 
 #include "touchline/boards/vision_config.hpp"
+#include "paper_methods.hpp"
 #include "touchline/hal/geometry.hpp"
 
 namespace touchline::boards {
 
 namespace {
+std::vector<std::string> compare_names() {
+  std::vector<std::string> names = {"ballblaster"};
+  for (const auto& n : paper_method_names()) names.push_back(n);
+  return names;
+}
+
 ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
   return ParamSpec{std::move(key), ParamType::boolean, false, ParamValue(fallback), std::nullopt, std::nullopt, 0, {},
                    std::move(help)};
@@ -48,9 +55,13 @@ const std::vector<ParamSpec>& localization_keys() {
       optional_boolean("poles", true, "fused: use the bearings of the landmark poles the camera task finds whole"),
       optional_number("pole_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a pole's bearing standard deviation"),
       ParamSpec{"compare", ParamType::string_array, false, ParamValue(std::vector<std::string>{}), std::nullopt,
-                std::nullopt, 0, {"ballblaster"},
+                std::nullopt, 0, compare_names(),
                 "fused: paper methods to run on the same inputs and score beside it (ballblaster: the Ball Blaster "
-                "report's EKF, for a differential drive with a camera task)"},
+                "report's EKF, for a differential drive with a camera task; the others: each paper's own fix, "
+                "docs/localization.md)"},
+      ParamSpec{"fuse", ParamType::string_array, false, ParamValue(std::vector<std::string>{}), std::nullopt,
+                std::nullopt, 0, {},
+                "fused: compared paper methods whose fixes the fusing filter also takes, as pose measurements"},
       optional_number("corner_pixel_std_px", 2.0, 0.0, 100.0,
                       "compare ballblaster: a goal corner's pixel error, carried through the triangulation"),
   };
@@ -59,13 +70,26 @@ const std::vector<ParamSpec>& localization_keys() {
 
 void check_localization(const Board& board, Diagnostics& d) {
   const ParamSet& l = board.localization;
-  for (const auto& method : l.strings("compare")) {
-    if (method != "ballblaster") continue;
-    if (l.string("method") == "odometry") {
-      d.error(board.file, l.position("compare"), "compare runs beside a filter (method fused or multi_hypothesis), but method is '" +
-                                                     l.string("method") + "'",
-              "set method = \"fused\", or remove compare");
+  const auto& compare = l.strings("compare");
+  const auto& methods = paper_method_names();
+  for (const auto& name : l.strings("fuse")) {
+    if (std::find(methods.begin(), methods.end(), name) == methods.end()) {
+      std::string known;
+      for (const auto& m : methods) known += (known.empty() ? "" : ", ") + m;
+      d.error(board.file, l.position("fuse"), "fuse: '" + name + "' is not a paper method",
+              known.empty() ? std::string("no paper method fuses yet") : "expected one of " + known);
+    } else if (std::find(compare.begin(), compare.end(), name) == compare.end()) {
+      d.error(board.file, l.position("fuse"), "fuse names '" + name + "', which compare does not run",
+              "add \"" + name + "\" to compare");
     }
+  }
+  if (!compare.empty() && l.string("method") == "odometry") {
+    d.error(board.file, l.position("compare"), "compare runs beside a filter (method fused or multi_hypothesis), but method is '" +
+                                                   l.string("method") + "'",
+            "set method = \"fused\", or remove compare");
+  }
+  for (const auto& method : compare) {
+    if (method != "ballblaster") continue;
     if (board.task("camera") == nullptr) {
       d.error(board.file, l.position("compare"),
               "the Ball Blaster EKF triangulates the camera task's goal corners, but [executive.tasks] has no 'camera' "

@@ -19,6 +19,7 @@
 #include "touchline/boards/registry.hpp"
 #include "recorded_run.hpp"
 #include "touchline/boards/world_config.hpp"
+#include "paper_methods.hpp"
 #include "touchline/control/path_follower.hpp"
 #include "touchline/drivers/monotonic_clock.hpp"
 #include "touchline/executive/executive.hpp"
@@ -85,6 +86,12 @@ template <class H> void hash_append(H& h, const OdometrySteps& steps) {
   hash_append(h, u.dx_m);
   hash_append(h, u.dy_m);
   hash_append(h, u.dtheta_rad);
+}
+// A paper method's fix: what it decided and where it put the robot.
+template <class H> void hash_append(H& h, const PoseFix& f) {
+  hash_append(h, static_cast<std::uint32_t>(f.status));
+  hash_append(h, f.estimate);
+  hash_append(h, f.stamp);
 }
 }  // namespace touchline::localization
 
@@ -332,6 +339,7 @@ class Robot::Impl {
       odometry_steps_channel_ = &exec_->channel<localization::OdometrySteps>("odometry_steps");
       correction_channel_ = &exec_->channel<hal::Pose2>("odometry_correction");
       if (localizer_->ballblaster()) ballblaster_channel_ = &exec_->channel<PoseEstimate>("ballblaster_estimate");
+      build_paper_methods();
     }
     odometry_channel_ = &odom_pose;
 
@@ -441,23 +449,69 @@ class Robot::Impl {
     });
   }
 
+  // [localization] compare's paper methods (not "ballblaster": the localizer runs that one),
+  // each with its fix channel and its score.
+  void build_paper_methods() {
+    const auto& fuse = board_.localization.strings("fuse");
+    for (const auto& name : board_.localization.strings("compare")) {
+      if (name == "ballblaster") continue;
+      auto run = std::make_unique<PaperMethodRun>();
+      run->name = name;
+      try {
+        run->method = make_paper_method(board_, name);
+      } catch (const BoardError& e) {
+        throw RunError(e.what());
+      }
+      run->fuse = std::find(fuse.begin(), fuse.end(), name) != fuse.end();
+      run->channel = &exec_->channel<localization::PoseFix>(name + "_fix");
+      run->stats = localization::ErrorStatistics(board_.field.model);
+      paper_methods_.push_back(std::move(run));
+    }
+  }
+
+  // Each paper method's attempt on this cycle's inputs, published; a fix the board fuses
+  // goes into the filter.
+  void run_paper_methods(const TickContext& ctx, const executive::Sample<vision::Percepts>* percepts,
+                         const executive::Sample<hal::CompassSample>* compass) {
+    localization::MethodInputs in;
+    in.now = ctx.release;
+    if (percepts && percepts->written() && percepts->version != method_percepts_version_) {
+      method_percepts_version_ = percepts->version;
+      in.percepts = &percepts->value;
+    }
+    if (compass && compass->written()) in.compass = &compass->value;
+    const PoseEstimate before = localizer_->estimate();
+    in.estimate = &before;
+    for (auto& run : paper_methods_) {
+      const localization::PoseFix fix = run->method->locate(in);
+      if (fix.status == localization::FixStatus::no_measurement) continue;
+      ++run->attempts;
+      run->writer.write(fix, fix.stamp);
+      if (run->fuse) localizer_->add_fix(fix);
+    }
+  }
+
   // Method "fused": the odometry's new steps first (the filter's time moves to the
-  // newest), then the compass and the newest percepts, each at its capture time.
+  // newest), then the compass and the newest percepts, each at its capture time; then the
+  // paper methods on the same inputs.
   void add_fused_localization_task(const executive::TaskConfig& cfg, executive::Channel<PoseEstimate>& estimate) {
     const bool compass = board_.task("compass") != nullptr && board_.localization.boolean("compass");
     const bool camera = board_.task("camera") != nullptr;
-    const auto id = exec_->add_task(cfg, [this, compass, camera](const TickContext&) {
+    const auto id = exec_->add_task(cfg, [this, compass, camera](const TickContext& ctx) {
       const auto& steps = steps_reader_.read();
       if (!steps.written()) return;
       localizer_->add_odometry(steps.value);
+      const executive::Sample<hal::CompassSample>* heading = nullptr;
+      const executive::Sample<vision::Percepts>* percepts = nullptr;
       if (compass) {
-        const auto& heading = compass_reader_.read();
-        if (heading.written()) localizer_->add_compass(heading.value);
+        heading = &compass_reader_.read();
+        if (heading->written()) localizer_->add_compass(heading->value);
       }
       if (camera) {
-        const auto& p = percepts_reader_.read();
-        if (p.written()) localizer_->add_percepts(p.value);
+        percepts = &percepts_reader_.read();
+        if (percepts->written()) localizer_->add_percepts(percepts->value);
       }
+      if (!paper_methods_.empty()) run_paper_methods(ctx, percepts, heading);
       estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
       correction_writer_.write(localizer_->correction(), localizer_->stamp());
       if (const auto* b = localizer_->ballblaster()) ballblaster_writer_.write(b->estimate(), localizer_->stamp());
@@ -468,6 +522,7 @@ class Robot::Impl {
     if (compass) compass_reader_ = exec_->reads(id, *compass_channel_);
     if (camera) percepts_reader_ = exec_->reads(id, *percepts_channel_);
     estimate_writer_ = exec_->writes(id, estimate);
+    for (auto& run : paper_methods_) run->writer = exec_->writes(id, *run->channel);
   }
 
   // An overrun with policy `stop`: wheels to zero, the head holds where it is.
@@ -701,6 +756,10 @@ class Robot::Impl {
     // Settled at a stop of the route: where the robot truly stands, against the waypoint.
     const bool at_stop = follower_ && follower_->settled();
     const std::uint64_t visit = at_stop ? follower_->stops_made() : 0;
+    if (at_stop && visit != settled_visit_) {
+      settled_visit_ = visit;
+      settled_since_ = ctx.release;
+    }
     if (at_stop) {
       const auto& w = follower_->route().waypoints[follower_->stop_waypoint()];
       const hal::Pose2 waypoint{w.x_m, w.y_m, w.heading_rad.value_or(truth_now.theta_rad)};
@@ -721,6 +780,22 @@ class Robot::Impl {
       if (!at_stop) continue;
       c.at_stops->add(visit, e.value.pose, truth);
       if (i == 0) truth_.estimate_by_waypoint[follower_->stop_waypoint()].add(visit, e.value.pose, truth);
+    }
+    score_paper_methods(at_stop, visit);
+  }
+
+  // Each paper method's new fix against the truth at its capture time; at a stop, a fix
+  // of a frame exposed there counts for the stop.
+  void score_paper_methods(bool at_stop, std::uint64_t visit) {
+    for (auto& run : paper_methods_) {
+      const auto& f = run->channel->peek();
+      if (f.version == run->scored_version) continue;
+      run->scored_version = f.version;
+      if (!f.value.valid()) continue;
+      ++run->fixes;
+      const hal::Pose2 truth = world_->state_at(f.value.stamp).pose;
+      run->stats.add(f.value.estimate, truth);
+      if (at_stop && f.value.stamp >= settled_since_) run->at_stops.add(visit, f.value.estimate.pose, truth);
     }
   }
 
@@ -1027,6 +1102,13 @@ class Robot::Impl {
         b.offered = c.ballblaster_corners.offered;
         l.methods.push_back(b);
       }
+      for (const auto& run : paper_methods_) {
+        if (!world_) break;
+        MethodScore m = score(run->name, run->stats, run->at_stops);
+        m.fixes = run->fixes;
+        m.offered = run->attempts;
+        l.methods.push_back(m);
+      }
       FusedReport& r = l.fused;
       r.enabled = true;
       r.odometry_steps = c.odometry_steps;
@@ -1039,6 +1121,8 @@ class Robot::Impl {
       r.goal_corners_accepted = c.goal_corners.accepted;
       r.poles_offered = c.poles.offered;
       r.poles_accepted = c.poles.accepted;
+      r.fixes_offered = c.fixes.offered;
+      r.fixes_accepted = c.fixes.accepted;
       if (const auto* one = localizer_->filter()) {
         r.gated = one->counters().gated;
         r.late = one->counters().late;
@@ -1137,6 +1221,24 @@ class Robot::Impl {
 
   Truth truth_;
   std::uint64_t last_estimate_version_ = 0;
+  std::uint64_t settled_visit_ = 0;  // the stop the robot settled at last, and since when
+  hal::Timestamp settled_since_{};
+  // A paper method of [localization] compare: its attempts in the localization task, its
+  // fixes scored by the monitor.
+  struct PaperMethodRun {
+    std::string name;
+    std::unique_ptr<localization::PaperMethod> method;
+    bool fuse = false;  // [localization] fuse names it
+    executive::Channel<localization::PoseFix>* channel = nullptr;
+    executive::Writer<localization::PoseFix> writer;
+    std::uint64_t attempts = 0;
+    std::uint64_t fixes = 0;
+    std::uint64_t scored_version = 0;
+    localization::ErrorStatistics stats;
+    localization::StopErrorStatistics at_stops;
+  };
+  std::vector<std::unique_ptr<PaperMethodRun>> paper_methods_;
+  std::uint64_t method_percepts_version_ = 0;  // the frame the paper methods were last given
   struct Compared {
     std::string name;
     executive::Channel<PoseEstimate>* channel = nullptr;

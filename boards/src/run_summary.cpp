@@ -59,6 +59,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                     {"compass", {{"offered", f.compass_offered}, {"accepted", f.compass_accepted}}},
                     {"goal_corners", {{"offered", f.goal_corners_offered}, {"accepted", f.goal_corners_accepted}}},
                     {"poles", {{"offered", f.poles_offered}, {"accepted", f.poles_accepted}}},
+                    {"fixes", {{"offered", f.fixes_offered}, {"accepted", f.fixes_accepted}}},
                     {"gated", f.gated},
                     {"late", f.late},
                     {"too_old", f.too_old},
@@ -313,6 +314,7 @@ std::string summary_text(const RunSummary& s) {
         << " of " << f.poles_offered << " pole bearings and " << f.compass_accepted
         << " of " << f.compass_offered << " compass headings accepted, " << f.gated << " gated, " << f.late
         << " late, " << f.too_old << " too old";
+    if (f.fixes_offered > 0) out << ", " << f.fixes_accepted << " of " << f.fixes_offered << " paper-method fixes";
     if (f.widened > 0) out << ", widened " << f.widened << " times";
     out << "; " << f.frames << " frames read, " << f.frames_missed
         << " missed; health " << f.health;

@@ -163,4 +163,9 @@ void RobotLocalizer::add_percepts(const vision::Percepts& p) {
   }
 }
 
+void RobotLocalizer::add_fix(const PoseFix& fix) {
+  if (!started_ || !fix.valid()) return;
+  count(counters_.fixes, update(fix));
+}
+
 }  // namespace touchline::localization

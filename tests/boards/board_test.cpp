@@ -706,7 +706,13 @@ TEST(Board, AComparedMethodNeedsWhatItRunsOn) {
   d = single(replaced(sim_board_text(), "camera       = { divisor = 10, offset = 4, thread = \"own\" }", ""));
   EXPECT_THAT(d.message, HasSubstr("the Ball Blaster EKF triangulates the camera task's goal corners"));
   d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"balblaster\"]"));
-  EXPECT_EQ(d.message, "'compare'[0] in [localization] must be one of 'ballblaster', found 'balblaster'");
+  EXPECT_THAT(d.message, HasSubstr("'compare'[0] in [localization] must be one of 'ballblaster'"));
+  EXPECT_THAT(d.message, HasSubstr("found 'balblaster'"));
+}
+
+TEST(Board, OnlyAComparedPaperMethodIsFused) {
+  auto d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"ballblaster\"]\nfuse = [\"ballblaster\"]"));
+  EXPECT_EQ(d.message, "fuse: 'ballblaster' is not a paper method");
 }
 
 namespace {

@@ -117,8 +117,8 @@ struct MethodScore {
   std::uint64_t nees_samples = 0;  // samples with a regular covariance
   double nees_mean = 0.0;          // 3 for a consistent estimator
   double nees_within_95 = 0.0;     // 0.95 for a consistent estimator
-  std::uint64_t fixes = 0;         // measurements it accepted (0 for dead reckoning)
-  std::uint64_t offered = 0;       // a compared method's: measurements it was given
+  std::uint64_t fixes = 0;         // measurements it accepted (0 for dead reckoning); a paper method's valid fixes
+  std::uint64_t offered = 0;       // a compared method's: measurements it was given; a paper method's attempts
   // The AVBSLS paper's measure, on a field with a grid: the share of estimates in the
   // truth's 30 cm block.
   std::optional<double> correct_block_rate;
@@ -145,6 +145,7 @@ struct FusedReport {
   std::uint64_t compass_offered = 0, compass_accepted = 0;
   std::uint64_t goal_corners_offered = 0, goal_corners_accepted = 0;
   std::uint64_t poles_offered = 0, poles_accepted = 0;  // whole poles' bearings
+  std::uint64_t fixes_offered = 0, fixes_accepted = 0;  // paper methods' pose fixes ([localization] fuse)
   std::uint64_t gated = 0;    // rejected by the Mahalanobis gate
   std::uint64_t late = 0;     // applied at their capture time, in the history
   std::uint64_t too_old = 0;  // older than the history

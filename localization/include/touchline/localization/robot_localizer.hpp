@@ -15,6 +15,8 @@
 //              and each landmark pole found whole (AVBSLS 4.2's completeness) as a
 //              bearing from the camera, `camera_forward_m` ahead of the centre.
 //
+//   fixes      a paper method's pose fixes (paper_method.hpp), when the board fuses them.
+//
 // Late measurements are the filter's business (its history); a measurement the filter
 // rejects is counted by kind.
 //
@@ -86,6 +88,7 @@ struct RobotLocalizerCounters {
   MeasurementCounts poles;
   MeasurementCounts goal_pair_fixes;      // multi_hypothesis: a goal's two corners as one fix
   MeasurementCounts ballblaster_corners;  // offered to and accepted by the Ball Blaster EKF
+  MeasurementCounts fixes;  // a paper method's pose fixes ([localization] fuse)
 };
 
 class RobotLocalizer {
@@ -103,6 +106,9 @@ class RobotLocalizer {
   void add_compass(const hal::CompassSample& sample);
   // A frame's percepts; the same frame again (same sequence) is ignored.
   void add_percepts(const vision::Percepts& percepts);
+  // A paper method's valid fix, as a pose measurement at its capture time. An invalid one
+  // is not offered (the method counts its own failures).
+  void add_fix(const PoseFix& fix);
 
   bool started() const { return started_; }
   PoseEstimate estimate() const { return multi_ ? multi_->estimate() : filter_->estimate(); }

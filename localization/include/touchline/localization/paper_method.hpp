@@ -1,0 +1,34 @@
+#pragma once
+// A paper's own localization method, run by the robot's localization task beside the fusing
+// filter (board key [localization] compare): each cycle it is given the newest inputs and
+// makes at most one fix from them. Its fixes are scored against the truth as the method's
+// own (the summary's localization.methods.<name>), and, with [localization] fuse, the
+// filter takes them too, as a pose measurement at their capture time.
+//
+// A method keeps what it needs between cycles (the newest compass sample, the frame it
+// last used) itself. locate() runs in the control loop: it must not allocate or block.
+
+#include "touchline/hal/compass.hpp"
+#include "touchline/hal/time.hpp"
+#include "touchline/localization/pose_estimate.hpp"
+#include "touchline/localization/pose_fix.hpp"
+#include "touchline/vision/frame_pipeline.hpp"
+
+namespace touchline::localization {
+
+struct MethodInputs {
+  hal::Timestamp now{};                         // the localization task's release
+  const vision::Percepts* percepts = nullptr;   // the head camera's, when a new frame came this cycle
+  const hal::CompassSample* compass = nullptr;  // the newest sample, when the board has a compass task
+  const PoseEstimate* estimate = nullptr;       // the fused filter's, before this cycle's fixes
+};
+
+class PaperMethod {
+ public:
+  virtual ~PaperMethod() = default;
+  // One attempt from this cycle's new inputs. Status no_measurement: nothing new to work on
+  // (not counted); any other status is an attempt, and an ok one a fix.
+  virtual PoseFix locate(const MethodInputs& in) = 0;
+};
+
+}  // namespace touchline::localization
