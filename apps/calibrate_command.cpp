@@ -12,7 +12,10 @@
 #include <optional>
 #include <vector>
 
+#include "touchline/boards/avbsls_calibration.hpp"
+#include "touchline/boards/board.hpp"
 #include "touchline/boards/omni_camera.hpp"
+#include "touchline/boards/robot.hpp"
 #include "touchline/vision/camera_calibration.hpp"
 #include "touchline/vision/ibdms.hpp"
 #include "touchline/vision/radial_distance_fit.hpp"
@@ -42,6 +45,16 @@ void add_calibrate_commands(CLI::App& app, CalibrateArgs& a, CalibrateCommands& 
   c.ibdms->add_option("--height-cm", a.height_cm, "The object's height, D_SV (cm)")->capture_default_str();
   c.ibdms->add_option("--out", a.ibdms_out, "Also write the parameters as TOML");
 
+  c.avbsls = calibrate->add_subcommand(
+      "avbsls", "AVBSLS calibration of a board's simulated head camera: IBDMS (eqs 3-11, 21-23) and the eq 18-20 "
+                "tables, the pole measured at known distances and angles through the rendered view");
+  c.avbsls->add_option("--board", a.avbsls_board, "The board file (its head_camera's backend must be sim)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c.avbsls->add_option("--out", a.avbsls_out, "The calibration TOML to write ([localization] avbsls_calibration)")
+      ->required();
+  c.avbsls->add_option("--seed", a.avbsls_seed, "The camera noise's seed")->capture_default_str();
+
   c.omni = calibrate->add_subcommand(
       "omni", "Omni camera pixel radius to floor distance: linear (ERSOW eq. 3), polynomial, exponential and mirror-model "
               "fits, each with its held-out RMSE");
@@ -61,6 +74,7 @@ void add_calibrate_commands(CLI::App& app, CalibrateArgs& a, CalibrateCommands& 
 
 bool calibrate_command_chosen(const CalibrateCommands& c) {
   return (c.camera != nullptr && c.camera->parsed()) || (c.ibdms != nullptr && c.ibdms->parsed()) ||
+         (c.avbsls != nullptr && c.avbsls->parsed()) ||
          (c.omni != nullptr && c.omni->parsed());
 }
 
@@ -196,8 +210,37 @@ int run_omni(const CalibrateArgs& a) {
 }
 }  // namespace
 
+namespace {
+int run_avbsls(const CalibrateArgs& a) {
+  boards::AvbslsCalibration c;
+  try {
+    const auto board = boards::load_board(a.avbsls_board);
+    boards::AvbslsCalibrationConfig config;
+    config.seed = a.avbsls_seed;
+    c = boards::calibrate_avbsls(board, config);
+  } catch (const boards::BoardError& e) {
+    return fail(e.what(), kFailure);
+  } catch (const boards::RunError& e) {
+    return fail(e.what(), kFailure);
+  }
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  std::printf("IBDMS, %zu F_H and %zu F_V samples:\n  eqs 21-23: theta_H %.3f deg, theta_V %.3f deg, D_OP %.2f cm\n"
+              "  least squares: theta_H %.3f deg (D_OP %.2f cm), theta_V %.3f deg (D_OP %.2f cm)\n",
+              c.horizontal.size(), c.vertical.size(), c.pairs_h.angle_rad * kDeg, c.pairs_v.angle_rad * kDeg, c.d_op_cm,
+              c.fit_h.angle_rad * kDeg, c.fit_h.d_op_cm, c.fit_v.angle_rad * kDeg, c.fit_v.d_op_cm);
+  std::printf("eq 20: %zu angles, X_C %.1f to %.1f px; eq 18: %zu points; eq 19: %zu points\n", c.pan_offset.size(),
+              c.pan_offset.front()[0], c.pan_offset.back()[0], c.f_h_scale.size(), c.f_v_scale.size());
+  std::ofstream out(a.avbsls_out);
+  out << boards::avbsls_calibration_toml(c, a.avbsls_board);
+  if (!out) return fail(a.avbsls_out + ": cannot write", kFailure);
+  std::cout << "wrote " << a.avbsls_out << '\n';
+  return kOk;
+}
+}  // namespace
+
 int run_calibrate_command(const CalibrateArgs& a, const CalibrateCommands& commands) {
   if (commands.ibdms != nullptr && commands.ibdms->parsed()) return run_ibdms(a);
+  if (commands.avbsls != nullptr && commands.avbsls->parsed()) return run_avbsls(a);
   if (commands.omni != nullptr && commands.omni->parsed()) return run_omni(a);
   vision::ChessboardPattern pattern;
   try {

@@ -11,6 +11,7 @@ touchline_library(localization SOURCES
   src/fusing_filter.cpp
   src/avbsls.cpp
   src/avbsls_bpn.cpp
+  src/avbsls_method.cpp
   src/odometry_steps.cpp
   src/robot_localizer.cpp
   src/error_statistics.cpp

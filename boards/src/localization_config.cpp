@@ -64,6 +64,22 @@ const std::vector<ParamSpec>& localization_keys() {
                 "fused: compared paper methods whose fixes the fusing filter also takes, as pose measurements"},
       optional_number("corner_pixel_std_px", 2.0, 0.0, 100.0,
                       "compare ballblaster: a goal corner's pixel error, carried through the triangulation"),
+      optional_string("avbsls_calibration", "",
+                      "compare avbsls: the head camera's calibration file (IBDMS, eqs 18-20), relative to the board "
+                      "file; `touchline calibrate avbsls` writes one for a simulated camera"),
+      optional_string("avbsls_ibdms", "pair_averages",
+                      "compare avbsls: the IBDMS lines of the file: the paper's averages of consecutive pairs (eqs "
+                      "21-23) or the least-squares lines through all samples",
+                      {"pair_averages", "least_squares"}),
+      optional_string("avbsls_heading", "compass",
+                      "compare avbsls: the heading eq 17 is given: the compass's newest sample (the method alone) or "
+                      "the fused estimate's",
+                      {"compass", "estimate"}),
+      optional_number("avbsls_length_std_px", 0.5, 1e-3, 100.0, "compare avbsls: F_H and F_V's pixel noise"),
+      optional_number("avbsls_x_c_std_px", 0.5, 1e-3, 100.0, "compare avbsls: X_C's pixel noise"),
+      optional_number("avbsls_pan_std_deg", 0.3, 1e-3, 90.0, "compare avbsls: the pan angle's noise"),
+      optional_number("avbsls_max_turn_deg_s", 20.0, 0.0, 1000.0,
+                      "compare avbsls: frames exposed while the camera turned faster (head and body) are not measured"),
   };
   return keys;
 }

@@ -471,10 +471,13 @@ class Robot::Impl {
 
   // Each paper method's attempt on this cycle's inputs, published; a fix the board fuses
   // goes into the filter.
-  void run_paper_methods(const TickContext& ctx, const executive::Sample<vision::Percepts>* percepts,
+  void run_paper_methods(const TickContext& ctx, const localization::OdometrySteps& steps,
+                         const executive::Sample<vision::Percepts>* percepts,
                          const executive::Sample<hal::CompassSample>* compass) {
     localization::MethodInputs in;
     in.now = ctx.release;
+    in.odometry = &steps;
+    in.estimate_stamp = localizer_->stamp();
     if (percepts && percepts->written() && percepts->version != method_percepts_version_) {
       method_percepts_version_ = percepts->version;
       in.percepts = &percepts->value;
@@ -487,7 +490,7 @@ class Robot::Impl {
       if (fix.status == localization::FixStatus::no_measurement) continue;
       ++run->attempts;
       run->writer.write(fix, fix.stamp);
-      if (run->fuse) localizer_->add_fix(fix);
+      if (run->fuse && fix.valid()) run->method->fuse(*localizer_, fix);
     }
   }
 
@@ -511,7 +514,7 @@ class Robot::Impl {
         percepts = &percepts_reader_.read();
         if (percepts->written()) localizer_->add_percepts(percepts->value);
       }
-      if (!paper_methods_.empty()) run_paper_methods(ctx, percepts, heading);
+      if (!paper_methods_.empty()) run_paper_methods(ctx, steps.value, percepts, heading);
       estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
       correction_writer_.write(localizer_->correction(), localizer_->stamp());
       if (const auto* b = localizer_->ballblaster()) ballblaster_writer_.write(b->estimate(), localizer_->stamp());
@@ -1070,6 +1073,7 @@ class Robot::Impl {
       m.nees_mean = e.nees_mean();
       m.nees_within_95 = e.nees_within_95();
       m.correct_block_rate = e.correct_block_rate();
+      m.centred_block_rate = e.centred_block_rate();
       if (has_stops) {
         m.at_stops = MethodScore::AtStops{at_stops.stops(), at_stops.mean_abs_dx_m(), at_stops.mean_abs_dy_m(),
                                           hal::rad_to_deg(at_stops.mean_abs_dheading_rad()),

@@ -40,6 +40,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
     if (m.offered > 0) methods[m.name]["offered"] = m.offered;
     json paper = json::object();
     if (m.correct_block_rate) paper["correct_block_rate"] = *m.correct_block_rate;
+    if (m.centred_block_rate) paper["centred_block_rate"] = *m.centred_block_rate;
     if (const auto& a = m.at_stops) {
       paper["stops"] = a->stops;
       paper["mean_abs_dx_m"] = a->mean_abs_dx_m;
@@ -295,7 +296,8 @@ std::string summary_text(const RunSummary& s) {
     }
     if (m.offered > 0) out << "; " << m.fixes << " of " << m.offered << " measurements accepted";
     if (m.correct_block_rate) {
-      std::snprintf(line, sizeof line, ", in the true grid block %.1f%%", 100.0 * *m.correct_block_rate);
+      std::snprintf(line, sizeof line, ", in the true grid block %.1f%% (within half a block %.1f%%)",
+                    100.0 * *m.correct_block_rate, 100.0 * m.centred_block_rate.value_or(0.0));
       out << line;
     }
     out << "\n";

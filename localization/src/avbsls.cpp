@@ -189,16 +189,19 @@ class TableReader {
   std::filesystem::path path_;
 };
 
-}  // namespace
-
-AvbslsTables load_avbsls_tables(const std::filesystem::path& path) {
-  toml::table root;
+toml::table parse_table_file(const std::filesystem::path& path) {
   try {
-    root = toml::parse_file(path.string());
+    return toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
     throw std::runtime_error(path.string() + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " +
                              std::string(e.description()));
   }
+}
+
+}  // namespace
+
+AvbslsTables load_avbsls_tables(const std::filesystem::path& path) {
+  const toml::table root = parse_table_file(path);
   const TableReader r(path);
   AvbslsTables out;
   if (const toml::node* m = root.get("modes")) {
@@ -222,6 +225,38 @@ AvbslsTables load_avbsls_tables(const std::filesystem::path& path) {
   out.f_h = r.calibration(root, "f_h");
   out.f_v = r.calibration(root, "f_v");
   return out;
+}
+
+AvbslsCamera load_avbsls_camera(const std::filesystem::path& path, IbdmsLines lines, double forward_m) {
+  const toml::table root = parse_table_file(path);
+  const TableReader r(path);
+  const toml::node* n = root.get("ibdms");
+  const toml::table* t = n != nullptr ? n->as_table() : nullptr;
+  if (t == nullptr) r.fail(n != nullptr ? n : &root, "[ibdms]: expected the camera's IBDMS table, found " + TableReader::found(n));
+  const auto frame = r.numbers(*t, "frame", "ibdms");
+  if (frame.size() != 2 || !(frame[0] > 0.0) || !(frame[1] > 0.0))
+    r.fail(t->get("frame"), "ibdms.frame: expected [width, height] in pixels, both positive");
+  const double width_cm = r.number(*t, "width_cm", "ibdms", std::nullopt);
+  const double height_cm = r.number(*t, "height_cm", "ibdms", std::nullopt);
+  if (!(width_cm > 0.0) || !(height_cm > 0.0))
+    r.fail(t, "[ibdms]: expected width_cm and height_cm > 0, found " + std::to_string(width_cm) + " and " +
+                  std::to_string(height_cm));
+  const bool fit = lines == IbdmsLines::least_squares;
+  const auto axis = [&](const char* cot_key, const char* d_op_key, double frame_px, double object_cm) {
+    vision::IbdmsAxis a;
+    a.cot_half_angle = r.number(*t, cot_key, "ibdms", std::nullopt);
+    a.d_op_cm = r.number(*t, d_op_key, "ibdms", std::nullopt);
+    if (!(a.cot_half_angle > 0.0)) r.fail(t->get(cot_key), std::string("ibdms.") + cot_key + ": expected cot(theta / 2) > 0");
+    a.angle_rad = 2.0 * std::atan(1.0 / a.cot_half_angle);
+    a.frame_px = frame_px;
+    a.object_cm = object_cm;
+    return a;
+  };
+  AvbslsCamera c;
+  c.horizontal = axis(fit ? "fit_cot_half_theta_h" : "cot_half_theta_h", fit ? "fit_d_op_h_cm" : "d_op_cm", frame[0], width_cm);
+  c.vertical = axis(fit ? "fit_cot_half_theta_v" : "cot_half_theta_v", fit ? "fit_d_op_v_cm" : "d_op_cm", frame[1], height_cm);
+  c.forward_m = forward_m;
+  return c;
 }
 
 std::optional<AvbslsInput> avbsls_input(const vision::PoleObservation& pole, double pan_rad, field::Point2 landmark,
@@ -334,6 +369,7 @@ AvbslsFix Avbsls::locate(const AvbslsInput& in) const {
       {-sp * dr_df, -sp * dr_dxc - r * cp * dphi_dxc, -r * cp, -r * cp - camera_.forward_m * ch},
       {0.0, 0.0, 0.0, 1.0},
   };
+  fix.distance_std_m = std::hypot(dr_df * noise_.length_px, dr_dxc * noise_.x_c_px);
   // The pan-offset table's own error enters the bearing like the pan angle's (d phi / d offset = -1).
   const double table_std = hal::deg_to_rad(tables_.pan_offset_std_deg);
   const double var[4] = {noise_.length_px * noise_.length_px, noise_.x_c_px * noise_.x_c_px,

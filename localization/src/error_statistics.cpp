@@ -22,6 +22,8 @@ void ErrorStatistics::add(const PoseEstimate& e, const hal::Pose2& truth) {
     const auto at = field::grid_block(grid_, e.pose.x_m, e.pose.y_m);
     const auto should = field::grid_block(grid_, truth.x_m, truth.y_m);
     in_block_ += at && should && *at == *should ? 1 : 0;
+    const double half = grid_.grid->block_m / 2.0;
+    in_centred_block_ += std::abs(e.pose.x_m - truth.x_m) < half && std::abs(e.pose.y_m - truth.y_m) < half ? 1 : 0;
   }
   const double dp = std::hypot(e.pose.x_m - truth.x_m, e.pose.y_m - truth.y_m);
   const double dh = hal::wrap_angle(e.pose.theta_rad - truth.theta_rad);
@@ -54,6 +56,10 @@ double ErrorStatistics::nees_within_95() const { return share(nees_inside_, nees
 std::optional<double> ErrorStatistics::correct_block_rate() const {
   if (!has_grid_) return std::nullopt;
   return share(in_block_, samples_);
+}
+std::optional<double> ErrorStatistics::centred_block_rate() const {
+  if (!has_grid_) return std::nullopt;
+  return share(in_centred_block_, samples_);
 }
 
 }  // namespace touchline::localization

@@ -83,4 +83,23 @@ bool OdometrySteps::add(const OdometryIncrement& increment, const hal::Pose2& po
   return true;
 }
 
+std::optional<double> OdometrySteps::heading_at(hal::Timestamp t) const {
+  if (size_ == 0) return std::nullopt;
+  const OdometryStep& newest = (*this)[size_ - 1];
+  if (t >= newest.increment.stamp) {
+    if (t - newest.increment.stamp > length_) return std::nullopt;
+    return newest.odometry_pose.theta_rad;
+  }
+  for (std::size_t i = size_ - 1; i > 0; --i) {
+    const OdometryStep& before = (*this)[i - 1];
+    if (t < before.increment.stamp) continue;
+    const OdometryStep& after = (*this)[i];
+    const double span = hal::to_seconds(after.increment.stamp - before.increment.stamp);
+    const double f = span > 0.0 ? hal::to_seconds(t - before.increment.stamp) / span : 1.0;
+    const double turn = hal::wrap_angle(after.odometry_pose.theta_rad - before.odometry_pose.theta_rad);
+    return hal::wrap_angle(before.odometry_pose.theta_rad + f * turn);
+  }
+  return std::nullopt;  // older than the oldest end
+}
+
 }  // namespace touchline::localization

@@ -168,4 +168,17 @@ void RobotLocalizer::add_fix(const PoseFix& fix) {
   count(counters_.fixes, update(fix));
 }
 
+void RobotLocalizer::add_range_bearing(hal::Timestamp stamp, const field::Point2& landmark, double range_m,
+                                       double range_std_m, double bearing_rad, double bearing_std_rad) {
+  if (!started_) return;
+  RangeBearingMeasurement m;
+  m.stamp = stamp;
+  m.landmark_x_m = landmark[0];
+  m.landmark_y_m = landmark[1];
+  m.range_m = range_m;
+  m.bearing_rad = bearing_rad;
+  m.covariance = {range_std_m * range_std_m, 0.0, 0.0, bearing_std_rad * bearing_std_rad};
+  count(counters_.fixes, update(m));
+}
+
 }  // namespace touchline::localization

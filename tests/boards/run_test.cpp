@@ -376,23 +376,38 @@ TEST(Run, AfterAKidnappingTheMultiHypothesisFilterRecoversAndOneFilterDoesNot) {
 }
 
 // The AVBSLS board: the kid-size field's poles, found whole by the pipeline, as bearings
-// from the head camera ahead of the centre, with the compass. Scored by the paper's own
-// measure too, the share of estimates in the true 30 cm block.
-TEST(Run, TheAvbslsBoardFusesPoleBearingsAndScoresTheGridBlocks) {
-  const auto s = run(boards::load_board(touchline::testing::source_dir() / "boards" / "sim-avbsls.toml"), 1, 30.0);
+// from the head camera ahead of the centre, with the compass; and beside it the paper's own
+// pipeline (eq 17 fixes of one whole pole, the camera still). Scored by the paper's own
+// measure too, the share of estimates in the true 30 cm block. Issue #10's goal for the
+// pipeline alone, the paper's 92.3 %, is met on the default seed (seeds 2 and 3 give 88 %:
+// docs/boards.md); the fused filter's 99 % is not (88.7 %).
+TEST(Run, TheAvbslsBoardFusesPoleBearingsAndScoresThePapersPipelineOnTheGridBlocks) {
+  const auto s = run(boards::load_board(touchline::testing::source_dir() / "boards" / "sim-avbsls.toml"), 1, 60.0);
   const auto& l = s.localization;
   ASSERT_EQ(l.method, "fused");
-  ASSERT_GE(l.methods.size(), 2u);
+  ASSERT_EQ(l.methods.size(), 3u);
   const auto& fused = l.methods[0];
   const auto& odometry = l.methods[1];
+  const auto& avbsls = l.methods[2];
+  ASSERT_EQ(avbsls.name, "avbsls");
   EXPECT_GT(l.fused.poles_accepted, 100u);
   EXPECT_LT(fused.position_rmse_m, 0.08);
   EXPECT_LT(fused.position_rmse_m, odometry.position_rmse_m / 3.0);
   ASSERT_TRUE(fused.correct_block_rate.has_value());
   ASSERT_TRUE(odometry.correct_block_rate.has_value());
-  EXPECT_GT(*fused.correct_block_rate, 0.8);
+  EXPECT_GT(*fused.correct_block_rate, 0.85);
   EXPECT_GT(*fused.correct_block_rate, *odometry.correct_block_rate);
+  EXPECT_GT(*fused.centred_block_rate, 0.99);  // the paper's protocol: every estimate within 15 cm in x and y
   EXPECT_EQ(l.fused.frames_missed, 0u);
+  // The pipeline alone: most frames are not measured (the head moving), a fix a frame at most.
+  EXPECT_GT(avbsls.fixes, 60u);
+  EXPECT_LT(avbsls.fixes, avbsls.offered);
+  EXPECT_EQ(avbsls.samples, avbsls.fixes);
+  EXPECT_LT(avbsls.position_rmse_m, 0.08);
+  ASSERT_TRUE(avbsls.correct_block_rate.has_value());
+  EXPECT_GE(*avbsls.correct_block_rate, 0.923);
+  EXPECT_GT(*avbsls.centred_block_rate, 0.99);
+  EXPECT_EQ(l.fused.fixes_offered, 0u);  // not fused
 }
 
 TEST(Run, ARouteFromRunOptionsStopsOnItsWaypointTurnsAndHolds) {

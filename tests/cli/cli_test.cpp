@@ -503,3 +503,26 @@ TEST(Cli, AReplayFailsAsTheRecordedRunFailed) {
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.err, HasSubstr("configuring compass: /dev/serial0: no such device"));
 }
+
+// The sim-avbsls board's calibration file is what `touchline calibrate avbsls` writes for its
+// camera: regenerated here, byte for byte (the camera noise is seeded), so a change to the
+// renderer, the pipeline or the procedure that moves the calibration shows up.
+TEST(Cli, CalibrateAvbslsRewritesTheBoardsCalibrationFileExactly) {
+  TempBoardDir dir;
+  const auto out = dir.path() / "sim-avbsls.toml";
+  auto r = touchline_cli("calibrate avbsls --board boards/sim-avbsls.toml --out '" + out.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("least squares: theta_H 60."));  // the sim camera's 60 degree lens
+  const auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const std::string committed = slurp(std::filesystem::path(TOUCHLINE_SOURCE_DIR) / "boards/calibration/sim-avbsls.toml");
+  ASSERT_FALSE(committed.empty());
+  EXPECT_EQ(slurp(out), committed) << "regenerate it: touchline calibrate avbsls --board boards/sim-avbsls.toml "
+                                      "--out boards/calibration/sim-avbsls.toml";
+  // A real camera cannot be calibrated by rendering: the error says so.
+  r = touchline_cli("calibrate avbsls --board boards/webcam.toml --out '" + (dir.path() / "x.toml").string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("head_camera is not simulated"));
+}

@@ -2,6 +2,8 @@
 // eq 17 with its covariance, and the paper's grid-block accuracy.
 
 #include "touchline/localization/avbsls.hpp"
+#include "touchline/localization/avbsls_method.hpp"
+#include "touchline/localization/robot_localizer.hpp"
 #include "touchline/localization/fusing_filter.hpp"
 
 #include <gtest/gtest.h>
@@ -15,10 +17,8 @@
 #include <string>
 
 #include "heap_counter.hpp"
+#include "touchline/boards/avbsls_calibration.hpp"
 #include "touchline/boards/board.hpp"
-#include "touchline/boards/vision_config.hpp"
-#include "touchline/mocks/scene_renderer.hpp"
-#include "touchline/vision/colour_space.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 
 namespace tl = touchline::localization;
@@ -454,56 +454,24 @@ TEST(Avbsls, GridBlockAccuracyIsTheShareOfFixesInTheTrueBlock) {
 // --- on rendered frames ----------------------------------------------------------------
 //
 // The sim-avbsls board's camera and pipeline (its colour table, the pole detector on its YUYV
-// frames) on the kid-size field as mocks::SceneRenderer draws it. Calibrated as on a robot:
-// IBDMS (eqs 8-11) from the pole straight ahead at known distances (what `touchline calibrate
-// ibdms` does), the eq 20 table from the camera's intrinsics, and the eq 18/19 tables the
-// paper's way (sec. 4.4, Table 3): the pole's length at each X_C over its length at the centre,
-// at known distances. Then fixes from poses all over the field against the true pose.
+// frames) on the kid-size field as its renderer draws it, calibrated as on a robot
+// (boards/avbsls_calibration.hpp). Then fixes from poses all over the field against the true
+// pose.
 
 namespace {
 
-namespace mocks = touchline::mocks;
 namespace boards = touchline::boards;
-
-hal::FrameView frame_of(const std::vector<std::uint8_t>& yuyv, int w, int h) {
-  hal::FrameView f;
-  f.data = std::as_bytes(std::span(yuyv));
-  f.width = static_cast<std::uint32_t>(w);
-  f.height = static_cast<std::uint32_t>(h);
-  f.stride_bytes = static_cast<std::uint32_t>(w * 2);
-  f.pixel_format = hal::PixelFormat::yuyv;
-  f.sequence = 1;
-  return f;
-}
 
 class RenderedPoles {
  public:
   RenderedPoles()
-      : board_(boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml")),
-        config_(boards::vision_pipeline_config(board_, "head_camera")),
-        pipeline_(boards::vision_table(board_), config_),
-        renderer_(board_.field.model, config_.camera),
-        rgb_(static_cast<std::size_t>(config_.camera.width) * config_.camera.height * 3),
-        yuyv_(static_cast<std::size_t>(config_.camera.width) * config_.camera.height * 2),
-        rng_(11) {
-    no_ball_.visible = false;
-  }
+      : board_(boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml")), viewer_(board_, 11) {}
 
+  const boards::Board& board() const { return board_; }
   const field::Field& field() const { return board_.field.model; }
-  const vision::FramePipelineConfig& config() const { return config_; }
-
-  // Pole `index` as the pipeline sees it from `robot`, the head panned by `pan`, level.
+  const vision::FramePipelineConfig& config() const { return viewer_.config(); }
   std::optional<vision::PoleObservation> see(const hal::Pose2& robot, double pan, std::size_t index) {
-    renderer_.render(mocks::camera_pose(robot, {config_.camera_forward_m, config_.camera_height_m}, pan, 0.0), no_ball_,
-                     rgb_);
-    std::normal_distribution<double> noise(0.0, 2.0);  // the sim camera's sensor noise
-    for (auto& b : rgb_) b = static_cast<std::uint8_t>(std::clamp(std::lround(b + noise(rng_)), 0L, 255L));
-    vision::encode_yuyv(rgb_, config_.camera.width, config_.camera.height, yuyv_);
-    vision::Percepts p;
-    pipeline_.process(frame_of(yuyv_, config_.camera.width, config_.camera.height), vision::HeadAngles{pan, 0.0}, p);
-    for (std::size_t k = 0; k < p.pole_count; ++k)
-      if (p.poles[k].field_index == index) return p.poles[k].observation;
-    return std::nullopt;
+    return viewer_.see(robot, pan, index);
   }
 
   // The robot facing pole `index` from `d_m` away (camera to the pole's axis), head panned.
@@ -511,91 +479,29 @@ class RenderedPoles {
     const auto& at = field().poles[index].position;
     const double cx = at[0] + d_m * std::cos(from_rad), cy = at[1] + d_m * std::sin(from_rad);
     const double heading = from_rad + std::numbers::pi;
-    return {cx - config_.camera_forward_m * std::cos(heading), cy - config_.camera_forward_m * std::sin(heading),
-            hal::wrap_angle(heading)};
+    const double forward = config().camera_forward_m;
+    return {cx - forward * std::cos(heading), cy - forward * std::sin(heading), hal::wrap_angle(heading)};
   }
 
  private:
   boards::Board board_;
-  vision::FramePipelineConfig config_;
-  vision::FramePipeline pipeline_;
-  mocks::SceneRenderer renderer_;
-  mocks::SceneBall no_ball_;
-  std::vector<std::uint8_t> rgb_, yuyv_;
-  std::mt19937_64 rng_;
+  boards::SimPoleViewer viewer_;
 };
-
-std::string table_text(const char* header, const char* value_key, const std::vector<std::pair<double, double>>& points) {
-  std::string xs, vs;
-  for (const auto& [x, v] : points) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.6f,", x);
-    xs += buf;
-    std::snprintf(buf, sizeof buf, "%.9f,", v);
-    vs += buf;
-  }
-  return std::string(header) + "\ninterpolation = \"linear\"\nx_c = [" + xs + "]\n" + value_key + " = [" + vs + "]\n";
-}
 
 }  // namespace
 
 TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
   RenderedPoles world;
-  const auto& k = world.config().camera;
-  const double from = -std::numbers::pi / 2.0;  // calibrate on pole 0 (+y), looking from the field
-
-  // IBDMS, pole centred: F_H from 70 to 190 cm, F_V from 190 to 400 cm.
-  std::vector<vision::IbdmsSample> h, v;
-  for (int d = 70; d <= 400; d += 10) {  // at 60 cm the frame cuts off the bottom segment: no pole
-    const auto obs = world.see(world.facing(0, d / 100.0, from), 0.0, 0);
-    ASSERT_TRUE(obs && obs->f_h_measured) << d;
-    if (d <= 190) h.push_back({static_cast<double>(d), obs->f_h});
-    if (d >= 190) {
-      ASSERT_TRUE(obs->f_v_measured) << d;
-      v.push_back({static_cast<double>(d), obs->f_v});
-    }
-  }
-  tl::AvbslsCamera camera;
-  camera.horizontal = vision::ibdms_axis_fit(h, k.width, 20.0);
-  camera.vertical = vision::ibdms_axis_fit(v, k.height, 60.0);
-  camera.forward_m = world.config().camera_forward_m;
-
-  // Eq 20 from the intrinsics: the angle right of the axis of each column, on the middle row.
-  std::vector<std::pair<double, double>> pan;
-  for (int x = 0; x < k.width; x += 4)
-    pan.push_back({double(x), hal::rad_to_deg(std::atan(hal::unproject(k, {double(x), k.cy})[0]))});
-
-  // Eqs 18, 19 the paper's way: at known distances, the head panned to put the pole at
-  // each X_C; the table holds length at the centre / length there, averaged over distances.
-  const auto scale_table = [&](std::initializer_list<int> distances, bool vertical) {
-    std::vector<std::pair<double, double>> out;
-    for (int target = 40; target <= 280; target += 20) {
-      const double off_right = std::atan((target - k.cx) / k.fx);
-      double sum_x = 0.0, sum_ratio = 0.0;
-      int n = 0;
-      for (int d : distances) {
-        const auto robot = world.facing(0, d / 100.0, from);
-        const auto centre = world.see(robot, 0.0, 0);
-        const auto there = world.see(robot, off_right, 0);  // pan left by a: the pole moves right
-        if (!centre || !there || !there->complete) continue;
-        sum_x += there->centre.x;
-        sum_ratio += vertical ? centre->f_v / there->f_v : centre->f_h / there->f_h;
-        ++n;
-      }
-      if (n > 0) out.push_back({sum_x / n, sum_ratio / n});
-    }
-    return out;
-  };
-  const auto fh_scale = scale_table({80, 130, 180}, false);
-  const auto fv_scale = scale_table({220, 300, 380}, true);
-  ASSERT_GE(fh_scale.size(), 8U);
-  ASSERT_GE(fv_scale.size(), 10U);
-  const std::string modes = "[modes]\nnear_max_cm = 190.0\nmid_max_cm = 400.0\n";
-  const std::string pan_text = table_text("[pan_offset]", "offset_deg", pan);
-  const tl::Avbsls calibrated(
-      tl::load_avbsls_tables(temp_file("rendered", modes + pan_text + table_text("[f_h.scale]", "value", fh_scale) +
-                                                       table_text("[f_v.scale]", "value", fv_scale))),
-      camera, default_noise());
+  // Calibrated as on a robot (boards/avbsls_calibration.hpp, `touchline calibrate avbsls`):
+  // IBDMS from pole 0 straight ahead at known distances, the eq 18/19 scale tables and the eq
+  // 20 table from the pole panned across the frame.
+  const auto cal = boards::calibrate_avbsls(world.board());
+  const auto& h = cal.horizontal;
+  const auto& v = cal.vertical;
+  const std::string file = temp_file("rendered", boards::avbsls_calibration_toml(cal, "the test"));
+  const tl::AvbslsCamera camera =
+      tl::load_avbsls_camera(file, tl::IbdmsLines::least_squares, world.config().camera_forward_m);
+  const tl::Avbsls calibrated(tl::load_avbsls_tables(file), camera, default_noise());
   // The improved IBDMS (sec. 3.6): a BPN per mode trained on the same calibration samples.
   tl::Avbsls refined(calibrated.tables(), camera, default_noise());
   {
@@ -609,8 +515,10 @@ TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
   }
   std::vector<hal::Pose2> bpn_truth, bpn_fixes;
   double sum_sq_bpn = 0.0;
-  const tl::Avbsls uncalibrated(tl::load_avbsls_tables(temp_file("rendered_plain", modes + pan_text)), camera,
-                                default_noise());
+  tl::AvbslsTables plain_tables = calibrated.tables();  // without eqs 18, 19
+  plain_tables.f_h = {};
+  plain_tables.f_v = {};
+  const tl::Avbsls uncalibrated(plain_tables, camera, default_noise());
 
   // Poses on the field (inside its 7.4 x 5.4 m area) that see either pole 70 to 400 cm away.
   std::mt19937_64 rng(21);
@@ -684,4 +592,200 @@ TEST(Avbsls, OnRenderedFramesOfTheKidSizeFieldMostFixesFallInTheTrueGridBlock) {
   EXPECT_GT(mode_n[1], 30);
   EXPECT_GT(accuracy, 0.8);  // measured 86.6 %; the paper reports 92.3 % with its BPN (Table 7)
   EXPECT_GT(accuracy, accuracy_plain) << "the eq 18/19 tables must help";
+}
+
+// --- the method in the robot -------------------------------------------------------------
+
+namespace {
+
+// The pinhole's fix of a pole, as the robot's localization task gives it to the method: a
+// frame's percepts with the pole whole, odometry steps that turned the robot after the frame
+// was exposed, and the estimate (or the compass) at the newest step.
+class AvbslsMethodCase {
+ public:
+  AvbslsMethodCase()
+      : board_(touchline::boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-avbsls.toml")),
+        avbsls_(tl::load_avbsls_tables(temp_file("method_pinhole", pinhole_tables_text())), pinhole_camera(),
+                default_noise()),
+        steps_(std::chrono::milliseconds(20)) {
+    // Exposed at 100 ms; the robot then turns left 10 degrees by 200 ms.
+    steps_.add(increment(0, 0.0), robot_);
+    for (int t = 20; t <= 200; t += 20) {
+      const double turned = t > 100 ? hal::deg_to_rad(2.0) : 0.0;
+      heading_now_ = hal::wrap_angle(heading_now_ + turned);
+      steps_.add(increment(t, turned), {robot_.x_m, robot_.y_m, heading_now_});
+    }
+    const auto in = measure(robot_, pole(), pan_);
+    vision::PoleSighting s;
+    s.field_index = 0;
+    s.observation.found = s.observation.complete = s.observation.f_h_measured = s.observation.f_v_measured = true;
+    s.observation.f_h = in.f_h_px;
+    s.observation.f_v = in.f_v_px;
+    s.observation.centre.x = in.x_c_px;
+    percepts_.sequence = 7;
+    percepts_.capture_time = ms(100);
+    percepts_.outcome = vision::FrameOutcome::processed;
+    percepts_.head = {pan_, 0.0};
+    percepts_.poles[0] = s;
+    percepts_.pole_count = 1;
+    estimate_.pose = {robot_.x_m, robot_.y_m, heading_now_};
+    estimate_.covariance = {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-4};
+  }
+
+  const field::Field& field() const { return board_.field.model; }
+  field::Point2 pole() const { return board_.field.model.poles[0].position; }
+  const hal::Pose2& robot() const { return robot_; }
+  tl::Avbsls avbsls() const { return avbsls_; }
+  vision::Percepts& percepts() { return percepts_; }
+
+  tl::MethodInputs inputs() const {
+    tl::MethodInputs in;
+    in.now = ms(200);
+    in.percepts = &percepts_;
+    in.estimate = &estimate_;
+    in.estimate_stamp = ms(200);
+    in.odometry = &steps_;
+    return in;
+  }
+
+ private:
+  static hal::Timestamp ms(int t) { return hal::Timestamp::from_ns(std::int64_t{t} * 1'000'000); }
+  static tl::OdometryIncrement increment(int t_ms, double dtheta) {
+    tl::OdometryIncrement u;
+    u.stamp = ms(t_ms);
+    u.dtheta_rad = dtheta;
+    return u;
+  }
+
+  touchline::boards::Board board_;
+  tl::Avbsls avbsls_;
+  tl::OdometrySteps steps_;
+  hal::Pose2 robot_{0.4, 0.9, hal::deg_to_rad(80.0)};  // 1.5 m below pole 0, facing it
+  double heading_now_ = hal::deg_to_rad(80.0);
+  double pan_ = hal::deg_to_rad(5.0);
+  vision::Percepts percepts_;
+  tl::PoseEstimate estimate_;
+};
+
+}  // namespace
+
+TEST(AvbslsMethod, FixesAFrameWithTheHeadingItsCameraHadWhenItWasExposed) {
+  AvbslsMethodCase c;
+  tl::AvbslsMethod method(c.avbsls(), c.field(), {tl::AvbslsMethodConfig::Heading::estimate});
+  const auto before = touchline::testing::heap_allocations();
+  const tl::PoseFix fix = method.locate(c.inputs());
+  EXPECT_EQ(touchline::testing::heap_allocations() - before, 0u);
+  ASSERT_TRUE(fix.valid()) << tl::describe(fix.status);
+  EXPECT_EQ(fix.method, tl::FixMethod::avbsls);
+  EXPECT_EQ(fix.stamp, c.percepts().capture_time);
+  // The estimate is 10 degrees further on: given as is, the fix would be 26 cm off.
+  EXPECT_NEAR(fix.estimate.pose.x_m, c.robot().x_m, 1e-3);
+  EXPECT_NEAR(fix.estimate.pose.y_m, c.robot().y_m, 1e-3);
+  EXPECT_NEAR(fix.estimate.pose.theta_rad, c.robot().theta_rad, 1e-9);
+  // The same frame again is still a frame to the method (the task gives each frame once).
+  EXPECT_TRUE(method.locate(c.inputs()).valid());
+}
+
+TEST(AvbslsMethod, ACompassHeadingIsMovedToTheCaptureTooAndItsFloorKept) {
+  AvbslsMethodCase c;
+  tl::AvbslsMethodConfig config;
+  config.heading = tl::AvbslsMethodConfig::Heading::compass;
+  config.compass_offset_rad = hal::deg_to_rad(30.0);
+  config.compass_min_std_rad = hal::deg_to_rad(5.0);
+  tl::AvbslsMethod method(c.avbsls(), c.field(), config);
+  auto in = c.inputs();
+  EXPECT_EQ(method.locate(in).status, tl::FixStatus::feature_not_measured);  // no compass yet
+  // Read at 160 ms, 6 degrees after the capture; 30 degrees of offset.
+  hal::CompassSample compass{hal::wrap_angle(c.robot().theta_rad + hal::deg_to_rad(36.0)), 1e-6,
+                             hal::Timestamp::from_ns(160'000'000)};
+  in.compass = &compass;
+  const auto fix = method.locate(in);
+  ASSERT_TRUE(fix.valid());
+  EXPECT_NEAR(fix.estimate.pose.theta_rad, c.robot().theta_rad, 1e-9);
+  EXPECT_NEAR(fix.estimate.pose.x_m, c.robot().x_m, 1e-3);
+  EXPECT_NEAR(std::sqrt(fix.estimate.cov(2, 2)), hal::deg_to_rad(5.0), 1e-9);
+}
+
+TEST(AvbslsMethod, MeasuresOnlyAStillCameraAndAWholePole) {
+  AvbslsMethodCase c;
+  tl::AvbslsMethod method(c.avbsls(), c.field(), {tl::AvbslsMethodConfig::Heading::estimate});
+  c.percepts().head_pan_rate_rad_s = hal::deg_to_rad(25.0);  // the head still panning: smeared
+  EXPECT_EQ(method.locate(c.inputs()).status, tl::FixStatus::feature_not_measured);
+  c.percepts().head_pan_rate_rad_s = hal::deg_to_rad(15.0);
+  EXPECT_TRUE(method.locate(c.inputs()).valid());
+  // The body turning (the odometry) counts too: exposed at 150 ms, it turned 2 degrees in 20 ms.
+  c.percepts().head_pan_rate_rad_s = 0.0;
+  c.percepts().capture_time = hal::Timestamp::from_ns(150'000'000);
+  EXPECT_EQ(method.locate(c.inputs()).status, tl::FixStatus::feature_not_measured);
+  c.percepts().capture_time = hal::Timestamp::from_ns(100'000'000);
+  // A pole cut by the frame is nothing to measure: not even an attempt.
+  c.percepts().poles[0].observation.complete = false;
+  EXPECT_EQ(method.locate(c.inputs()).status, tl::FixStatus::no_measurement);
+  auto in = c.inputs();
+  in.percepts = nullptr;
+  EXPECT_EQ(method.locate(in).status, tl::FixStatus::no_measurement);
+}
+
+TEST(AvbslsMethod, FusesItsRangeFromTheRobotsCentreNotItsBorrowedHeading) {
+  AvbslsMethodCase c;
+  tl::AvbslsMethod method(c.avbsls(), c.field(), {tl::AvbslsMethodConfig::Heading::estimate});
+  const auto fix = method.locate(c.inputs());
+  ASSERT_TRUE(fix.valid());
+  tl::RobotLocalizerConfig config;
+  config.start.pose = c.robot();
+  config.start.covariance = {0.04, 0, 0, 0, 0.04, 0, 0, 0, 1e-4};
+  tl::RobotLocalizer localizer(config, c.field());
+  tl::OdometrySteps steps(std::chrono::milliseconds(20));
+  tl::OdometryIncrement u;
+  steps.add(u, c.robot());
+  for (int t = 20; t <= 200; t += 20) {
+    u.stamp = hal::Timestamp::from_ns(std::int64_t{t} * 1'000'000);
+    steps.add(u, c.robot());
+  }
+  localizer.add_odometry(steps);
+  const double heading_var = localizer.estimate().cov(2, 2);
+  const double range_var_before = localizer.estimate().cov(1, 1);  // the pole is straight up +y
+  method.fuse(localizer, fix);
+  EXPECT_EQ(localizer.counters().fixes.accepted, 1u);
+  EXPECT_NEAR(localizer.estimate().pose.y_m, c.robot().y_m, 2e-3);
+  EXPECT_LT(localizer.estimate().cov(1, 1), range_var_before / 10.0);  // the range is known now ...
+  EXPECT_NEAR(localizer.estimate().cov(2, 2), heading_var, heading_var * 0.05);  // ... not the heading
+}
+
+// The camera's [ibdms] table: both sets of lines, and each error naming the file and line.
+TEST(Avbsls, TheCameraTableReadsEitherLinesAndNamesWhatIsWrong) {
+  const std::string good =
+      "[ibdms]\nframe = [320, 240]\nwidth_cm = 20.0\nheight_cm = 60.0\ncot_half_theta_h = 2.0\ncot_half_theta_v = 2.5\n"
+      "d_op_cm = 3.0\nfit_cot_half_theta_h = 1.75\nfit_d_op_h_cm = -1.0\nfit_cot_half_theta_v = 2.3\nfit_d_op_v_cm = 2.0\n";
+  const auto pairs = tl::load_avbsls_camera(temp_file("camera", good), tl::IbdmsLines::pair_averages, 0.05);
+  EXPECT_DOUBLE_EQ(pairs.horizontal.cot_half_angle, 2.0);
+  EXPECT_DOUBLE_EQ(pairs.horizontal.d_op_cm, 3.0);
+  EXPECT_DOUBLE_EQ(pairs.vertical.d_op_cm, 3.0);  // eq 7: one D_OP for both
+  EXPECT_DOUBLE_EQ(pairs.vertical.frame_px, 240.0);
+  EXPECT_DOUBLE_EQ(pairs.vertical.object_cm, 60.0);
+  EXPECT_NEAR(pairs.horizontal.angle_rad, 2.0 * std::atan(0.5), 1e-12);
+  EXPECT_DOUBLE_EQ(pairs.forward_m, 0.05);
+  const auto fit = tl::load_avbsls_camera(temp_file("camera", good), tl::IbdmsLines::least_squares, 0.0);
+  EXPECT_DOUBLE_EQ(fit.horizontal.cot_half_angle, 1.75);
+  EXPECT_DOUBLE_EQ(fit.horizontal.d_op_cm, -1.0);
+  EXPECT_DOUBLE_EQ(fit.vertical.d_op_cm, 2.0);
+  const auto error = [](const std::string& name, const std::string& text, tl::IbdmsLines lines) {
+    const auto path = temp_file(name, text);
+    try {
+      (void)tl::load_avbsls_camera(path, lines, 0.0);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what()).substr(path.size());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("no_ibdms", "[modes]\nnear_max_cm = 190.0\n", tl::IbdmsLines::pair_averages),
+            ":1: [ibdms]: expected the camera's IBDMS table, found nothing");
+  EXPECT_EQ(error("frame", "[ibdms]\nframe = [320]\n", tl::IbdmsLines::pair_averages),
+            ":2: ibdms.frame: expected [width, height] in pixels, both positive");
+  std::string negative = good;
+  negative.replace(negative.find("cot_half_theta_h = 2.0"), 22, "cot_half_theta_h = -2.0");
+  EXPECT_EQ(error("negative", negative, tl::IbdmsLines::pair_averages),
+            ":5: ibdms.cot_half_theta_h: expected cot(theta / 2) > 0");
+  EXPECT_EQ(error("no_fit", good.substr(0, good.find("fit_")), tl::IbdmsLines::least_squares),
+            ":1: ibdms: no fit_cot_half_theta_h (expected a number)");
 }

@@ -154,3 +154,25 @@ TEST(OdometrySteps, IgnoresAnIncrementNotLaterThanTheLastAndAllocatesNothing) {
   EXPECT_EQ(steps[0].begin, ms(0));
   EXPECT_THROW(loc::OdometrySteps(std::chrono::milliseconds(0)), std::invalid_argument);
 }
+
+// A late measurement's heading: dead reckoning's at its capture time, between the steps'
+// ends; the newest end's up to a step length later; nothing outside.
+TEST(OdometrySteps, TheHeadingAtAnInstantIsInterpolatedBetweenTheStepsEnds) {
+  loc::OdometrySteps steps(std::chrono::milliseconds(10));
+  const std::array<double, 9> q{};
+  EXPECT_FALSE(steps.heading_at(ms(0)).has_value());
+  steps.add(increment(0, 0, 0, 0, q), {0.0, 0.0, 3.10});
+  for (int t = 10; t <= 40; t += 10) {
+    // Turning left 0.02 rad a step across +-pi: 3.12, 3.14, -3.1232, -3.1032.
+    steps.add(increment(t, 0, 0, 0.02, q), {0.0, 0.0, hal::wrap_angle(3.10 + 0.002 * t)});
+  }
+  ASSERT_EQ(steps.size(), 4u);
+  EXPECT_FALSE(steps.heading_at(ms(9)).has_value());  // before the oldest end
+  EXPECT_NEAR(*steps.heading_at(ms(10)), 3.12, 1e-12);
+  EXPECT_NEAR(*steps.heading_at(ms(15)), 3.13, 1e-12);
+  // Across the wrap, the short way round.
+  EXPECT_NEAR(*steps.heading_at(ms(25)), hal::wrap_angle(3.15), 1e-12);
+  EXPECT_NEAR(*steps.heading_at(ms(40)), hal::wrap_angle(3.18), 1e-12);
+  EXPECT_NEAR(*steps.heading_at(ms(50)), hal::wrap_angle(3.18), 1e-12);  // a step length on: the newest
+  EXPECT_FALSE(steps.heading_at(ms(51)).has_value());
+}

@@ -355,6 +355,13 @@ TEST(ErrorStatistics, OnAFieldWithAGridTheShareInTheTrueBlock) {
   ASSERT_TRUE(e.correct_block_rate().has_value());
   EXPECT_NEAR(*e.correct_block_rate(), 1.0 / 3.0, 1e-12);
   EXPECT_FALSE(loc::ErrorStatistics().correct_block_rate().has_value());
+  // Within half a block of the truth in x and y (the paper's robot at its block's centre):
+  // the first two; not the 5 m one, nor one 16 cm off in y.
+  est.pose = {0.0, 0.16, 0.0};
+  e.add(est, {0.0, 0.0, 0.0});
+  ASSERT_TRUE(e.centred_block_rate().has_value());
+  EXPECT_NEAR(*e.centred_block_rate(), 2.0 / 4.0, 1e-12);
+  EXPECT_FALSE(loc::ErrorStatistics().centred_block_rate().has_value());
 }
 
 TEST(RobotLocalizer, WholePolesGiveBearingsFromTheCamera) {

@@ -90,6 +90,12 @@ void FramePipeline::process(const hal::FrameView& frame, const HeadHistory* head
     return;
   }
   process(frame, at.angles, out);
+  // How fast the head panned over the exposure before the capture (a method that measures
+  // sizes wants a still camera; the frame's blur is this rate times the exposure).
+  const HeadAnglesAt before = head->at(frame.capture_time - kPanRateWindow);
+  if (before.outcome == HeadLookup::ok) {
+    out.head_pan_rate_rad_s = (at.angles.pan_rad - before.angles.pan_rad) / hal::to_seconds(kPanRateWindow);
+  }
 }
 
 void FramePipeline::process(const hal::FrameView& frame, HeadAngles head, Percepts& out) {

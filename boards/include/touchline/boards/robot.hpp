@@ -122,6 +122,7 @@ struct MethodScore {
   // The AVBSLS paper's measure, on a field with a grid: the share of estimates in the
   // truth's 30 cm block.
   std::optional<double> correct_block_rate;
+  std::optional<double> centred_block_rate;  // within half a block of the truth in x and y
   // At the route's stops, standing and settled (the second half of each stop): the
   // SanBot paper's Table 2 measures and the SAURO paper's Table 1 measure, each stop
   // weighing the same (localization/stop_error_statistics.hpp). Absent without stops.

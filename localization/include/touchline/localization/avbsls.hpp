@@ -100,6 +100,16 @@ struct AvbslsCamera {
   double forward_m = 0.0;        // the camera (pan axis) ahead of the robot's centre
 };
 
+// The camera's IBDMS axes from a calibration file's [ibdms] table, as `touchline calibrate
+// ibdms --out` and `touchline calibrate avbsls` write it: frame = [F_max(H), F_max(V)],
+// width_cm and height_cm (D_SH, D_SV), and either the paper's averages of consecutive pairs
+// (eqs 21-23: cot_half_theta_h, cot_half_theta_v and eq 7's common d_op_cm) or, with
+// `least_squares`, the lines fitted through all samples (fit_cot_half_theta_h,
+// fit_d_op_h_cm, and the same for v), each axis with its own D_OP. Throws
+// std::runtime_error "file:line: what: expected ..., found ...".
+enum class IbdmsLines { pair_averages, least_squares };
+AvbslsCamera load_avbsls_camera(const std::filesystem::path& path, IbdmsLines lines, double forward_m);
+
 // 1-sigma noise of the inputs, for the covariance.
 struct AvbslsNoise {
   double length_px = 0.5;  // F_H or F_V
@@ -133,6 +143,7 @@ struct AvbslsFix {
   double first_estimate_cm = 0.0;  // D_K from the uncalibrated F_H, which picks the mode
   double distance_cm = 0.0;        // D_K, calibrated
   double bearing_rad = 0.0;        // alpha' (left positive), the pole from the heading
+  double distance_std_m = 0.0;     // D_K's standard deviation, from the length's and X_C's noise
   PoseEstimate estimate;           // the robot's pose and covariance (x, y in m, theta)
 
   // As every method's fix, for the fusing filter: captured at `stamp`, one landmark.
@@ -147,6 +158,7 @@ class Avbsls {
   // Does not allocate.
   AvbslsFix locate(const AvbslsInput& in) const;
   const AvbslsTables& tables() const { return tables_; }
+  const AvbslsCamera& camera() const { return camera_; }
   // The improved IBDMS (sec. 3.6): each mode's distance refined by its network, when given.
   void set_refinement(AvbslsBpns bpns) { bpns_ = std::move(bpns); }
 

@@ -39,6 +39,10 @@ class ErrorStatistics {
   double nees_within_95() const;  // share of the NEES samples inside the bound
   // The share of samples in the truth's grid block; nullopt without a grid.
   std::optional<double> correct_block_rate() const;
+  // The share of samples within half a block of the truth in x and in y: the rate the
+  // paper's protocol gives (the robot stood at its block's centre, sec. 5.2), for a robot
+  // anywhere; nullopt without a grid.
+  std::optional<double> centred_block_rate() const;
 
   static constexpr double kNees95 = 7.814727903251178;  // chi2_quantile(0.95, 3)
 
@@ -55,6 +59,7 @@ class ErrorStatistics {
   field::Field grid_;  // only its size and grid are used
   bool has_grid_ = false;
   std::uint64_t in_block_ = 0;
+  std::uint64_t in_centred_block_ = 0;
 };
 
 }  // namespace touchline::localization

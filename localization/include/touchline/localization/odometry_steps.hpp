@@ -17,6 +17,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "touchline/hal/geometry.hpp"
 #include "touchline/hal/time.hpp"
@@ -55,6 +56,11 @@ class OdometrySteps {
   // The newest closed step's sequence (0 before the first).
   std::uint64_t closed() const { return closed_; }
   std::uint64_t out_of_order() const { return out_of_order_; }
+  // Dead reckoning's heading at `t`, interpolated between the held steps' ends; up to one
+  // step length past the newest end, that end's. nullopt before the oldest end or further
+  // past the newest. (A late measurement's heading: the turn since its capture is the
+  // odometry's, which over a fraction of a second the wheels know well.)
+  std::optional<double> heading_at(hal::Timestamp t) const;
   hal::Duration length() const { return length_; }
 
  private:

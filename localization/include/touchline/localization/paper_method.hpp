@@ -10,8 +10,13 @@
 
 #include "touchline/hal/compass.hpp"
 #include "touchline/hal/time.hpp"
+#include <optional>
+
+#include "touchline/hal/geometry.hpp"
+#include "touchline/localization/odometry_steps.hpp"
 #include "touchline/localization/pose_estimate.hpp"
 #include "touchline/localization/pose_fix.hpp"
+#include "touchline/localization/robot_localizer.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 
 namespace touchline::localization {
@@ -21,7 +26,20 @@ struct MethodInputs {
   const vision::Percepts* percepts = nullptr;   // the head camera's, when a new frame came this cycle
   const hal::CompassSample* compass = nullptr;  // the newest sample, when the board has a compass task
   const PoseEstimate* estimate = nullptr;       // the fused filter's, before this cycle's fixes
+  hal::Timestamp estimate_stamp{};              // ... at the time of its newest odometry step
+  const OdometrySteps* odometry = nullptr;      // the odometry task's newest steps
 };
+
+// A heading known at `known_at` moved to `t` by the odometry's turn between the two: the
+// estimate's or a compass sample's heading at a frame's capture time. nullopt when the
+// steps do not reach back to both instants.
+inline std::optional<double> heading_moved(const OdometrySteps& odometry, double heading, hal::Timestamp known_at,
+                                           hal::Timestamp t) {
+  const auto from = odometry.heading_at(known_at);
+  const auto to = odometry.heading_at(t);
+  if (!from || !to) return std::nullopt;
+  return hal::wrap_angle(heading + hal::wrap_angle(*to - *from));
+}
 
 class PaperMethod {
  public:
@@ -29,6 +47,10 @@ class PaperMethod {
   // One attempt from this cycle's new inputs. Status no_measurement: nothing new to work on
   // (not counted); any other status is an attempt, and an ok one a fix.
   virtual PoseFix locate(const MethodInputs& in) = 0;
+  // With [localization] fuse, what the filter takes from a valid fix locate() just made:
+  // the fix itself, unless the method knows better (a fix made with the filter's own
+  // heading must not be given back to it as a heading).
+  virtual void fuse(RobotLocalizer& localizer, const PoseFix& fix) { localizer.add_fix(fix); }
 };
 
 }  // namespace touchline::localization

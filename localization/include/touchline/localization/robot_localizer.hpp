@@ -109,6 +109,10 @@ class RobotLocalizer {
   // A paper method's valid fix, as a pose measurement at its capture time. An invalid one
   // is not offered (the method counts its own failures).
   void add_fix(const PoseFix& fix);
+  // A paper method's range and bearing of a landmark at a known position, from the robot's
+  // centre, with their standard deviations (counted with the fixes).
+  void add_range_bearing(hal::Timestamp stamp, const field::Point2& landmark, double range_m, double range_std_m,
+                         double bearing_rad, double bearing_std_rad);
 
   bool started() const { return started_; }
   PoseEstimate estimate() const { return multi_ ? multi_->estimate() : filter_->estimate(); }

@@ -125,6 +125,9 @@ struct BeaconSighting {
   double elevation_rad = 0.0;  // above the horizontal, from the camera
 };
 
+// The window the head's pan rate at a frame's capture is taken over (about an exposure).
+inline constexpr hal::Duration kPanRateWindow = std::chrono::milliseconds(20);
+
 struct Percepts {
   static constexpr std::size_t kMaxGoals = 4;
   static constexpr std::size_t kMaxPoles = 8;
@@ -134,6 +137,7 @@ struct Percepts {
   hal::Timestamp capture_time{};
   FrameOutcome outcome = FrameOutcome::wrong_format;
   HeadAngles head;  // the angles the bearings were taken with
+  double head_pan_rate_rad_s = 0.0;  // over kPanRateWindow before the capture; 0 without a head history
   std::uint32_t classified_pixels = 0;
 
   BallSighting ball;
