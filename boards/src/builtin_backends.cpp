@@ -348,6 +348,11 @@ void add_sim_camera(Registry& r) {
                             {}, "blur while the head pans during the exposure"},
                   optional_number("exposure_s", 0.02, 0.0001, 1.0, "exposure time, for the blur"),
                   optional_number("exposure_drift", 0.0, 0.0, 0.9, "auto-exposure drift amplitude (0.2: +-20 %)"),
+                  optional_number("exposure", 1.0, 0.01, 100.0,
+                                  "brightness of everything seen, before the sensor clips (1: the rendered colours; "
+                                  "0.5: a white wall at half, while a bright light still saturates)"),
+                  optional_number("psf_sigma_px", 0.8, 0.1, 20.0,
+                                  "the lens's blur of a point of light (a glowing beacon), Gaussian sigma in pixels"),
                   optional_integer("buffers", 4, 1, 32, "frame buffers in the ring"),
                   optional_number("fault_drop_rate", 0.0, 0.0, 1.0, "share of frames lost"),
                   optional_number("fault_stall_at_s", -1.0, -1.0, 1e6, "no frames from this time (negative: never)"),
@@ -383,6 +388,7 @@ void add_sim_camera(Registry& r) {
                    c.motion_blur = p.boolean("motion_blur");
                    c.exposure_s = p.number("exposure_s");
                    c.exposure_drift = p.number("exposure_drift");
+                   c.optics = {p.number("exposure"), p.number("psf_sigma_px")};
                    c.buffers = static_cast<std::size_t>(p.integer("buffers"));
                    if (auto omni = omni_camera_model(spec)) {  // model "omni" or "cone"
                      c.omni = omni->intrinsics;

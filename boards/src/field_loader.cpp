@@ -113,9 +113,13 @@ class FieldLoader {
     each(root, "beacons",
          {required_string("id", "a name for the beacon"), point3("position", "[x, y, z]"),
           optional_number("radius_m", 0.02, 0.001, 1.0, "radius of the glowing part"),
-          color("color", "white", "as the camera sees it")},
+          color("color", "white", "as the camera sees it"),
+          optional_number("radiance", 0.0, 0.0, 1e6,
+                          "how bright it glows, in times its colour at the camera's reference exposure (0: no light "
+                          "of its own)")},
          [&](const ParamSet& e) {
-           f.beacons.push_back({e.string("id"), p3(e, "position"), e.number("radius_m"), rgb(e, "color")});
+           f.beacons.push_back(
+               {e.string("id"), p3(e, "position"), e.number("radius_m"), rgb(e, "color"), e.number("radiance")});
            check_inside(f, {f.beacons.back().position[0], f.beacons.back().position[1]}, e.position("position"),
                         "beacon '" + e.string("id") + "'");
          });

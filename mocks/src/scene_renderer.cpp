@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 namespace touchline::mocks {
@@ -302,14 +303,15 @@ void SceneRenderer::find_candidates(const CameraPose& pose, const SceneBall& bal
   }
   for (std::size_t i = 0; i < field_.beacons.size(); ++i) {
     const auto& b = field_.beacons[i];
+    if (b.radiance > 0.0) continue;  // a light: find_lights draws it
     const double r = b.radius_m;
     box(3, i, b.position[0] - r, b.position[0] + r, b.position[1] - r, b.position[1] + r, b.position[2] - r,
         b.position[2] + r);
   }
 }
 
-field::Rgb SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& ball, const Frame& frame, int u,
-                                int v) const {
+SceneRenderer::Hit SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& ball, const Frame& frame,
+                                        int u, int v) const {
   double best = kNoHit;
   field::Rgb color = kSky;
   // The floor, z = 0.
@@ -385,22 +387,101 @@ field::Rgb SceneRenderer::trace(const Vec3& o, const Vec3& d, const SceneBall& b
       }
     }
   }
-  return color;
+  return {best, color};
+}
+
+void SceneRenderer::set_optics(const CameraOptics& optics) {
+  if (!(optics.exposure > 0.0) || !std::isfinite(optics.exposure) || !(optics.psf_sigma_px >= 0.1) ||
+      !std::isfinite(optics.psf_sigma_px)) {
+    throw std::invalid_argument("camera optics: the exposure must be positive and the lens blur at least 0.1 px");
+  }
+  optics_ = optics;
+}
+
+void SceneRenderer::find_lights(const CameraPose& pose, const SceneBall& ball, Frame& frame) const {
+  frame.light_count = 0;
+  for (const auto& b : field_.beacons) {
+    if (!(b.radiance > 0.0)) continue;
+    if (frame.light_count == kMaxLights) break;
+    const Vec3 centre{b.position[0], b.position[1], b.position[2]};
+    const Vec3 c = to_camera_frame(pose, centre);
+    if (!omni_ && (!(c[2] > 1e-3) || c[0] * c[0] + c[1] * c[1] > monotonic_r2_ * c[2] * c[2])) continue;
+    const auto p = to_pixel(c);
+    if (!p) continue;
+    // The disc's radius in pixels: the image of a point one radius beside the centre,
+    // across the line of sight.
+    Vec3 across{c[2], 0.0, -c[0]};
+    const double across_len = std::sqrt(dot(across, across));
+    across = across_len > 1e-12 ? (1.0 / across_len) * across : Vec3{1.0, 0.0, 0.0};
+    const auto q = to_pixel(c + b.radius_m * across);
+    const double r_px = q ? std::sqrt(((*q)[0] - (*p)[0]) * ((*q)[0] - (*p)[0]) + ((*q)[1] - (*p)[1]) * ((*q)[1] - (*p)[1]))
+                          : 0.0;
+    // A uniform disc has a variance of r^2/4 along each axis; through the lens's Gaussian,
+    // the sum of the two. A Gaussian of that variance stands for the blurred disc.
+    const double sigma = std::sqrt(optics_.psf_sigma_px * optics_.psf_sigma_px + r_px * r_px / 4.0);
+    const double reach = 4.0 * sigma + 1.0;
+    Light l;
+    l.u = (*p)[0];
+    l.v = (*p)[1];
+    l.inv_sqrt2_sigma = 1.0 / (std::sqrt(2.0) * sigma);
+    l.u0 = std::max(0, static_cast<int>(std::floor(l.u - reach)));
+    l.u1 = std::min(width_ - 1, static_cast<int>(std::ceil(l.u + reach)));
+    l.v0 = std::max(0, static_cast<int>(std::floor(l.v - reach)));
+    l.v1 = std::min(height_ - 1, static_cast<int>(std::ceil(l.v + reach)));
+    if (l.u0 > l.u1 || l.v0 > l.v1) continue;  // off the image
+    // Hidden when the ray to its centre meets something nearer (t = 1 at the light; lights
+    // themselves are not traced, so the wall it is mounted on lies beyond).
+    const int pu = std::clamp(static_cast<int>(std::lround(l.u)), 0, width_ - 1);
+    const int pv = std::clamp(static_cast<int>(std::lround(l.v)), 0, height_ - 1);
+    if (trace(pose.position, centre - pose.position, ball, frame, pu, pv).t < 1.0 - 1e-9) continue;
+    const double e = b.radiance * optics_.exposure * std::numbers::pi * r_px * r_px;
+    l.energy = {b.color.r * e, b.color.g * e, b.color.b * e};
+    frame.lights[frame.light_count++] = l;
+  }
+}
+
+double SceneRenderer::light_share(const Light& light, int u, int v) {
+  // The Gaussian integrated over the pixel's square (its centre at the integer coordinates).
+  const double k = light.inv_sqrt2_sigma;
+  const auto axis = [k](double at, double centre) {
+    return 0.5 * (std::erf((at + 0.5 - centre) * k) - std::erf((at - 0.5 - centre) * k));
+  };
+  return axis(u, light.u) * axis(v, light.v);
+}
+
+field::Rgb SceneRenderer::exposed(field::Rgb c, const Frame& frame, int u, int v) const {
+  if (optics_.exposure != 1.0) c = shade(c, optics_.exposure);
+  std::array<double, 3> add{};
+  bool lit = false;
+  for (std::size_t i = 0; i < frame.light_count; ++i) {
+    const Light& l = frame.lights[i];
+    if (u < l.u0 || u > l.u1 || v < l.v0 || v > l.v1) continue;
+    const double share = light_share(l, u, v);
+    for (std::size_t k = 0; k < 3; ++k) add[k] += share * l.energy[k];
+    lit = true;
+  }
+  if (!lit) return c;
+  const auto level = [](std::uint8_t base, double extra) {
+    return static_cast<std::uint8_t>(std::min(255.0, std::round(base + extra)));
+  };
+  return {level(c.r, add[0]), level(c.g, add[1]), level(c.b, add[2])};
 }
 
 field::Rgb SceneRenderer::pixel(const CameraPose& pose, const SceneBall& ball, int u, int v) const {
   Frame frame;
   find_candidates(pose, ball, frame);
+  find_lights(pose, ball, frame);
   const auto& r = rays_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)];
   if (r[2] == 0.0f && r[0] == 0.0f && r[1] == 0.0f) return {0, 0, 0};
   const Vec3 d = static_cast<double>(r[2]) * pose.forward + (-static_cast<double>(r[0])) * pose.left +
                  (-static_cast<double>(r[1])) * pose.up;
-  return trace(pose.position, d, ball, frame, u, v);
+  return exposed(trace(pose.position, d, ball, frame, u, v).color, frame, u, v);
 }
 
 void SceneRenderer::render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const {
   Frame frame;  // on the stack: no allocation per frame
   find_candidates(pose, ball, frame);
+  find_lights(pose, ball, frame);
   const int w = width_;
   const int h = height_;
   if (rgb.size() < static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3) return;
@@ -414,7 +495,7 @@ void SceneRenderer::render(const CameraPose& pose, const SceneBall& ball, std::s
       }
       const Vec3 d = static_cast<double>(r[2]) * pose.forward + (-static_cast<double>(r[0])) * pose.left +
                      (-static_cast<double>(r[1])) * pose.up;
-      const field::Rgb c = trace(pose.position, d, ball, frame, u, v);
+      const field::Rgb c = exposed(trace(pose.position, d, ball, frame, u, v).color, frame, u, v);
       rgb[3 * i] = c.r;
       rgb[3 * i + 1] = c.g;
       rgb[3 * i + 2] = c.b;

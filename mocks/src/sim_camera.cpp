@@ -50,7 +50,9 @@ SimCamera::SimCamera(std::string name, SimWorld& world, const hal::Clock& clock,
       renderer_(config.omni ? SceneRenderer(with_other_robots(std::move(field), world.config().other_robots), *config.omni)
                             : SceneRenderer(with_other_robots(std::move(field), world.config().other_robots),
                                             config.intrinsics)),
-      noise_seed_(world.device_seed(this->name())) {}
+      noise_seed_(world.device_seed(this->name())) {
+  renderer_.set_optics(config_.optics);
+}
 
 hal::Result<hal::ConfigureReport> SimCamera::on_configure() {
   auto& f = config_.format;

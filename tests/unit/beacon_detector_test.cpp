@@ -2,7 +2,8 @@
 // frames: discs the test draws itself, anti-aliased (each pixel's coverage found by 16 x 16
 // supersampling) at known sub-pixel centres, with and without noise, as grey and as YUYV;
 // and the SAURO room (boards/fields/sauro-lab.toml) as the simulator renders it, whose
-// LEDs must come out where the camera model projects them.
+// LEDs must come out where the camera model projects them: with dark walls as plain
+// spheres, and as sim-sauro's camera sees the room, lights through its exposure and lens.
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,11 @@
 
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
+#include "touchline/boards/robot.hpp"
+#include "touchline/boards/vision_config.hpp"
+#include "touchline/vision/colour_space.hpp"
+#include "touchline/vision/frame_pipeline.hpp"
+#include "touchline/vision/view_geometry.hpp"
 #include "touchline/hal/camera_model.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
 #include "touchline/vision/beacon_detector.hpp"
@@ -141,9 +147,10 @@ TEST(BeaconDetector, AreaLimitsAndCapacity) {
 TEST(BeaconDetector, SauroLedsWhereTheCameraModelPutsThem) {
   auto f = touchline::boards::load_field(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/fields/sauro-lab.toml");
   ASSERT_EQ(f.beacons.size(), 3u);
-  // The renderer paints the room's walls white (235) and the LEDs as shaded white spheres,
-  // no brighter than the walls; SAURO's camera sees the infrared LEDs bright on a dark room.
-  // So the same room with dark walls (the renderer's edge walls replaced by walls of their own).
+  // The LEDs as plain shaded white spheres (no light of their own), which are no brighter
+  // than the room's white walls: so the same room with dark walls (the renderer's edge walls
+  // replaced by walls of their own). The next test has the room as its field file has it.
+  for (auto& b : f.beacons) b.radiance = 0.0;
   f.walled = false;
   const double hx = f.length_m / 2.0, hy = f.width_m / 2.0;
   const field::Rgb dark{50, 50, 50};
@@ -193,4 +200,85 @@ TEST(BeaconDetector, SauroLedsWhereTheCameraModelPutsThem) {
     }
   std::printf("SAURO LEDs in %d frames: worst centre error %.3f px\n", frames, worst);
   EXPECT_EQ(frames, 9);
+}
+
+// sim-sauro's camera (boards/sim-sauro.toml: exposure 0.5, lens blur 0.8 px) on the room as
+// its field file has it (white walls, LEDs of radiance 300), through the board's own frame
+// pipeline ([vision] beacon_threshold): at each of Table 1's eight stops, facing the middle
+// LED with the head panned three ways, and facing away from them. Every LED in the frame is
+// one spot at its projected pixel, and nothing else (walls, floor, ceiling, the edges
+// between them) is a spot.
+TEST(BeaconDetector, SimSaurosCameraSeesTheLedsAsSaturatedSpotsAndNothingElse) {
+  namespace boards = touchline::boards;
+  const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim-sauro.toml");
+  boards::Robot robot(board, {});
+  auto cfg = boards::vision_pipeline_config(board, "head_camera");
+  ASSERT_TRUE(cfg.beacons);
+  vision::FramePipeline pipeline(boards::vision_table(board), cfg);
+  const auto& k = cfg.camera;
+  const auto& role = board.device("head_camera")->role_params;
+  const mocks::CameraMount mount{role.number("mount_forward_m"), role.number("mount_height_m")};
+  const auto& field = board.field.model;
+  const auto& l2 = field.beacons[1].position;
+  const std::vector<std::array<double, 2>> stops = {{-4.046, -1.593}, {-3.205, 0.238}, {-1.403, -1.326},
+                                                   {-0.736, -1.000}, {-0.731, 0.357},  {0.828, -0.902},
+                                                   {1.825, 0.665},   {2.357, 1.812}};
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, board.device("head_camera")->backend_params.number("noise"));
+  int seen = 0, frames = 0;
+  double worst_px = 0.0, worst_bearing = 0.0;
+  std::vector<std::uint8_t> rgb, yuyv;
+  for (const auto& at : stops)
+    for (const double pan : {-0.25, 0.0, 0.25, 3.0}) {  // 3 rad: the head looking back, no LED in view
+      const double facing = std::atan2(l2[1] - at[1], l2[0] - at[0]);
+      const hal::Pose2 pose{at[0], at[1], facing};
+      const double tilt = 0.05;
+      robot.render_view("head_camera", pose, pan, tilt, rgb);
+      for (auto& b : rgb) b = static_cast<std::uint8_t>(std::clamp(std::lround(b + noise(rng)), 0L, 255L));
+      yuyv.resize(static_cast<std::size_t>(k.width) * k.height * 2);
+      vision::encode_yuyv(rgb, k.width, k.height, yuyv);
+      hal::FrameView f;
+      f.data = std::as_bytes(std::span(yuyv));
+      f.width = static_cast<std::uint32_t>(k.width);
+      f.height = static_cast<std::uint32_t>(k.height);
+      f.stride_bytes = static_cast<std::uint32_t>(k.width * 2);
+      f.pixel_format = hal::PixelFormat::yuyv;
+      vision::Percepts p;
+      pipeline.process(f, vision::HeadAngles{pan, tilt}, p);
+      ASSERT_EQ(p.outcome, vision::FrameOutcome::processed);
+      SCOPED_TRACE(::testing::Message() << "at " << at[0] << ", " << at[1] << " pan " << pan);
+      const auto cam = mocks::camera_pose(pose, mount, pan, tilt);
+      std::size_t expected = 0, near_edge = 0;
+      for (const auto& b : field.beacons) {
+        const auto c = mocks::to_camera_frame(cam, {b.position[0], b.position[1], b.position[2]});
+        const auto px = c[2] > 0.0 ? hal::project(k, c) : std::nullopt;
+        if (!px) continue;
+        // Its light reaching into the frame from just past the edge, or cut by it: found or not.
+        if ((*px)[0] > -4 && (*px)[0] < k.width + 3 && (*px)[1] > -4 && (*px)[1] < k.height + 3) ++near_edge;
+        if ((*px)[0] < 4 || (*px)[0] > k.width - 5 || (*px)[1] < 4 || (*px)[1] > k.height - 5) continue;
+        ++expected;
+        double best = 1e9;
+        std::size_t which = 0;
+        for (std::size_t i = 0; i < p.beacon_count; ++i) {
+          const double d = std::hypot(p.beacons[i].spot.u - (*px)[0], p.beacons[i].spot.v - (*px)[1]);
+          if (d < best) best = d, which = i;
+        }
+        ASSERT_LT(best, 0.5) << "LED " << b.id << " projected at " << (*px)[0] << ", " << (*px)[1];
+        EXPECT_EQ(p.beacons[which].spot.peak, 235);  // saturated: YUYV's studio-range white
+        // Its bearing, from the camera's vertical (the pipeline's convention), against the truth.
+        const double truth = std::atan2(b.position[1] - cam.position[1], b.position[0] - cam.position[0]) -
+                             pose.theta_rad;
+        const double error = std::abs(hal::wrap_angle(p.beacons[which].bearing_rad - truth));
+        EXPECT_LT(error, 0.002);
+        worst_px = std::max(worst_px, best);
+        worst_bearing = std::max(worst_bearing, error);
+        ++seen;
+      }
+      EXPECT_GE(p.beacon_count, expected);  // and nothing else is bright
+      EXPECT_LE(p.beacon_count, near_edge);
+      frames += expected > 0;
+    }
+  std::printf("sim-sauro's camera: %d LEDs in %d frames, worst centre %.3f px, worst bearing %.4f deg\n", seen, frames,
+              worst_px, hal::rad_to_deg(worst_bearing));
+  EXPECT_GE(seen, 60);
 }

@@ -65,6 +65,11 @@ struct Beacon {  // a small light source (the SAURO room's infrared LEDs)
   Point3 position{};
   double radius_m = 0.02;
   Rgb color{255, 255, 255};
+  // How bright it glows: a pixel wholly covered by it would read `color` times this at the
+  // camera's reference exposure (a white wall in the room's light reads about its colour,
+  // 225). 0: no light of its own, a lit sphere like the ball. An LED is a small source far
+  // brighter than a lit wall; a camera draws it through its lens's blur and saturates.
+  double radiance = 0.0;
 };
 
 struct CodedLandmark {  // a QR code on a wall that carries its own pose (SanBot)

@@ -4,7 +4,17 @@
 // against the carpet and its painted lines, walls, goals, landmark poles, beacons and the
 // ball, and the coded landmarks, drawn as real QR codes (libqrencode) that a decoder reads;
 // the nearest hit gives the pixel's colour. Flat colours, as a colour-segmenting
-// vision pipeline expects them; the camera device adds noise, blur and exposure.
+// vision pipeline expects them; the camera device adds noise, blur and exposure drift.
+//
+// Beacons that glow (field::Beacon::radiance > 0, the SAURO room's infrared LEDs) are
+// lights, not spheres: a light a centimetre across is a fraction of a pixel at a few metres,
+// which one ray per pixel would hit or miss by chance, while a real camera's lens spreads
+// its light over a few pixels and the sensor saturates there. So each visible light is
+// added onto the traced image as its disc convolved with the lens's point spread function
+// (CameraOptics), integrated over each pixel, then clipped as an 8-bit sensor clips. The
+// exposure scales the room and the lights alike before that clip: a short exposure keeps
+// the room mid-grey while an LED hundreds of times brighter than a lit wall still
+// saturates.
 
 #include <array>
 #include <cstdint>
@@ -43,6 +53,15 @@ CameraPose omni_camera_pose(const hal::Pose2& robot, const CameraMount& mount);
 // A point of the field frame in the camera frame (x right, y down, z forward).
 hal::Vec3 to_camera_frame(const CameraPose& pose, const hal::Vec3& point);
 
+// The camera's optics as far as brightness goes: `exposure` multiplies everything the
+// camera sees (1: the renderer's colours as they are, a white wall at 225) before the
+// sensor clips at 255; a point of light is imaged as a Gaussian of `psf_sigma_px` (lens
+// blur and the sensor's charge spreading).
+struct CameraOptics {
+  double exposure = 1.0;
+  double psf_sigma_px = 0.8;
+};
+
 struct SceneBall {
   std::array<double, 2> position_m{};
   double radius_m = 0.021;
@@ -59,6 +78,9 @@ class SceneRenderer {
   int height() const { return height_; }
   bool omnidirectional() const { return omni_; }
   const hal::CameraIntrinsics& intrinsics() const { return intrinsics_; }  // of a perspective camera
+  // Throws std::invalid_argument for an exposure that is not positive or a blur below 0.1 px.
+  void set_optics(const CameraOptics& optics);
+  const CameraOptics& optics() const { return optics_; }
   // Fills `rgb` (width * height * 3 bytes, row-major) with the view from `pose`.
   void render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const;
   // The colour of one pixel (for tests; the same code as render()).
@@ -82,14 +104,33 @@ class SceneRenderer {
     double origin_b = 0.0;
   };
   static constexpr std::size_t kMaxCandidates = 256;
+  // A glowing beacon in view this frame: where its light falls, how widely, how much.
+  struct Light {
+    double u = 0.0, v = 0.0;            // its centre's pixel
+    double inv_sqrt2_sigma = 1.0;       // 1 / (sqrt 2 sigma) of its blurred disc
+    std::array<double, 3> energy{};     // r, g, b levels times pixels, summed over the image
+    int u0 = 0, u1 = -1, v0 = 0, v1 = -1;  // the pixels it reaches (4 sigma)
+  };
+  static constexpr std::size_t kMaxLights = 16;
   struct Frame {
     std::array<Candidate, kMaxCandidates> candidates{};
     std::size_t count = 0;
+    std::array<Light, kMaxLights> lights{};
+    std::size_t light_count = 0;
+  };
+  struct Hit {
+    double t = 0.0;  // along the ray; infinite for the sky
+    field::Rgb color;
   };
 
   void find_candidates(const CameraPose& pose, const SceneBall& ball, Frame& frame) const;
-  field::Rgb trace(const hal::Vec3& origin, const hal::Vec3& dir, const SceneBall& ball, const Frame& frame, int u,
-                   int v) const;
+  // The lights in view and not hidden behind something nearer (after find_candidates).
+  void find_lights(const CameraPose& pose, const SceneBall& ball, Frame& frame) const;
+  Hit trace(const hal::Vec3& origin, const hal::Vec3& dir, const SceneBall& ball, const Frame& frame, int u,
+            int v) const;
+  // A traced colour under the exposure, and the lights' share of pixel (u, v) on top, clipped.
+  field::Rgb exposed(field::Rgb traced, const Frame& frame, int u, int v) const;
+  static double light_share(const Light& light, int u, int v);  // of its energy that falls on (u, v)
   field::Rgb ground_color(double x, double y) const;
 
   struct Panel {  // a vertical or horizontal rectangle: corner + two edge vectors
@@ -116,6 +157,7 @@ class SceneRenderer {
   hal::OmniIntrinsics omni_intrinsics_;
   int width_ = 0;
   int height_ = 0;
+  CameraOptics optics_;
   double monotonic_r2_ = 1e12;  // perspective: (x'^2 + y'^2) up to which the lens model grows
   // Per pixel, its ray in the camera frame (x right, y down, z forward): (x', y', 1) for a
   // perspective camera, the lifted unit ray for an omnidirectional one; all zero where the

@@ -31,6 +31,7 @@ struct SimCameraConfig {
   double fixed_tilt_rad = 0.0;
   double noise_std = 2.0;           // sensor noise, in 8-bit levels
   double exposure_s = 0.02;         // for the motion blur
+  CameraOptics optics;              // the exposure's brightness and the lens's blur of lights
   bool motion_blur = true;
   double exposure_drift = 0.0;      // amplitude of the auto-exposure drift (0.2: +-20 % brightness)
   double drift_period_s = 8.0;
