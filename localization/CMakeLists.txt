@@ -7,6 +7,7 @@ touchline_library(localization SOURCES
   src/geometry.cpp
   src/pose_fix.cpp
   src/sauro.cpp
+  src/sauro_method.cpp
   src/sanbot.cpp
   src/fusing_filter.cpp
   src/avbsls.cpp

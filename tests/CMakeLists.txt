@@ -32,7 +32,7 @@ touchline_test(localization_test SOURCES unit/odometry_test.cpp unit/stop_error_
 # Geometry, the pose fix, SAURO and SanBot fixes: exact geometry on the papers' fields,
 # degenerate cases, and the percept oracle's noise against the fixes' covariances.
 touchline_test(localization_fixes_test SOURCES unit/localization_geometry_test.cpp unit/localization_sauro_test.cpp
-               unit/localization_sanbot_test.cpp support/heap_counter.cpp
+               unit/localization_sauro_method_test.cpp unit/localization_sanbot_test.cpp support/heap_counter.cpp
                DEPENDS touchline::localization touchline::boards touchline::mocks)
 touchline_test(mocks_test SOURCES unit/sim_world_test.cpp unit/sim_devices_test.cpp unit/scene_renderer_test.cpp
                unit/sim_camera_test.cpp unit/sim_faults_test.cpp unit/percept_oracle_test.cpp
