@@ -53,12 +53,13 @@ const std::vector<ParamSpec>& head_keys() {
   static const std::vector<ParamSpec> keys = {
       optional_string("mode", "sweep",
                       "the head task without a strategy: sweep (across 80% of the pan range and back, without "
-                      "stopping) or landmark_search (AVBSLS 3.2: steps, still looks, a cut landmark re-centred)",
-                      {"sweep", "landmark_search"}),
+                      "stopping), landmark_search (AVBSLS 3.2: steps, still looks, a cut landmark re-centred) or "
+                      "beacons (SAURO sec. 4: toward the field's beacons from the pose the robot acts on)",
+                      {"sweep", "landmark_search", "beacons"}),
       optional_number("step_deg", 35.0, 1.0, 180.0, "landmark_search: the pan step, less than the lens's view"),
       optional_number("hold_s", 0.15, 0.0, 10.0,
                       "landmark_search: still at each look this long, and until a frame exposed after the stop"),
-      optional_number("tilt_deg", 0.0, -90.0, 90.0, "landmark_search: the head's tilt"),
+      optional_number("tilt_deg", 0.0, -90.0, 90.0, "landmark_search and beacons: the head's tilt"),
   };
   return keys;
 }

@@ -64,6 +64,17 @@ const std::vector<ParamSpec>& localization_keys() {
                 "fused: compared paper methods whose fixes the fusing filter also takes, as pose measurements"},
       optional_number("corner_pixel_std_px", 2.0, 0.0, 100.0,
                       "compare ballblaster: a goal corner's pixel error, carried through the triangulation"),
+      optional_string("sauro_solver", "ellipse",
+                      "compare sauro: the paper's three-landmark ellipse (sec. 3) or the least-squares pose of "
+                      "every matched bearing and the compass",
+                      {"ellipse", "least_squares"}),
+      optional_number("sauro_bearing_std_deg", 0.05, 0.001, 90.0,
+                      "compare sauro: a beacon spot's bearing standard deviation (visual angle and pan)"),
+      optional_number("sauro_compass_std_deg", 2.0, 0.01, 90.0,
+                      "compare sauro: the compass heading's standard deviation, its bias included"),
+      optional_number("sauro_gate_sigmas", 3.0, 0.5, 20.0,
+                      "compare sauro: a spot matches a beacon predicted within this many standard deviations "
+                      "(of the fused estimate's prediction), and only one"),
   };
   return keys;
 }

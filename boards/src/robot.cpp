@@ -421,6 +421,7 @@ class Robot::Impl {
         add_strategy_task(cfg, wheels);
       }
     }
+    for (auto& run : paper_methods_) run->by_waypoint.resize(truth_.truth_by_waypoint.size());
     // Every estimate scored against the truth, the acted-on one first, under the names the
     // summary's methods give them; the track keeps the same ones.
     compared_.push_back(
@@ -487,7 +488,7 @@ class Robot::Impl {
       if (fix.status == localization::FixStatus::no_measurement) continue;
       ++run->attempts;
       run->writer.write(fix, fix.stamp);
-      if (run->fuse) localizer_->add_fix(fix);
+      if (run->fuse) localizer_->add_fix(run->method->fusable(fix));
     }
   }
 
@@ -637,12 +638,40 @@ class Robot::Impl {
       c.hold_s = board_.head.number("hold_s");
       landmark_search_ = std::make_unique<behaviour::LandmarkSearch>(c);
     }
-    const auto id = exec_->add_task(cfg, [this, head, targets, level](const TickContext& ctx) {
+    // [head] mode = "beacons" (SAURO, sec. 4: the path's positions are known beforehand, so
+    // the head turns toward the landmarks while the robot moves): the pan that points at the
+    // middle of the field's beacons from the pose the robot acts on.
+    const auto& beacons = board_.field.model.beacons;
+    const bool at_beacons = head_request_channel_ == nullptr && board_.head.string("mode") == "beacons" && !beacons.empty();
+    std::array<double, 2> beacon_centre{};
+    for (const auto& b : beacons) {
+      beacon_centre[0] += b.position[0] / static_cast<double>(beacons.size());
+      beacon_centre[1] += b.position[1] / static_cast<double>(beacons.size());
+    }
+    const double beacon_tilt = std::clamp(hal::deg_to_rad(board_.head.number("tilt_deg")), limits.tilt_min_rad, limits.tilt_max_rad);
+    const auto id = exec_->add_task(cfg, [this, head, targets, level, at_beacons, beacon_centre, beacon_tilt,
+                                          limits](const TickContext& ctx) {
       auto s = head->read_state(kHeadReadTimeout);
       if (!s) return;
       head_writer_.write(*s, s->stamp);
       head_history_.record(*s);
       head_history_writer_.write(head_history_, s->stamp);
+      if (at_beacons) {
+        const auto& pose = head_pose_reader_.read();
+        if (!pose.written()) return;
+        hal::Pose2 at = pose.value.pose;
+        if (correction_channel_) at = hal::compose(head_correction_reader_.read().value, at);
+        const double pan = std::clamp(
+            hal::wrap_angle(std::atan2(beacon_centre[1] - at.y_m, beacon_centre[0] - at.x_m) - at.theta_rad),
+            limits.pan_min_rad, limits.pan_max_rad);
+        // A new goal only when it moved by more than a servo's step: still at a stop.
+        if (!head_looking_ || std::abs(pan - head_goal_[0]) > 0.01) {
+          head_goal_ = {pan, beacon_tilt};
+          head_looking_ = true;
+          (void)head->command({pan, beacon_tilt, 0.0});
+        }
+        return;
+      }
       if (head_request_channel_ != nullptr || landmark_search_) {
         const auto& request = landmark_search_ ? landmark_request(ctx, *s) : head_request_reader_.read();
         if (request.written() && request.value.mode == behaviour::HeadRequest::Mode::look) {
@@ -667,6 +696,10 @@ class Robot::Impl {
     head_state_channel_ = &state;
     if (head_request_channel_ != nullptr) head_request_reader_ = exec_->reads(id, *head_request_channel_);
     if (landmark_search_) head_percepts_reader_ = exec_->reads(id, *percepts_channel_);
+    if (at_beacons) {
+      head_pose_reader_ = exec_->reads(id, *odometry_channel_);
+      if (correction_channel_) head_correction_reader_ = exec_->reads(id, *correction_channel_);
+    }
   }
 
   // The landmark search's look for this cycle, from the newest frame's poles and beacons.
@@ -795,7 +828,16 @@ class Robot::Impl {
       ++run->fixes;
       const hal::Pose2 truth = world_->state_at(f.value.stamp).pose;
       run->stats.add(f.value.estimate, truth);
-      if (at_stop && f.value.stamp >= settled_since_) run->at_stops.add(visit, f.value.estimate.pose, truth);
+      if (at_stop && f.value.stamp >= settled_since_) {
+        run->at_stops.add(visit, f.value.estimate.pose, truth);
+        run->by_waypoint[follower_->stop_waypoint()].add(visit, f.value.estimate.pose, truth);
+      }
+      // SAURO's ellipse (sec. 3): its semi-axes are the fix's standard deviations.
+      if (f.value.method == localization::FixMethod::sauro_three_landmarks) {
+        const double dx = f.value.estimate.pose.x_m - truth.x_m, dy = f.value.estimate.pose.y_m - truth.y_m;
+        ++run->ellipses;
+        if (dx * dx / f.value.estimate.cov(0, 0) + dy * dy / f.value.estimate.cov(1, 1) <= 1.0) ++run->inside_ellipse;
+      }
     }
   }
 
@@ -1020,6 +1062,10 @@ class Robot::Impl {
       row.abs_dy_m = e.mean_abs_dy_m();
       row.abs_dheading_deg = hal::rad_to_deg(e.mean_abs_dheading_rad());
       row.position_error_m = e.mean_position_error_m();
+      for (const auto& run : paper_methods_) {
+        const auto& m = run->by_waypoint[i];
+        row.methods.push_back({run->name, m.stops(), m.mean_abs_dx_m(), m.mean_abs_dy_m(), m.mean_position_error_m()});
+      }
       r.stops.push_back(row);
     }
   }
@@ -1107,6 +1153,9 @@ class Robot::Impl {
         MethodScore m = score(run->name, run->stats, run->at_stops);
         m.fixes = run->fixes;
         m.offered = run->attempts;
+        if (run->ellipses > 0) {
+          m.ellipse_coverage = static_cast<double>(run->inside_ellipse) / static_cast<double>(run->ellipses);
+        }
         l.methods.push_back(m);
       }
       FusedReport& r = l.fused;
@@ -1189,6 +1238,8 @@ class Robot::Impl {
   bool head_looking_ = false;  // the head task follows a look request
   std::unique_ptr<behaviour::LandmarkSearch> landmark_search_;  // [head] mode = "landmark_search"
   executive::Reader<vision::Percepts> head_percepts_reader_;
+  executive::Reader<PoseEstimate> head_pose_reader_;  // [head] mode = "beacons"
+  executive::Reader<hal::Pose2> head_correction_reader_;
   executive::Sample<behaviour::HeadRequest> landmark_look_;
   std::array<double, 2> head_goal_{};
   std::size_t sweep_index_ = 0;
@@ -1236,6 +1287,8 @@ class Robot::Impl {
     std::uint64_t scored_version = 0;
     localization::ErrorStatistics stats;
     localization::StopErrorStatistics at_stops;
+    std::vector<localization::StopErrorStatistics> by_waypoint;  // sized to the route before the run
+    std::uint64_t ellipses = 0, inside_ellipse = 0;               // three-landmark SAURO fixes
   };
   std::vector<std::unique_ptr<PaperMethodRun>> paper_methods_;
   std::uint64_t method_percepts_version_ = 0;  // the frame the paper methods were last given

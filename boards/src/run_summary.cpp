@@ -47,6 +47,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
       paper["mean_abs_dheading_deg"] = a->mean_abs_dheading_deg;
       paper["mean_position_error_m"] = a->mean_position_error_m;
     }
+    if (m.ellipse_coverage) paper["ellipse_coverage"] = *m.ellipse_coverage;
     if (!paper.empty()) methods[m.name]["paper"] = paper;
   }
   out["methods"] = methods;
@@ -119,6 +120,16 @@ nlohmann::ordered_json route_json(const RouteReport& r) {
                      {"abs_dy_m", st.abs_dy_m},
                      {"abs_dheading_deg", st.abs_dheading_deg},
                      {"position_error_m", st.position_error_m}});
+    if (!st.methods.empty()) {
+      json methods = json::object();
+      for (const auto& m : st.methods) {
+        methods[m.name] = {{"visits", m.visits},
+                           {"abs_dx_m", m.abs_dx_m},
+                           {"abs_dy_m", m.abs_dy_m},
+                           {"position_error_m", m.position_error_m}};
+      }
+      stops.back()["methods"] = methods;
+    }
   }
   return {{"source", r.source},
           {"waypoints", r.waypoints},
@@ -296,6 +307,10 @@ std::string summary_text(const RunSummary& s) {
     if (m.offered > 0) out << "; " << m.fixes << " of " << m.offered << " measurements accepted";
     if (m.correct_block_rate) {
       std::snprintf(line, sizeof line, ", in the true grid block %.1f%%", 100.0 * *m.correct_block_rate);
+      out << line;
+    }
+    if (m.ellipse_coverage) {
+      std::snprintf(line, sizeof line, ", the truth inside its ellipse %.1f%%", 100.0 * *m.ellipse_coverage);
       out << line;
     }
     out << "\n";

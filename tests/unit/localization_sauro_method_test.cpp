@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -15,6 +16,8 @@
 #include "heap_counter.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/localization/sauro_method.hpp"
+
+#include <Eigen/LU>
 
 namespace hal = touchline::hal;
 namespace loc = touchline::localization;
@@ -155,8 +158,8 @@ TEST(SauroMethod, AnEstimateTooUncertainToTellTheBeaconsApartGivesNoFixNotAWrong
   const loc::PoseFix f = method.locate({kStamp, &p, &compass, &vague});
   EXPECT_FALSE(f.valid());
   EXPECT_EQ(f.status, loc::FixStatus::too_few_landmarks);
-  EXPECT_GE(method.counters().spots_ambiguous, 2u);
   EXPECT_EQ(method.counters().spots_matched, 0u);
+  EXPECT_EQ(method.counters().spots_unmatched, 3u);  // each spot had two or three beacons in its gate
   // Confident but 1 m wrong across the line of sight: the spots fall outside every gate
   // or into a neighbour's; what is used is never a wrong three-beacon fix.
   const auto wrong = estimate_at({truth.x_m, truth.y_m + 1.0, truth.theta_rad}, 0.05);
@@ -206,4 +209,68 @@ TEST(SauroMethod, LocateDoesNotAllocateAndBadConfigurationsThrow) {
   c = s.config();
   c.gate_sigmas = 0.0;
   EXPECT_THROW(loc::SauroMethod{c}, std::invalid_argument);
+}
+
+TEST(SauroMethod, TwoSpotsAndAHeadingTooUncertainToSayWhichTwoAreATie) {
+  // At Table 1's first stop the LEDs are 6 degrees apart. Two spots seen: with the compass
+  // good to 0.6 degrees they are the two the estimate predicts; with the board's 2.5 degrees
+  // (its bias included), "L1 and L2" and "L2 and L3" both fit: a tie, so no fix.
+  Lab s;
+  const hal::Pose2 truth = facing_the_leds(kStops[0]);
+  const auto two = spots_from(truth, {s.beacons[0], s.beacons[1]});
+  const hal::CompassSample compass{truth.theta_rad, 0.0, kStamp};
+  const auto e = estimate_at(truth, 0.05);
+  loc::SauroMethod sure(s.config());
+  EXPECT_TRUE(sure.locate({kStamp, &two, &compass, &e}).valid());
+  auto c = s.config();
+  c.compass_std_rad = 2.5 * std::numbers::pi / 180.0;
+  loc::SauroMethod unsure(c);
+  const loc::PoseFix f = unsure.locate({kStamp, &two, &compass, &e});
+  EXPECT_EQ(f.status, loc::FixStatus::too_few_landmarks);
+  EXPECT_EQ(unsure.counters().spots_ambiguous, 2u);
+  // All three seen, the pattern is unique whatever the heading's uncertainty.
+  const auto three = spots_from(truth, s.beacons);
+  EXPECT_TRUE(unsure.locate({kStamp, &three, &compass, &e}).valid());
+}
+
+TEST(SauroMethod, TheFilterIsGivenTheEllipseWithTheHeadingsShare) {
+  // The compass 1 degree off, its standard deviation 1 degree: the error it causes is one
+  // standard deviation of the fusable covariance, and far more of the paper's ellipse.
+  Lab s;
+  auto c = s.config();
+  const double one_deg = std::numbers::pi / 180.0;
+  c.compass_std_rad = one_deg;
+  loc::SauroMethod method(c);
+  for (const auto& at : {kStops[0], kStops[4], kStops[7]}) {
+    const hal::Pose2 truth = facing_the_leds(at);
+    const auto p = spots_from(truth, s.beacons);
+    const hal::CompassSample compass{truth.theta_rad + one_deg, 0.0, kStamp};
+    const auto e = estimate_at(truth, 0.1);
+    const loc::PoseFix f = method.locate({kStamp, &p, &compass, &e});
+    ASSERT_TRUE(f.valid());
+    const loc::PoseFix g = method.fusable(f);
+    ASSERT_TRUE(g.valid());
+    EXPECT_EQ(g.stamp, f.stamp);
+    EXPECT_EQ(g.estimate.pose.x_m, f.estimate.pose.x_m);
+    EXPECT_EQ(g.estimate.pose.y_m, f.estimate.pose.y_m);
+    const Eigen::Vector3d err(f.estimate.pose.x_m - truth.x_m, f.estimate.pose.y_m - truth.y_m,
+                              hal::wrap_angle(f.estimate.pose.theta_rad - truth.theta_rad));
+    const Eigen::Matrix3d wide = loc::covariance_matrix(g.estimate);
+    const Eigen::Matrix3d paper = loc::covariance_matrix(f.estimate);
+    // The error lies along the heading's direction: (nearly) one sigma of the fusable
+    // covariance; the pseudo-inverse along that direction, as the covariance is nearly flat
+    // across it with exact bearings.
+    const Eigen::Matrix2d w2 = wide.topLeftCorner<2, 2>();
+    const Eigen::Vector2d e2 = err.head<2>();
+    const double along = e2.dot(w2 * e2) / e2.squaredNorm();  // the variance along the error
+    // (A little under one: the ellipse's own spread adds to the heading's share.)
+    const double sigmas2 = e2.squaredNorm() / along;
+    const double paper_nees = e2.dot(paper.topLeftCorner<2, 2>().inverse() * e2);
+    std::printf("stop at %.2f, %.2f: error %.3f m, %.2f sigma^2 of the fusable covariance, %.1f of the ellipse\n", at.x(),
+                at.y(), e2.norm(), sigmas2, paper_nees);
+    EXPECT_GT(sigmas2, 0.7);
+    EXPECT_LT(sigmas2, 1.05);
+    EXPECT_GT(paper_nees, 5.0);
+    EXPECT_NEAR(wide(2, 2), one_deg * one_deg, 1e-12);
+  }
 }

@@ -133,6 +133,9 @@ struct MethodScore {
     double mean_position_error_m = 0.0;
   };
   std::optional<AtStops> at_stops;
+  // The SAURO paper's measure (sec. 3): the share of its three-landmark fixes whose
+  // ellipse (semi-axes the fix's standard deviations in x and y) holds the true position.
+  std::optional<double> ellipse_coverage;
 };
 
 // What the fusing filter of method "fused" took in and made of it.
@@ -226,6 +229,13 @@ struct RouteReport {
     std::uint64_t visits = 0;    // measured
     double truth_error_m = 0.0;  // the truth from the waypoint
     double abs_dx_m = 0.0, abs_dy_m = 0.0, abs_dheading_deg = 0.0, position_error_m = 0.0;  // the estimate's
+    // Each paper method's own fixes there (those of frames exposed after the robot settled).
+    struct Method {
+      std::string name;
+      std::uint64_t visits = 0;  // with a fix
+      double abs_dx_m = 0.0, abs_dy_m = 0.0, position_error_m = 0.0;
+    };
+    std::vector<Method> methods;
   };
   std::vector<Stop> stops;
 };

@@ -29,6 +29,11 @@ class PaperMethod {
   // One attempt from this cycle's new inputs. Status no_measurement: nothing new to work on
   // (not counted); any other status is an attempt, and an ok one a fix.
   virtual PoseFix locate(const MethodInputs& in) = 0;
+  // The fix as the fusing filter should take it ([localization] fuse): by default as
+  // located; a method whose paper's covariance leaves out an error the filter must know of
+  // (SAURO's ellipse and the heading) widens it here. Called right after locate() on its
+  // fix; must not allocate.
+  virtual PoseFix fusable(const PoseFix& fix) const { return fix; }
 };
 
 }  // namespace touchline::localization

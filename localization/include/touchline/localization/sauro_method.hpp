@@ -6,16 +6,20 @@
 // ["sauro"] runs it beside the fusing filter.
 //
 // Which spot is which beacon. The paper's LEDs all look alike and the paper does not say
-// how it tells them apart (its path positions are known beforehand, sec. 4). Here each
-// spot is matched by its direction in the field: the compass heading plus the spot's
-// bearing, against each beacon's direction predicted from the fused filter's estimate
-// (MethodInputs::estimate: the robot's own belief, never the truth). A beacon is a
-// candidate when the two differ by at most gate_sigmas standard deviations of the
-// prediction (the estimate's position covariance seen from that beacon's range, the
-// compass's and the bearing's variances). A spot with no candidate is not used (a
-// reflection, a lamp); a spot with two or more candidates is ambiguous and not used; two
-// spots on one beacon are both dropped. So a poor estimate gives no fix rather than a
-// wrong one.
+// how it tells them apart (its path positions are known beforehand, sec. 4). Here the
+// spots are matched by their directions in the field, the compass heading plus each spot's
+// bearing, against the beacons' directions predicted from the fused filter's estimate
+// (MethodInputs::estimate: the robot's own belief, never the truth). A heading error
+// turns all the spots alike, so the match is of the pattern: each hypothesis "spot a is
+// beacon b" fixes the common turn (it must be within gate_sigmas of the compass's standard
+// deviation), and under it each spot goes to the one beacon whose prediction lies within
+// gate_sigmas of that prediction's own uncertainty (the estimate's position covariance
+// seen from the beacon's range, and the bearing's). The hypothesis that places the most
+// spots wins. A spot with no beacon is not used (a reflection, a lamp); a spot with two
+// beacons in its gate, or two spots on one beacon, are not used; and two different
+// placements of as many spots are a tie, which is ambiguous (two LEDs seen, the heading
+// not good enough to say which two): nothing is used. So a poor estimate gives no fix
+// rather than a wrong one.
 //
 // With three beacons matched, the sec. 3 ellipse (or least squares over all of them);
 // with two, the sec. 2 intersection of their sight lines; with fewer, no fix
@@ -45,7 +49,8 @@ struct SauroMethodConfig {
   std::span<const Eigen::Vector2d> beacons;  // on the floor plane, field frame; copied
   double camera_forward_m = 0.0;    // the head camera's pivot ahead of the robot's centre
   double bearing_std_rad = 0.001;   // a spot's bearing (the visual angle plus the pan)
-  double compass_std_rad = 0.026;   // the heading's, when the compass gives no variance
+  double compass_std_rad = 0.026;   // the heading's: its noise and its bias together
+  double compass_offset_rad = 0.0;  // what the compass reads facing the field's +x axis
   double gate_sigmas = 3.0;         // the match gate, in standard deviations of the prediction
   SauroSolver solver = SauroSolver::ellipse;
   SauroConfig geometry;
@@ -54,8 +59,8 @@ struct SauroMethodConfig {
 struct SauroMethodCounters {
   std::uint64_t frames = 0;          // frames with at least one spot, a compass and an estimate
   std::uint64_t spots_matched = 0;
-  std::uint64_t spots_unmatched = 0;  // no beacon within the gate
-  std::uint64_t spots_ambiguous = 0;  // more than one beacon within it, or a beacon claimed twice
+  std::uint64_t spots_unmatched = 0;  // not placed by the winning hypothesis
+  std::uint64_t spots_ambiguous = 0;  // in a frame whose best placements tie
 };
 
 class SauroMethod final : public PaperMethod {
@@ -65,6 +70,14 @@ class SauroMethod final : public PaperMethod {
   explicit SauroMethod(const SauroMethodConfig& config);
 
   PoseFix locate(const MethodInputs& in) override;
+  // An ellipse fix for the fusing filter: the paper's ellipse (sec. 3) is the spread of the
+  // three pair fixes, which a heading error does not widen, since it turns all three
+  // together; the paper says the orientation's uncertainty is the heading sensor's alone,
+  // but the position's depends on it too. So the filter is given the ellipse plus the
+  // heading's share, sigma_compass^2 v v^T with v the derivative of the fix (x, y, theta)
+  // by the heading, correlations included. The fix scored as the method's keeps the
+  // paper's ellipse. Other fixes (two landmarks, least squares) carry the compass already.
+  PoseFix fusable(const PoseFix& fix) const override;
 
   const SauroMethodCounters& counters() const { return counters_; }
   // The last three-landmark solution (its pair fixes, box and ellipse), for tests and plots.
@@ -76,6 +89,8 @@ class SauroMethod final : public PaperMethod {
   std::size_t beacon_count_ = 0;
   SauroMethodCounters counters_;
   SauroTriangle triangle_;
+  PoseFix fusion_;  // the last ellipse fix with the heading's share (fusable)
+  bool has_fusion_ = false;
 };
 
 }  // namespace touchline::localization
