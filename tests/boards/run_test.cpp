@@ -181,6 +181,19 @@ TEST(Run, ADeviceThatCannotConfigureIsARunError) {
   }
 }
 
+TEST(Run, SauroOnAFieldWithoutBeaconsIsARunErrorNamingTheKey) {
+  TempBoardDir dir;
+  const auto path = dir.write("b.toml", replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"sauro\"]"));
+  const auto board = boards::load_board(path);
+  try {
+    (void)run(board, 1, 1.0);
+    FAIL() << "expected a RunError";
+  } catch (const boards::RunError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("b.toml"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("compare sauro: the method needs at least two beacons"));
+  }
+}
+
 TEST(Run, AStopPolicyOverrunEndsTheRunAndSaysSo) {
   TempBoardDir dir;
   const auto path = dir.write("b.toml", replaced(sim_board_text(), "motion       = { divisor = 4 }",
