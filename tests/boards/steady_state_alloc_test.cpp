@@ -54,6 +54,12 @@ TEST(SteadyState, TenThousandTicksOfTheBallBlasterPlayingAllocateNothing) {
   ten_thousand_ticks_allocate_nothing("/boards/sim-ballblaster.toml");
 }
 
+// The SAURO board: the LEDs drawn as lights, the head toward them, the paper method's fixes
+// made and scored at the stops.
+TEST(SteadyState, TenThousandTicksOfSauroLocatingFromItsBeaconsAllocateNothing) {
+  ten_thousand_ticks_allocate_nothing("/boards/sim-sauro.toml");
+}
+
 TEST(SteadyState, KeepingTheTrackForAPlotAllocatesNothing) {
   // The track's room is reserved from the duration: sampling it every 0.1 s, and the
   // frames' sightings, take none in the ticks.
