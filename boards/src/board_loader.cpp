@@ -161,6 +161,11 @@ class Loader {
     if (board_.task("camera") != nullptr) check_vision(board_, diags_);
     check_localization(board_, diags_);
     check_strategy(board_, diags_);
+    if (board_.head.string("mode") == "beacons" && board_.field.model.beacons.empty()) {
+      diags_.error(board_.file, board_.head.position("mode"),
+                   "[head] mode is 'beacons', but the field '" + board_.field.model.name + "' has none",
+                   "add [[beacons]] to the field file, or use mode = \"sweep\"");
+    }
     diags_.throw_if_any();
     return std::move(board_);
   }

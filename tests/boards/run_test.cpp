@@ -194,6 +194,18 @@ TEST(Run, SauroOnAFieldWithoutBeaconsIsARunErrorNamingTheKey) {
   }
 }
 
+TEST(Run, AHeadLookingForBeaconsOnAFieldWithoutThemIsABoardError) {
+  TempBoardDir dir;
+  const auto path = dir.write("b.toml", sim_board_text() + "\n[head]\nmode = \"beacons\"\n");
+  try {
+    (void)boards::load_board(path);
+    FAIL() << "expected a BoardError";
+  } catch (const boards::BoardError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("b.toml"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("[head] mode is 'beacons', but the field"));
+  }
+}
+
 TEST(Run, AStopPolicyOverrunEndsTheRunAndSaysSo) {
   TempBoardDir dir;
   const auto path = dir.write("b.toml", replaced(sim_board_text(), "motion       = { divisor = 4 }",
