@@ -80,6 +80,17 @@ const std::vector<ParamSpec>& localization_keys() {
       optional_number("avbsls_pan_std_deg", 0.3, 1e-3, 90.0, "compare avbsls: the pan angle's noise"),
       optional_number("avbsls_max_turn_deg_s", 20.0, 0.0, 1000.0,
                       "compare avbsls: frames exposed while the camera turned faster (head and body) are not measured"),
+      optional_string("sauro_solver", "ellipse",
+                      "compare sauro: the paper's three-landmark ellipse (sec. 3) or the least-squares pose of "
+                      "every matched bearing and the compass",
+                      {"ellipse", "least_squares"}),
+      optional_number("sauro_bearing_std_deg", 0.05, 0.001, 90.0,
+                      "compare sauro: a beacon spot's bearing standard deviation (visual angle and pan)"),
+      optional_number("sauro_compass_std_deg", 2.0, 0.01, 90.0,
+                      "compare sauro: the compass heading's standard deviation, its bias included"),
+      optional_number("sauro_gate_sigmas", 3.0, 0.5, 20.0,
+                      "compare sauro: a spot matches a beacon predicted within this many standard deviations "
+                      "(of the fused estimate's prediction), and only one"),
   };
   return keys;
 }

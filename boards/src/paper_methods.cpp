@@ -6,13 +6,15 @@
 #include "touchline/boards/diagnostics.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/localization/avbsls_method.hpp"
+#include "touchline/localization/sauro_method.hpp"
 
 namespace touchline::boards {
 
 namespace {
 
-[[noreturn]] void refuse(const Board& board, const std::string& key, const std::string& what) {
-  throw BoardError({Diagnostic{board.file, board.localization.position(key), what, {}}});
+[[noreturn]] void refuse(const Board& board, const std::string& key, const std::string& what,
+                         const std::string& hint = {}) {
+  throw BoardError({Diagnostic{board.file, board.localization.position(key), what, hint}});
 }
 
 // AVBSLS (paper 000): the calibration file of the head camera (`touchline calibrate
@@ -48,15 +50,47 @@ std::unique_ptr<localization::PaperMethod> make_avbsls(const Board& board) {
   }
 }
 
+// SAURO (paper 002): the head camera's beacon spots and the compass, each spot matched by the
+// fused estimate's prediction (localization/sauro_method.hpp).
+std::unique_ptr<localization::PaperMethod> make_sauro(const Board& board) {
+  const auto& field = board.field.model;
+  if (field.beacons.size() < 2) {
+    refuse(board, "compare", "compare sauro: the method needs at least two beacons, and the field '" + field.name + "' has " +
+                      std::to_string(field.beacons.size()));
+  }
+  const auto* camera = board.device("head_camera");
+  if (camera == nullptr || board.task("camera") == nullptr || board.task("compass") == nullptr) {
+    refuse(board, "compare", "compare sauro: the method needs a head_camera with a 'camera' task and a 'compass' task",
+           "add them, or remove \"sauro\" from compare");
+  }
+  const ParamSet& l = board.localization;
+  std::vector<Eigen::Vector2d> beacons;
+  for (const auto& b : field.beacons) beacons.emplace_back(b.position[0], b.position[1]);
+  localization::SauroMethodConfig c;
+  c.beacons = beacons;
+  c.camera_forward_m = camera->role_params.number("mount_forward_m");
+  c.bearing_std_rad = hal::deg_to_rad(l.number("sauro_bearing_std_deg"));
+  c.compass_std_rad = hal::deg_to_rad(l.number("sauro_compass_std_deg"));
+  c.compass_offset_rad = hal::deg_to_rad(l.number("compass_offset_deg"));
+  c.gate_sigmas = l.number("sauro_gate_sigmas");
+  c.solver = l.string("sauro_solver") == "least_squares" ? localization::SauroSolver::least_squares
+                                                         : localization::SauroSolver::ellipse;
+  try {
+    return std::make_unique<localization::SauroMethod>(c);
+  } catch (const std::invalid_argument& e) {
+    refuse(board, "compare", std::string("compare sauro: ") + e.what());
+  }
+}
 }  // namespace
 
 const std::vector<std::string>& paper_method_names() {
-  static const std::vector<std::string> names = {"avbsls"};
+  static const std::vector<std::string> names = {"avbsls", "sauro"};
   return names;
 }
 
 std::unique_ptr<localization::PaperMethod> make_paper_method(const Board& board, const std::string& name) {
   if (name == "avbsls") return make_avbsls(board);
+  if (name == "sauro") return make_sauro(board);
   refuse(board, "compare", "compare: no paper method is called '" + name + "'");
 }
 
