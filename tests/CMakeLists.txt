@@ -148,6 +148,9 @@ add_dependencies(omni_range_test touchline)
 # The omni camera's floor view (issue #8): the ERSOW robot's L corners on the floor, through its mirror.
 touchline_test(omni_floor_view_test SOURCES vision/omni_floor_view_test.cpp support/heap_counter.cpp
                DEPENDS touchline::vision touchline::mocks touchline::boards)
+# The ERSOW robot's omni L-corner stage (issue #10): corners at their pixels in rendered frames, no allocation.
+touchline_test(omni_l_corners_test SOURCES vision/omni_l_corners_test.cpp support/heap_counter.cpp
+               DEPENDS touchline::vision touchline::mocks touchline::boards)
 # The fusing filter (issue #9, item 3): exact updates, guards, late measurements, 10^6
 # random steps, and NEES consistency over noisy runs.
 touchline_test(localization_ekf_test SOURCES unit/localization_ekf_test.cpp unit/localization_ekf_nees_test.cpp

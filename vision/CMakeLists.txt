@@ -30,6 +30,7 @@ touchline_library(vision SOURCES
   src/goal_corners.cpp
   src/frame_pipeline.cpp
   src/omni_floor_view.cpp
+  src/omni_l_corners.cpp
   src/csv_numbers.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)

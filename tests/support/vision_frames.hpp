@@ -213,4 +213,21 @@ inline const vision::ColourTable& trained_table() {
   return t;
 }
 
+// The frame an omnidirectional camera at `height_m` takes at `robot` (no ball): the sim
+// camera's noise (`noise` levels), as YUYV.
+inline std::vector<std::uint8_t> omni_yuyv_frame(const field::Field& f, const hal::OmniIntrinsics& k, double height_m,
+                                                 const hal::Pose2& robot, std::uint64_t seed, double noise = 2.0) {
+  mocks::SceneRenderer renderer(f, k);
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) * 3);
+  mocks::SceneBall no_ball;
+  no_ball.visible = false;
+  renderer.render(mocks::omni_camera_pose(robot, {0.0, height_m}), no_ball, rgb);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, noise);
+  for (auto& v : rgb) v = static_cast<std::uint8_t>(std::clamp(std::lround(v + n(rng)), 0L, 255L));
+  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) * 2);
+  vision::encode_yuyv(rgb, k.width, k.height, yuyv);
+  return yuyv;
+}
+
 }  // namespace touchline::testing

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "heap_counter.hpp"
+#include "vision_frames.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/omni_camera.hpp"
 #include "touchline/boards/vision_config.hpp"
@@ -655,18 +656,7 @@ namespace {
 // field without its goals (MSL goals are white: telling them from lines is not the corner
 // detector's job).
 std::vector<std::uint8_t> omni_frame(const field::Field& f, const hal::Pose2& robot, std::uint64_t seed) {
-  const auto& k = camera().intrinsics;
-  mocks::SceneRenderer renderer(f, k);
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) * 3);
-  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) * 2);
-  mocks::SceneBall no_ball;
-  no_ball.visible = false;
-  renderer.render(mocks::omni_camera_pose(robot, {0.0, camera().viewpoint_height_m}), no_ball, rgb);
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, 2.0);
-  for (auto& v : rgb) v = static_cast<std::uint8_t>(std::clamp(std::lround(v + noise(rng)), 0L, 255L));
-  vision::encode_yuyv(rgb, k.width, k.height, yuyv);
-  return yuyv;
+  return touchline::testing::omni_yuyv_frame(f, camera().intrinsics, camera().viewpoint_height_m, robot, seed);
 }
 }  // namespace
 
@@ -676,10 +666,10 @@ TEST(Ersow, CornersFoundInRenderedFramesGiveThePose) {
   // (the floor view's tested reach) and the triangle 20 degrees from flat. The corners are
   // found by vision::OmniFloorView and vision::LCornerDetector, turned back into omni pixels,
   // named by the truth (the paper's SSD would name them), and fixed through the mirror model
-  // with 1 px declared. Measured: the corners 0.67 px RMS (per coordinate) from their true
-  // pixels; 22 of 30 poses fixed, the other 8 within about 0.4 m of line C, where 1 px makes
-  // Heron's height too uncertain (ill_conditioned); position RMSE 15.2 mm (max 36.5 mm),
-  // heading RMSE 0.46 deg, mean NEES 0.63 (the declared 1 px is above the detector's error).
+  // with 1 px declared. Measured: the corners 0.68 px RMS (per coordinate) from their true
+  // pixels; 23 of 30 poses fixed, the other 7 within about 0.4 m of line C, where 1 px makes
+  // Heron's height too uncertain (ill_conditioned); position RMSE 17.8 mm (max 29.8 mm),
+  // heading RMSE 0.39 deg, mean NEES 0.91 (the declared 1 px is above the detector's error).
   const auto board = touchline::boards::load_board(TOUCHLINE_SOURCE_DIR "/boards/sim-ersow.toml");
   const auto table = touchline::boards::vision_table(board);
   field::Field no_goals = ersow_field();

@@ -1,16 +1,19 @@
 #pragma once
 // L-shaped line corners (the ERSOW paper's field landmarks), found the classical way in a
-// perspective camera's class image: the centre points of the white lines (the middle of each
-// short white run along rows and along columns), line segments through them
-// (cv::HoughLinesP), segments grouped into lines and each line fitted to its points
-// (cv::fitLine), and for every two lines that cross at more than min_angle and both end at
+// class image (a perspective camera's, or an omni camera's floor view, vision/omni_floor_view.hpp):
+// the centre points of the white lines (the middle of each short white run along rows and
+// along columns), lines through them by a Hough transform that takes its strongest line out
+// of the votes before looking for the next (so each centre point belongs to one line), each
+// line the union of its runs of points without a long gap, fitted to its points (total
+// least squares), and for every two lines that cross at more than min_angle and both end at
 // the crossing, an L corner at the crossing of their centre lines. A line that runs on
 // through the crossing makes a T or an X, which is not reported, and so does a line that
 // stops at the crossing while another on the same line goes on beyond it (a T whose bar
 // has a gap at the junction, where a wide line leaves no run centres). Near the image's edge
 // nothing is reported: a T whose bar leaves the view there cannot be told from an L.
-// The paper's own path (an SSD detector through cv::dnn) is not here yet.
-// Buffers are allocated at construction; OpenCV's Hough transform allocates per frame.
+// The paper's own path (an SSD detector through cv::dnn) is vision/ssd_detector.hpp.
+// Every buffer (the centre points, the Hough accumulator, the lines) is allocated at
+// construction: find() allocates nothing, so it can run in a control-loop task.
 
 #include <array>
 #include <cstdint>
@@ -24,9 +27,10 @@ namespace touchline::vision {
 
 struct LCornerConfig {
   int max_run_px = 24;          // a white run longer than this is along a line, not across it
-  int hough_threshold = 10;     // votes
-  int min_segment_px = 10;
-  int max_gap_px = 6;
+  int hough_threshold = 10;     // votes (centre points within half a pixel of the line, at 0.5 degree steps)
+  int min_segment_px = 10;      // a run of points shorter than this along its line is no part of a line
+  int max_gap_px = 6;           // a longer gap between points along a line ends a run
+  int max_lines = 64;           // the Hough transform stops after this many lines
   double merge_angle_rad = 0.06;  // two segments on one line: this close in angle ...
   double merge_distance_px = 3.0; // ... and their points this close to the other's line
   double min_angle_rad = 0.3;     // the two arms of an L in the image (90 degrees on the floor, far less seen low)
