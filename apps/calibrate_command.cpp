@@ -163,32 +163,10 @@ int run_omni(const CalibrateArgs& a) {
               best.max_radius_px);
   if (!a.omni_out.empty()) {
     std::ofstream out(a.omni_out);
-    out.precision(10);
-    out << "# Written by `touchline calibrate omni` from " << a.omni_samples << " (" << samples.size() << " samples"
-        << (a.omni_board.empty() ? "" : ", nominal mirror from " + a.omni_board) << ").\n";
-    for (const auto& c : fit->curves()) {
-      out << "# " << vision::radial_form_name(c.form) << ": held-out RMSE " << c.heldout_rmse_m << " m\n";
-    }
-    out << "[omni_range]\nform = \"" << vision::radial_form_name(best.form) << "\"\nformula = \"" << best.describe()
-        << "\"\nheldout_rmse_m = " << best.heldout_rmse_m << "\nmin_radius_px = " << best.min_radius_px
-        << "\nmax_radius_px = " << best.max_radius_px << '\n';
-    switch (best.form) {
-      case vision::RadialForm::linear:
-      case vision::RadialForm::polynomial:
-        out << "degree = " << best.degree << "\nx_mid_px = " << best.x_mid_px << "\nx_half_px = " << best.x_half_px
-            << "\ncoefficients = [";  // of x^0, x^1, ...
-        for (int k = 0; k <= best.degree; ++k) out << (k ? ", " : "") << best.c[static_cast<std::size_t>(k)];
-        out << "]\n";
-        break;
-      case vision::RadialForm::exponential:
-        out << "x_mid_px = " << best.x_mid_px << "\nx_half_px = " << best.x_half_px << "\na = " << best.c[0]
-            << "\nb = " << best.c[1] << "\nc = " << best.c[2] << '\n';
-        break;
-      case vision::RadialForm::model_height:
-      case vision::RadialForm::model_height_scale:
-        out << "viewpoint_height_m = " << best.c[0] << "\nradial_scale = " << best.c[1] << '\n';
-        break;
-    }
+    out << vision::radial_fit_toml(*fit, "Written by `touchline calibrate omni` from " + a.omni_samples + " (" +
+                                             std::to_string(samples.size()) + " samples" +
+                                             (a.omni_board.empty() ? "" : ", nominal mirror from " + a.omni_board) +
+                                             ").");
     if (!out) return fail(a.omni_out + ": cannot write", kFailure);
     std::cout << "wrote " << a.omni_out << '\n';
   }

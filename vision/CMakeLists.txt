@@ -19,6 +19,7 @@ touchline_library(vision SOURCES
   src/l_corner.cpp
   src/omni_ground_model.cpp
   src/radial_distance_fit.cpp
+  src/radial_curve_toml.cpp
   src/ssd_detector.cpp
   src/colour_space.cpp
   src/colour_table.cpp

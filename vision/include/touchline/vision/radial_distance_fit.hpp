@@ -102,6 +102,20 @@ class RadialDistanceFit {
   std::size_t best_ = 0;
 };
 
+// A fit as TOML (what `touchline calibrate omni --out` writes): [omni_range] with the chosen
+// form, its formula, held-out RMSE and radius range (and its coefficients, as before), then
+// a table [omni_range.<form>] per fitted form with form-independent keys (degree, x_mid_px,
+// x_half_px, coefficients, min_radius_px, max_radius_px, heldout_rmse_m), so that a board can
+// run the paper's line and a better fit from one calibration. `header` is a comment line.
+std::string radial_fit_toml(const RadialDistanceFit& fit, const std::string& header);
+
+// One curve of such a file: `form` is a form's name or "best" (the [omni_range] table's
+// form). The model forms need the nominal mirror they were fitted with. Throws
+// std::runtime_error naming the file, the line and what was expected (no such form, a key
+// missing or of the wrong type, a model form without a mirror).
+RadialCurve read_radial_curve(const std::filesystem::path& path, std::string_view form,
+                              std::shared_ptr<const OmniGroundModel> nominal_mirror = nullptr);
+
 // Samples from a CSV file: a header line `radius_px,distance_m`, then one sample per line;
 // # starts a comment, blank lines are skipped. Throws std::runtime_error naming the file,
 // the line and what was expected.
