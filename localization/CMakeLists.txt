@@ -16,6 +16,7 @@ touchline_library(localization SOURCES
   src/error_statistics.cpp
   src/stop_error_statistics.cpp
   src/ersow.cpp
+  src/ersow_method.cpp
   src/multi_hypothesis_filter.cpp
   src/landmark_pair_fix.cpp
   src/ballblaster_ekf.cpp

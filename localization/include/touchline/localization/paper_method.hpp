@@ -13,6 +13,7 @@
 #include "touchline/localization/pose_estimate.hpp"
 #include "touchline/localization/pose_fix.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
+#include "touchline/vision/omni_l_corners.hpp"
 
 namespace touchline::localization {
 
@@ -21,6 +22,7 @@ struct MethodInputs {
   const vision::Percepts* percepts = nullptr;   // the head camera's, when a new frame came this cycle
   const hal::CompassSample* compass = nullptr;  // the newest sample, when the board has a compass task
   const PoseEstimate* estimate = nullptr;       // the fused filter's, before this cycle's fixes
+  const vision::OmniPercepts* omni = nullptr;   // the omni camera's L corners, when a new frame came this cycle
 };
 
 class PaperMethod {
