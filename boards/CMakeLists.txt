@@ -24,6 +24,7 @@ touchline_library(boards SOURCES
   src/route_file.cpp
   src/strategy_config.cpp
   src/paper_methods.cpp
+  src/ersow_config.cpp
   src/robot.cpp
   src/run_summary.cpp
   src/run_track.cpp

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "touchline/boards/vision_config.hpp"
+#include "ersow_config.hpp"
 #include "paper_methods.hpp"
 #include "touchline/hal/geometry.hpp"
 
@@ -16,6 +17,12 @@ std::vector<std::string> compare_names() {
   return names;
 }
 
+// Each paper method's own keys after the filter's.
+std::vector<ParamSpec> with_paper_method_keys(std::vector<ParamSpec> keys) {
+  for (const auto& k : ersow_localization_keys()) keys.push_back(k);
+  return keys;
+}
+
 ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
   return ParamSpec{std::move(key), ParamType::boolean, false, ParamValue(fallback), std::nullopt, std::nullopt, 0, {},
                    std::move(help)};
@@ -23,7 +30,7 @@ ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
 }  // namespace
 
 const std::vector<ParamSpec>& localization_keys() {
-  static const std::vector<ParamSpec> keys = {
+  static const std::vector<ParamSpec> keys = with_paper_method_keys({
       optional_string("method", "odometry",
                       "how the robot knows where it is: odometry (dead reckoning alone), fused (the fusing filter "
                       "of odometry, compass and the camera's goal corners) or multi_hypothesis (up to 12 such "
@@ -64,12 +71,13 @@ const std::vector<ParamSpec>& localization_keys() {
                 "fused: compared paper methods whose fixes the fusing filter also takes, as pose measurements"},
       optional_number("corner_pixel_std_px", 2.0, 0.0, 100.0,
                       "compare ballblaster: a goal corner's pixel error, carried through the triangulation"),
-  };
+  });
   return keys;
 }
 
 void check_localization(const Board& board, Diagnostics& d) {
   const ParamSet& l = board.localization;
+  check_ersow(board, d);
   const auto& compare = l.strings("compare");
   const auto& methods = paper_method_names();
   for (const auto& name : l.strings("fuse")) {

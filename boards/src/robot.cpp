@@ -42,6 +42,10 @@
 #include "touchline/version.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 #include "touchline/vision/head_history.hpp"
+#include "touchline/vision/omni_l_corners.hpp"
+#include "touchline/boards/omni_camera.hpp"
+#include "touchline/localization/ersow_method.hpp"
+#include "ersow_config.hpp"
 #include "touchline/boards/localization_config.hpp"
 #include "touchline/boards/strategy_config.hpp"
 #include "touchline/boards/vision_config.hpp"
@@ -62,6 +66,16 @@ template <class H> void hash_append(H& h, const Percepts& p) {
 }
 // The head's states travel in full (the camera task interpolates in them); the head_state
 // channel hashes each one.
+// The omni camera's corners: which frame, and where each corner is.
+template <class H> void hash_append(H& h, const OmniPercepts& p) {
+  hash_append(h, p.sequence);
+  hash_append(h, p.processed);
+  hash_append(h, static_cast<std::uint64_t>(p.corner_count));
+  for (std::size_t i = 0; i < p.corner_count; ++i) {
+    hash_append(h, p.corners[i].pixel[0]);
+    hash_append(h, p.corners[i].pixel[1]);
+  }
+}
 template <class H> void hash_append(H& h, const HeadHistory& history) {
   hash_append(h, static_cast<std::uint64_t>(history.size()));
   hash_append(h, history.out_of_order());
@@ -123,6 +137,10 @@ const std::vector<TaskInfo>& task_catalog() {
       {"camera", {"head_camera"}, {}, false, true,
        "runs the vision pipeline ([vision]) on each head-camera frame and publishes the percepts, stamped with the "
        "capture time, bearings taken with the head's angles at that time"},
+      {"omni_camera", {"omni_camera"}, {}, false, true,
+       "finds the field's L corners in each omni-camera frame (classified by the [vision] colour table onto a floor "
+       "view) and publishes their pixels, radii and bearings, stamped with the capture time: the ERSOW method's "
+       "input ([localization] compare = [\"ersow\"])"},
   };
   return catalog;
 }
@@ -347,6 +365,9 @@ class Robot::Impl {
     if (board_.task("head") != nullptr) head_history_channel_ = &exec_->channel<vision::HeadHistory>("head_history");
     if (board_.task("compass") != nullptr) compass_channel_ = &exec_->channel<hal::CompassSample>("compass_heading");
     if (board_.task("camera") != nullptr) percepts_channel_ = &exec_->channel<vision::Percepts>("percepts");
+    if (board_.task("omni_camera") != nullptr) {
+      omni_percepts_channel_ = &exec_->channel<vision::OmniPercepts>("omni_percepts");
+    }
     if (board_.task("strategy") != nullptr) {
       head_request_channel_ = &exec_->channel<behaviour::HeadRequest>("head_request");
     }
@@ -417,6 +438,8 @@ class Robot::Impl {
         add_head_task(cfg);
       } else if (spec.name == "camera") {
         add_camera_task(cfg);
+      } else if (spec.name == "omni_camera") {
+        add_omni_camera_task(cfg);
       } else if (spec.name == "strategy") {
         add_strategy_task(cfg, wheels);
       }
@@ -464,6 +487,7 @@ class Robot::Impl {
       }
       run->fuse = std::find(fuse.begin(), fuse.end(), name) != fuse.end();
       run->channel = &exec_->channel<localization::PoseFix>(name + "_fix");
+      if (name == "ersow") run->static_area = ersow_static_area(board_);
       run->stats = localization::ErrorStatistics(board_.field.model);
       paper_methods_.push_back(std::move(run));
     }
@@ -472,12 +496,17 @@ class Robot::Impl {
   // Each paper method's attempt on this cycle's inputs, published; a fix the board fuses
   // goes into the filter.
   void run_paper_methods(const TickContext& ctx, const executive::Sample<vision::Percepts>* percepts,
-                         const executive::Sample<hal::CompassSample>* compass) {
+                         const executive::Sample<hal::CompassSample>* compass,
+                         const executive::Sample<vision::OmniPercepts>* omni) {
     localization::MethodInputs in;
     in.now = ctx.release;
     if (percepts && percepts->written() && percepts->version != method_percepts_version_) {
       method_percepts_version_ = percepts->version;
       in.percepts = &percepts->value;
+    }
+    if (omni && omni->written() && omni->version != method_omni_version_) {
+      method_omni_version_ = omni->version;
+      in.omni = &omni->value;
     }
     if (compass && compass->written()) in.compass = &compass->value;
     const PoseEstimate before = localizer_->estimate();
@@ -511,7 +540,8 @@ class Robot::Impl {
         percepts = &percepts_reader_.read();
         if (percepts->written()) localizer_->add_percepts(percepts->value);
       }
-      if (!paper_methods_.empty()) run_paper_methods(ctx, percepts, heading);
+      const executive::Sample<vision::OmniPercepts>* omni = omni_percepts_channel_ ? &omni_percepts_reader_.read() : nullptr;
+      if (!paper_methods_.empty()) run_paper_methods(ctx, percepts, heading, omni);
       estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
       correction_writer_.write(localizer_->correction(), localizer_->stamp());
       if (const auto* b = localizer_->ballblaster()) ballblaster_writer_.write(b->estimate(), localizer_->stamp());
@@ -523,6 +553,7 @@ class Robot::Impl {
     if (camera) percepts_reader_ = exec_->reads(id, *percepts_channel_);
     estimate_writer_ = exec_->writes(id, estimate);
     for (auto& run : paper_methods_) run->writer = exec_->writes(id, *run->channel);
+    if (omni_percepts_channel_) omni_percepts_reader_ = exec_->reads(id, *omni_percepts_channel_);
   }
 
   // An overrun with policy `stop`: wheels to zero, the head holds where it is.
@@ -618,6 +649,89 @@ class Robot::Impl {
     });
     percept_writer_ = exec_->writes(id, percepts);
     if (on_head) head_history_reader_ = exec_->reads(id, *head_history_channel_);
+  }
+
+  // The omni camera's L corners (the ERSOW paper's landmarks, vision/omni_l_corners.hpp),
+  // each frame's on the omni_percepts channel at its capture time.
+  void add_omni_camera_task(const executive::TaskConfig& cfg) {
+    auto* camera = as<hal::Camera>(devices_, "omni_camera");
+    try {
+      omni_model_ = omni_camera_model(board_);
+      omni_stage_ = std::make_unique<vision::OmniLCornerStage>(omni_model_->intrinsics, omni_model_->viewpoint_height_m,
+                                                               vision_table(board_),
+                                                               vision::colour_class_named("white").value());
+    } catch (const BoardError& e) {
+      throw RunError(e.what());
+    }
+    const auto id = exec_->add_task(cfg, [this, camera](const TickContext&) {
+      auto frame = camera->acquire(std::chrono::milliseconds(5));
+      if (!frame) return;  // no new frame yet, or a fault: the camera's health has it
+      omni_stage_->process(*frame, omni_percepts_);
+      camera->release(*frame);
+      omni_writer_.write(omni_percepts_, omni_percepts_.capture_time);
+    });
+    omni_writer_ = exec_->writes(id, *omni_percepts_channel_);
+  }
+
+  // Each new omni frame's corners against the world at its capture time: the field's L
+  // corners inside the floor view's reach (and 20 cells, the detector's border, from its
+  // edge), whether a reported corner is within 10 cm of each, and how far off.
+  void score_omni_percepts() {
+    if (omni_percepts_channel_ == nullptr) return;
+    const auto& p = omni_percepts_channel_->peek();
+    if (p.version == omni_truth_.last_version) return;
+    omni_truth_.last_version = p.version;
+    ++omni_truth_.frames;
+    if (!p.value.processed) return;
+    ++omni_truth_.processed;
+    omni_truth_.corners += p.value.corner_count;
+    const hal::Pose2 truth = world_->state_at(p.value.capture_time).pose;
+    const auto& view = omni_stage_->floor_view();
+    const double c = std::cos(truth.theta_rad), s = std::sin(truth.theta_rad);
+    const double border = vision::LCornerConfig{}.border_px;
+    for (const auto& corner : board_.field.model.corners) {
+      if (corner.kind != "L") continue;
+      const double dx = corner.position[0] - truth.x_m, dy = corner.position[1] - truth.y_m;
+      const double ahead = c * dx + s * dy, left = -s * dx + c * dy;
+      const auto cell = view.grid_position(ahead, left);
+      if (!cell || (*cell)[0] < border || (*cell)[1] < border || (*cell)[0] > view.cells() - 1 - border ||
+          (*cell)[1] > view.cells() - 1 - border) {
+        continue;
+      }
+      const auto pixel = view.image_pixel(ahead, left);
+      if (!pixel) continue;
+      ++omni_truth_.in_view;
+      double best = 0.1;
+      const vision::OmniCorner* found = nullptr;
+      for (std::size_t i = 0; i < p.value.corner_count; ++i) {
+        const auto& o = p.value.corners[i];
+        const double d = std::hypot(o.floor_m[0] - ahead, o.floor_m[1] - left);
+        if (d < best) {
+          best = d;
+          found = &o;
+        }
+      }
+      if (found == nullptr) continue;
+      ++omni_truth_.found;
+      omni_truth_.floor_sq_sum += best * best;
+      omni_truth_.pixel_sq_sum +=
+          0.5 * (std::pow(found->pixel[0] - (*pixel)[0], 2) + std::pow(found->pixel[1] - (*pixel)[1], 2));
+    }
+  }
+
+  void summarize_omni_vision(OmniVisionReport& r) const {
+    r.enabled = true;
+    r.frames = omni_stage_->frames();
+    r.processed = omni_stage_->frames() - omni_stage_->unreadable_frames();
+    r.corners = omni_truth_.corners;
+    r.scored = world_ != nullptr;
+    r.field_corners_in_view = omni_truth_.in_view;
+    r.field_corners_found = omni_truth_.found;
+    if (omni_truth_.found > 0) {
+      const auto n = static_cast<double>(omni_truth_.found);
+      r.corner_pixel_rmse_px = std::sqrt(omni_truth_.pixel_sq_sum / n);
+      r.corner_floor_rmse_m = std::sqrt(omni_truth_.floor_sq_sum / n);
+    }
   }
 
   void add_head_task(const executive::TaskConfig& cfg) {
@@ -747,6 +861,7 @@ class Robot::Impl {
     if (track_) record_track(ctx);
     if (!world_) return;
     score_percepts();
+    score_omni_percepts();
     const hal::Pose2 truth_now = world_->state_at(ctx.release).pose;
     if (truth_.have_last) {
       truth_.distance += std::hypot(truth_now.x_m - truth_.last.x_m, truth_now.y_m - truth_.last.y_m);
@@ -784,8 +899,12 @@ class Robot::Impl {
     score_paper_methods(at_stop, visit);
   }
 
+  static bool in_area(const std::optional<std::array<double, 4>>& area, const hal::Pose2& p) {
+    return !area || (p.x_m >= (*area)[0] && p.x_m <= (*area)[1] && p.y_m >= (*area)[2] && p.y_m <= (*area)[3]);
+  }
+
   // Each paper method's new fix against the truth at its capture time; at a stop, a fix
-  // of a frame exposed there counts for the stop.
+  // of a frame exposed there counts for the stop (for ERSOW, only in ersow_static_area).
   void score_paper_methods(bool at_stop, std::uint64_t visit) {
     for (auto& run : paper_methods_) {
       const auto& f = run->channel->peek();
@@ -795,7 +914,10 @@ class Robot::Impl {
       ++run->fixes;
       const hal::Pose2 truth = world_->state_at(f.value.stamp).pose;
       run->stats.add(f.value.estimate, truth);
-      if (at_stop && f.value.stamp >= settled_since_) run->at_stops.add(visit, f.value.estimate.pose, truth);
+      if (at_stop && f.value.stamp >= settled_since_ && in_area(run->static_area, truth)) {
+        run->at_stops.add(visit, f.value.estimate.pose, truth);
+        ++run->static_fixes;
+      }
     }
   }
 
@@ -982,6 +1104,7 @@ class Robot::Impl {
         v.ball_distance_rel_rmse = std::sqrt(truth_.ball_distance_rel_sq_sum / n);
       }
     }
+    if (omni_stage_) summarize_omni_vision(s.omni_vision);
     if (strategy_) summarize_strategy(s);
     s.trace_hash = exec_->trace_hex();
     if (track_) s.track = track_->track();
@@ -1107,6 +1230,12 @@ class Robot::Impl {
         MethodScore m = score(run->name, run->stats, run->at_stops);
         m.fixes = run->fixes;
         m.offered = run->attempts;
+        if (run->static_area) m.static_fixes = run->static_fixes;
+        if (const auto* e = dynamic_cast<const localization::ErsowMethod*>(run->method.get())) {
+          const auto& k = e->counters();
+          m.corner_matching = MethodScore::CornerMatching{k.frames,          k.corners_seen,      k.corners_matched,
+                                                          k.corners_ambiguous, k.corners_unmatched, k.frames_with_pair};
+        }
         l.methods.push_back(m);
       }
       FusedReport& r = l.fused;
@@ -1236,9 +1365,25 @@ class Robot::Impl {
     std::uint64_t scored_version = 0;
     localization::ErrorStatistics stats;
     localization::StopErrorStatistics at_stops;
+    std::optional<std::array<double, 4>> static_area;  // ERSOW: where its static fixes count
+    std::uint64_t static_fixes = 0;
   };
   std::vector<std::unique_ptr<PaperMethodRun>> paper_methods_;
   std::uint64_t method_percepts_version_ = 0;  // the frame the paper methods were last given
+  std::uint64_t method_omni_version_ = 0;      // and the omni frame
+
+  // The omni_camera task (add_omni_camera_task) and its percepts' scoring.
+  std::unique_ptr<vision::OmniLCornerStage> omni_stage_;
+  std::optional<OmniCameraModel> omni_model_;
+  vision::OmniPercepts omni_percepts_;  // the task's, filled in place
+  executive::Writer<vision::OmniPercepts> omni_writer_;
+  executive::Reader<vision::OmniPercepts> omni_percepts_reader_;  // the localization task's
+  executive::Channel<vision::OmniPercepts>* omni_percepts_channel_ = nullptr;
+  struct OmniTruth {
+    std::uint64_t last_version = 0;
+    std::uint64_t frames = 0, processed = 0, corners = 0, in_view = 0, found = 0;
+    double pixel_sq_sum = 0.0, floor_sq_sum = 0.0;
+  } omni_truth_;
   struct Compared {
     std::string name;
     executive::Channel<PoseEstimate>* channel = nullptr;

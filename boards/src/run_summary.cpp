@@ -47,7 +47,13 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
       paper["mean_abs_dheading_deg"] = a->mean_abs_dheading_deg;
       paper["mean_position_error_m"] = a->mean_position_error_m;
     }
+    if (m.static_fixes) paper["static_fixes"] = *m.static_fixes;
     if (!paper.empty()) methods[m.name]["paper"] = paper;
+    if (const auto& c = m.corner_matching) {
+      methods[m.name]["corners"] = {{"frames", c->frames},       {"seen", c->seen},
+                                    {"matched", c->matched},     {"ambiguous", c->ambiguous},
+                                    {"unmatched", c->unmatched}, {"frames_with_pair", c->frames_with_pair}};
+    }
   }
   out["methods"] = methods;
   if (l.fused.enabled) {
@@ -99,6 +105,19 @@ nlohmann::ordered_json vision_json(const VisionReport& v) {
                     {"ball_bearing_rmse_deg", v.ball_bearing_rmse_deg},
                     {"ball_distance_rel_rmse", v.ball_distance_rel_rmse},
                     {"head_angle_rmse_deg", v.head_angle_rmse_deg}};
+  }
+  return out;
+}
+
+nlohmann::ordered_json omni_vision_json(const OmniVisionReport& v) {
+  using json = nlohmann::ordered_json;
+  if (!v.enabled) return nullptr;
+  json out = {{"frames", v.frames}, {"processed", v.processed}, {"corners", v.corners}};
+  if (v.scored) {
+    out["truth"] = {{"field_corners_in_view", v.field_corners_in_view},
+                    {"field_corners_found", v.field_corners_found},
+                    {"corner_pixel_rmse_px", v.corner_pixel_rmse_px},
+                    {"corner_floor_rmse_m", v.corner_floor_rmse_m}};
   }
   return out;
 }
@@ -209,6 +228,7 @@ std::string summary_json(const RunSummary& s) {
       {"localization", localization_json(s.localization)},
       {"devices", devices},
       {"vision", vision_json(s.vision)},
+      {"omni_vision", omni_vision_json(s.omni_vision)},
       {"strategy", strategy},
       {"match",
        {{"distance_driven_m", s.distance_driven_m},
@@ -306,6 +326,16 @@ std::string summary_text(const RunSummary& s) {
                     a->mean_abs_dheading_deg, a->mean_position_error_m);
       out << line;
     }
+    if (const auto& c = m.corner_matching) {
+      std::snprintf(line, sizeof line,
+                    "  %-11s %llu frames: %llu L corners seen, %llu named, %llu ambiguous, %llu unmatched; %llu frames "
+                    "with a pair%s\n",
+                    "", static_cast<unsigned long long>(c->frames), static_cast<unsigned long long>(c->seen),
+                    static_cast<unsigned long long>(c->matched), static_cast<unsigned long long>(c->ambiguous),
+                    static_cast<unsigned long long>(c->unmatched), static_cast<unsigned long long>(c->frames_with_pair),
+                    m.static_fixes ? (", " + std::to_string(*m.static_fixes) + " static fixes").c_str() : "");
+      out << line;
+    }
   }
   if (s.localization.fused.enabled) {
     const auto& f = s.localization.fused;
@@ -341,6 +371,16 @@ std::string summary_text(const RunSummary& s) {
           << " deg, distance RMSE " << std::setprecision(1) << 100.0 * v.ball_distance_rel_rmse
           << "%; head angles at capture off by " << std::setprecision(2) << v.head_angle_rmse_deg << " deg RMS\n";
     }
+  }
+  if (s.omni_vision.enabled) {
+    const auto& v = s.omni_vision;
+    out << "omni vision   " << v.processed << " of " << v.frames << " frames processed, " << v.corners << " L corners";
+    if (v.scored && v.field_corners_in_view > 0) {
+      out << "; the field's corners found in " << v.field_corners_found << " of " << v.field_corners_in_view
+          << " sightings, " << std::setprecision(2) << v.corner_pixel_rmse_px << " px RMS, " << std::setprecision(3)
+          << v.corner_floor_rmse_m << " m on the floor";
+    }
+    out << "\n";
   }
   if (s.strategy.enabled) {
     const auto& g = s.strategy;

@@ -395,6 +395,61 @@ TEST(Run, TheAvbslsBoardFusesPoleBearingsAndScoresTheGridBlocks) {
   EXPECT_EQ(l.fused.frames_missed, 0u);
 }
 
+// The ERSOW robot on the paper's static test (issue #10's goals, Table III): its omni camera's
+// L corners found every time one of the field's is in reach, named by the fused estimate, and
+// the method's static fixes in the penalty area within the paper's mean errors (2.32 cm in x,
+// 1.99 cm in y), the fused filter (which takes them) better still, dead reckoning worse.
+TEST(Run, TheErsowRobotsStaticFixesAreWithinTableThreeAndTheFusedFilterIsBetter) {
+  const auto s = run(boards::load_board(touchline::testing::source_dir() / "boards" / "sim-ersow.toml"), 1, 75.0);
+  EXPECT_EQ(s.overruns, 0u);
+  EXPECT_EQ(s.route.stops_made, 10u);
+  EXPECT_TRUE(s.route.finished);
+  // The omni camera task: every frame read, the field's corners in reach found (within 10 cm).
+  ASSERT_TRUE(s.omni_vision.enabled);
+  EXPECT_EQ(s.omni_vision.processed, s.omni_vision.frames);
+  EXPECT_GT(s.omni_vision.field_corners_in_view, 500u);
+  EXPECT_GE(s.omni_vision.field_corners_found, s.omni_vision.field_corners_in_view * 99 / 100);
+  EXPECT_LT(s.omni_vision.corner_pixel_rmse_px, 2.0);
+  const auto& l = s.localization;
+  ASSERT_EQ(l.method, "fused");
+  ASSERT_EQ(l.methods.size(), 3u);
+  const auto& fused = l.methods[0];
+  const auto& odometry = l.methods[1];
+  const auto& ersow = l.methods[2];
+  ASSERT_EQ(ersow.name, "ersow");
+  // The corners named: most frames give a pair; nothing ambiguous on this field.
+  ASSERT_TRUE(ersow.corner_matching.has_value());
+  const auto& c = *ersow.corner_matching;
+  EXPECT_EQ(c.frames, ersow.offered);
+  EXPECT_GE(c.frames_with_pair, c.frames * 3 / 4);
+  EXPECT_EQ(c.seen, c.matched + c.ambiguous + c.unmatched);
+  EXPECT_LE(c.ambiguous, c.frames / 100);
+  EXPECT_GE(ersow.fixes, c.frames_with_pair * 9 / 10);
+  EXPECT_EQ(l.fused.fixes_accepted, ersow.fixes);  // fuse = ["ersow"]: the filter took them all
+  // Table III: the static fixes in the penalty area, at all ten places.
+  ASSERT_TRUE(ersow.at_stops.has_value() && ersow.static_fixes.has_value());
+  EXPECT_EQ(ersow.at_stops->stops, 10u);
+  EXPECT_GE(*ersow.static_fixes, 60u);
+  EXPECT_LE(ersow.at_stops->mean_abs_dx_m, 0.0232);
+  EXPECT_LE(ersow.at_stops->mean_abs_dy_m, 0.0199);
+  EXPECT_LT(ersow.position_rmse_m, 0.05);  // moving too
+  // The fused filter better at the same places, dead reckoning worse.
+  ASSERT_TRUE(fused.at_stops.has_value() && odometry.at_stops.has_value());
+  EXPECT_LT(fused.at_stops->mean_abs_dx_m, ersow.at_stops->mean_abs_dx_m);
+  EXPECT_LT(fused.at_stops->mean_abs_dy_m, ersow.at_stops->mean_abs_dy_m);
+  EXPECT_GT(odometry.at_stops->mean_position_error_m, 2.0 * ersow.at_stops->mean_position_error_m);
+  // The summary's entry.
+  const auto json = nlohmann::json::parse(boards::summary_json(s));
+  const auto& e = json["localization"]["methods"]["ersow"];
+  EXPECT_DOUBLE_EQ(e["paper"]["mean_abs_dx_m"].get<double>(), ersow.at_stops->mean_abs_dx_m);
+  EXPECT_DOUBLE_EQ(e["paper"]["mean_abs_dy_m"].get<double>(), ersow.at_stops->mean_abs_dy_m);
+  EXPECT_EQ(e["paper"]["static_fixes"], *ersow.static_fixes);
+  EXPECT_EQ(e["corners"]["frames_with_pair"], c.frames_with_pair);
+  EXPECT_EQ(e["offered"], ersow.offered);
+  EXPECT_EQ(json["omni_vision"]["truth"]["field_corners_found"], s.omni_vision.field_corners_found);
+  EXPECT_EQ(json["localization"]["fused"]["fixes"]["accepted"], l.fused.fixes_accepted);
+}
+
 TEST(Run, ARouteFromRunOptionsStopsOnItsWaypointTurnsAndHolds) {
   // A short open route on the default board (--path): a stop 0.9 m on, turned to +y for
   // 3 s, then on to its end.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include <set>
@@ -17,41 +18,58 @@
 namespace boards = touchline::boards;
 
 // The default board runs every kind of task but the strategy, which drives in the motion
-// task's place on the Ball Blaster's board: between them, the whole catalogue.
-TEST(SteadyState, TheTwoBoardsRunEveryKindOfTask) {
+// task's place on the Ball Blaster's board, and the omni camera's, which only the ERSOW
+// robot has: between them, the whole catalogue.
+TEST(SteadyState, TheThreeBoardsRunEveryKindOfTask) {
   std::set<std::string> names;
-  for (const char* file : {"/boards/sim.toml", "/boards/sim-ballblaster.toml"}) {
+  for (const char* file : {"/boards/sim.toml", "/boards/sim-ballblaster.toml", "/boards/sim-ersow.toml"}) {
     for (const auto& t : boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + file).tasks) names.insert(t.name);
   }
   EXPECT_EQ(names.size(), boards::task_catalog().size());
 }
 
 namespace {
-void ten_thousand_ticks_allocate_nothing(const std::string& file) {
+#ifdef TOUCHLINE_UNDER_SANITIZER
+constexpr std::uint64_t kTicks = 1'000;  // rendering is slow under a sanitizer
+#else
+constexpr std::uint64_t kTicks = 10'000;
+#endif
+
+// `ticks` ticks of the board after 100 of start-up allocate nothing; the run's summary.
+boards::RunSummary ticks_allocate_nothing(const std::string& file, std::uint64_t ticks) {
   const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + file);
   boards::RunOptions options;
   options.seed = 3;
   boards::Robot robot(board, options);
   robot.start();
-  ASSERT_TRUE(robot.run_ticks(100));  // past start-up: every task has run
-#ifdef TOUCHLINE_UNDER_SANITIZER
-  constexpr std::uint64_t kTicks = 1'000;  // rendering is slow under a sanitizer
-#else
-  constexpr std::uint64_t kTicks = 10'000;
-#endif
+  EXPECT_TRUE(robot.run_ticks(100));  // past start-up: every task has run
   const std::uint64_t before = touchline::testing::heap_allocations();
-  ASSERT_TRUE(robot.run_ticks(kTicks));
+  EXPECT_TRUE(robot.run_ticks(ticks));
   const std::uint64_t during = touchline::testing::heap_allocations() - before;
   EXPECT_EQ(during, 0u);
-  const auto summary = robot.finish(0.0);
-  EXPECT_EQ(summary.ticks, 100 + kTicks);
+  auto summary = robot.finish(0.0);
+  EXPECT_EQ(summary.ticks, 100 + ticks);
+  return summary;
 }
+
+void ten_thousand_ticks_allocate_nothing(const std::string& file) { (void)ticks_allocate_nothing(file, kTicks); }
 }  // namespace
 
 TEST(SteadyState, TenThousandTicksAllocateNothing) { ten_thousand_ticks_allocate_nothing("/boards/sim.toml"); }
 
 TEST(SteadyState, TenThousandTicksOfTheBallBlasterPlayingAllocateNothing) {
   ten_thousand_ticks_allocate_nothing("/boards/sim-ballblaster.toml");
+}
+
+TEST(SteadyState, TheErsowRobotLocatingItselfFromItsOmniCameraAllocatesNothing) {
+  // The omni camera task (its floor view and L-corner detector) and the ERSOW method fused,
+  // from the start of the Table III route to its fourth stop (25 s).
+  const auto summary = ticks_allocate_nothing("/boards/sim-ersow.toml", std::min<std::uint64_t>(kTicks, 5'000));
+  ASSERT_EQ(summary.localization.methods.size(), 3u);
+  EXPECT_EQ(summary.localization.methods[2].name, "ersow");
+#ifndef TOUCHLINE_UNDER_SANITIZER
+  EXPECT_GT(summary.localization.methods[2].fixes, 50u);  // it did locate itself meanwhile
+#endif
 }
 
 TEST(SteadyState, KeepingTheTrackForAPlotAllocatesNothing) {

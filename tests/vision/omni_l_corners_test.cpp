@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <numbers>
 #include <vector>
 
@@ -19,6 +22,7 @@
 #include "touchline/hal/geometry.hpp"
 #include "touchline/vision/colour_class.hpp"
 #include "touchline/vision/omni_l_corners.hpp"
+#include "touchline/vision/radial_distance_fit.hpp"
 
 namespace hal = touchline::hal;
 namespace mocks = touchline::mocks;
@@ -142,6 +146,57 @@ TEST(OmniLCorners, FindsLineCsCornersAtTheirPixels) {
               worst_px, worst_bearing / kDeg, worst_arm / kDeg);
 }
 
+// The sim-ersow board's calibration (boards/calibration/sim-ersow-omni.csv), made the way the
+// paper's Table II was: the robot stood at known distances from an L corner, every 20 cm from
+// 0.4 to 2.6 m, and the corner's pixel radius read, here by this stage on rendered frames (4
+// directions from the corner, the robot turned a different way at each). A sample is kept
+// when the stage finds the corner (within 10 cm on the floor: the robot knows which one it
+// stands at). The file must be what the stage measures now: after a change to the stage,
+// write it again with TOUCHLINE_WRITE_ERSOW_CALIBRATION=FILE and refit it
+// (`touchline calibrate omni`, docs/boards.md).
+std::vector<vision::RadialSample> calibration_samples() {
+  auto stage = make_stage();
+  const std::array<double, 2> corner{8.25, 1.5};  // L+x+y
+  std::vector<vision::RadialSample> out;
+  std::uint64_t seed = 100;
+  for (const double direction_deg : {180.0, 200.0, 225.0, 250.0}) {
+    for (int step = 0; step <= 11; ++step) {
+      const double d = 0.4 + 0.2 * step;
+      const double a = direction_deg * kDeg;
+      const hal::Pose2 robot{corner[0] + d * std::cos(a), corner[1] + d * std::sin(a), 0.37 * step + direction_deg * kDeg};
+      const Frame f = render(robot, ++seed);
+      vision::OmniPercepts p;
+      stage.process(f.view(), p);
+      const Truth t = truth(robot, corner);
+      for (std::size_t i = 0; i < p.corner_count; ++i) {
+        if (std::hypot(p.corners[i].floor_m[0] - t.ahead_m, p.corners[i].floor_m[1] - t.left_m) > 0.1) continue;
+        out.push_back({p.corners[i].radius_px, d});
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+TEST(OmniLCorners, TheBoardsCalibrationSamplesAreWhatTheStageMeasures) {
+  const auto samples = calibration_samples();
+  const std::string file = TOUCHLINE_SOURCE_DIR "/boards/calibration/sim-ersow-omni.csv";
+  if (const char* write = std::getenv("TOUCHLINE_WRITE_ERSOW_CALIBRATION")) {
+    std::ofstream out(write);
+    out.precision(10);
+    out << "radius_px,distance_m\n# The sim-ersow omni camera's L corner L+x+y from 0.4 to 2.6 m, 4 directions, through\n"
+           "# the omni L-corner stage on rendered frames: tests/vision/omni_l_corners_test.cpp\n";
+    for (const auto& s : samples) out << s.radius_px << ',' << s.distance_m << '\n';
+  }
+  const auto stored = vision::read_radial_samples(file);
+  ASSERT_EQ(stored.size(), samples.size()) << file << " is out of date";
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    EXPECT_NEAR(stored[i].radius_px, samples[i].radius_px, 1e-6) << file << " sample " << i + 1;
+    EXPECT_DOUBLE_EQ(stored[i].distance_m, samples[i].distance_m);
+  }
+  EXPECT_GE(samples.size(), 40u);  // of 48: the stage finds the corner nearly everywhere
+}
+
 TEST(OmniLCorners, AFrameOfAnotherSizeIsCountedNotRead) {
   auto stage = make_stage();
   const Frame f = render({7.5, 0.0, 0.0}, 1);
@@ -162,8 +217,11 @@ TEST(OmniLCorners, ProcessingAFrameAllocatesNothing) {
   vision::OmniPercepts out;
   stage.process(a.view(), out);  // warm
   const auto before = touchline::testing::heap_allocations();
+  const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 4; ++i) stage.process((i % 2 ? a : b).view(), out);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 4.0;
   EXPECT_EQ(touchline::testing::heap_allocations(), before);
+  std::printf("omni L-corner stage: %.1f ms a frame\n", ms);
   EXPECT_GE(out.corner_count, 2u);
 }
 

@@ -133,6 +133,14 @@ struct MethodScore {
     double mean_position_error_m = 0.0;
   };
   std::optional<AtStops> at_stops;
+  // The ERSOW method's static fixes (its Table III measure: at_stops, restricted to
+  // [localization] ersow_static_area): how many there were.
+  std::optional<std::uint64_t> static_fixes;
+  // The ERSOW method's naming of the omni camera's L corners (localization/ersow_method.hpp).
+  struct CornerMatching {
+    std::uint64_t frames = 0, seen = 0, matched = 0, ambiguous = 0, unmatched = 0, frames_with_pair = 0;
+  };
+  std::optional<CornerMatching> corner_matching;
 };
 
 // What the fusing filter of method "fused" took in and made of it.
@@ -198,6 +206,19 @@ struct VisionReport {
   double ball_bearing_rmse_deg = 0.0;    // from the robot's centre
   double ball_distance_rel_rmse = 0.0;   // relative to the true distance
   double head_angle_rmse_deg = 0.0;      // the head's angles the percepts used, against the true ones at capture
+};
+
+// The omni camera task's L corners (vision/omni_l_corners.hpp), against the world.
+struct OmniVisionReport {
+  bool enabled = false;  // the board has an omni_camera task
+  std::uint64_t frames = 0;
+  std::uint64_t processed = 0;
+  std::uint64_t corners = 0;          // L corners reported, all frames
+  bool scored = false;                // a simulated world: the rest is measured
+  std::uint64_t field_corners_in_view = 0;  // the field's [[corners]] inside the floor view's reach, per frame
+  std::uint64_t field_corners_found = 0;    // of them, with a reported corner within 10 cm
+  double corner_pixel_rmse_px = 0.0;  // those found, their pixel against the true one (per coordinate)
+  double corner_floor_rmse_m = 0.0;   // and their floor point against the true one
 };
 
 // The route the motion task drove, and where the robot truly stood at its stops.
@@ -310,6 +331,7 @@ struct RunSummary {
   double reverse_collision_s = 0.0;  // a reverse_collision ball sensor active (0 without one)
   double lift_off_s = 0.0;           // a lift_off ball sensor active (0 without one)
   VisionReport vision;
+  OmniVisionReport omni_vision;
   StrategyReport strategy;
   RecordingReport recording;
   ReplayReport replay;
