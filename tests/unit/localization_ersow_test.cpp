@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -22,6 +23,7 @@
 #include "touchline/boards/omni_camera.hpp"
 #include "touchline/boards/vision_config.hpp"
 #include "touchline/localization/ersow.hpp"
+#include "touchline/localization/ersow_method.hpp"
 #include "touchline/localization/fusing_filter.hpp"
 #include "touchline/localization/geometry.hpp"
 #include "touchline/mocks/scene_renderer.hpp"
@@ -791,4 +793,143 @@ TEST(Ersow, TheFusingFilterTakesTheFixes) {
   EXPECT_LT(std::abs(e.pose.x_m - truth.x_m), 3.0 * std::sqrt(e.cov(0, 0)));
   EXPECT_LT(std::abs(e.pose.y_m - truth.y_m), 3.0 * std::sqrt(e.cov(1, 1)));
   EXPECT_LT(std::abs(hal::wrap_angle(e.pose.theta_rad - truth.theta_rad)), 3.0 * std::sqrt(e.cov(2, 2)));
+}
+
+// ---------------------------------------------------------------------------------------
+// The method as the robot runs it (ersow_method.hpp): corners named by the prediction.
+
+namespace {
+// The omni stage's corner for a floor point seen from `robot`: its exact radius through the
+// mirror (eq. 1) and its bearing (eq. 2).
+vision::OmniCorner omni_corner(const hal::Pose2& robot, const Eigen::Vector2d& point) {
+  const Seen s = seen_from(robot, point);
+  vision::OmniCorner c;
+  c.radius_px = mirror().radius_px(s.distance_m).value();
+  c.bearing_rad = s.bearing_rad;
+  c.floor_m = {s.distance_m * std::cos(s.bearing_rad), s.distance_m * std::sin(s.bearing_rad)};
+  return c;
+}
+
+vision::OmniPercepts omni_frame_of(const hal::Pose2& robot, std::initializer_list<Eigen::Vector2d> points) {
+  vision::OmniPercepts p;
+  p.sequence = 4;
+  p.capture_time = kStamp;
+  p.processed = true;
+  for (const auto& x : points) p.corners[p.corner_count++] = omni_corner(robot, x);
+  return p;
+}
+
+loc::PoseEstimate estimate_at(double x, double y, double theta) {
+  loc::PoseEstimate e;
+  e.pose = {x, y, theta};
+  return e;
+}
+
+std::shared_ptr<const loc::RadialRange> mirror_range() { return std::make_shared<loc::MirrorRadialRange>(mirror()); }
+}  // namespace
+
+TEST(ErsowMethod, NamesTheCornersByTheEstimateAndFixesThePose) {
+  // The robot at one of Table III's places; the estimate 0.22 m and 4 degrees off; besides
+  // line C's corners, the penalty area's corner (6.75, 1.5 + 1.75), an L the field does not
+  // list, and a corner nowhere near one of the field's: neither is named.
+  const hal::Pose2 robot{7.15, 0.25, 0.1};
+  loc::ErsowMethod method(ersow_field(), mirror_range());
+  const auto frame = omni_frame_of(robot, {corner_position(corner("L+x+y")), corner_position(corner("L+x-y")),
+                                           Eigen::Vector2d(6.75, 3.25), Eigen::Vector2d(7.5, 0.9)});
+  const auto estimate = estimate_at(7.35, 0.15, 0.1 + 4.0 * kDeg);
+  loc::MethodInputs in;
+  in.omni = &frame;
+  in.estimate = &estimate;
+  in.now = kStamp + std::chrono::milliseconds(40);
+  const auto f = method.locate(in);
+  ASSERT_TRUE(f.valid()) << loc::describe(f.status);
+  EXPECT_EQ(f.method, loc::FixMethod::ersow);
+  EXPECT_EQ(f.stamp, kStamp);  // the frame's capture, not the cycle's
+  const Errors e = errors(f, robot);
+  EXPECT_LT(e.position_m, 0.002);  // the mirror's table, exactly inverted
+  EXPECT_LT(e.heading_rad, 0.1 * kDeg);
+  const auto& c = method.counters();
+  EXPECT_EQ(c.frames, 1u);
+  EXPECT_EQ(c.corners_seen, 4u);
+  EXPECT_EQ(c.corners_matched, 2u);
+  EXPECT_EQ(c.corners_unmatched, 2u);
+  EXPECT_EQ(c.corners_ambiguous, 0u);
+  EXPECT_EQ(c.frames_with_pair, 1u);
+}
+
+TEST(ErsowMethod, AnEstimateOutsideTheGateNamesNothing) {
+  const hal::Pose2 robot{7.15, 0.25, 0.0};
+  loc::ErsowMethod method(ersow_field(), mirror_range(), {.gate_m = 0.5});
+  const auto frame = omni_frame_of(robot, {corner_position(corner("L+x+y")), corner_position(corner("L+x-y"))});
+  const auto estimate = estimate_at(7.15, -0.45, 0.0);  // 0.7 m to the right
+  loc::MethodInputs in;
+  in.omni = &frame;
+  in.estimate = &estimate;
+  const auto f = method.locate(in);
+  EXPECT_EQ(f.status, loc::FixStatus::too_few_landmarks);
+  EXPECT_EQ(method.counters().corners_unmatched, 2u);
+  EXPECT_EQ(method.counters().frames_with_pair, 0u);
+}
+
+TEST(ErsowMethod, AmbiguousCornersAreNotUsed) {
+  const hal::Pose2 robot{7.15, 0.25, 0.0};
+  // Two seen corners by the same field corner (one a false L 20 cm from it): neither.
+  {
+    loc::ErsowMethod method(ersow_field(), mirror_range());
+    const auto frame = omni_frame_of(robot, {corner_position(corner("L+x+y")), corner_position(corner("L+x+y")) +
+                                                                                   Eigen::Vector2d(-0.2, 0.0),
+                                             corner_position(corner("L+x-y"))});
+    const auto estimate = estimate_at(robot.x_m, robot.y_m, robot.theta_rad);
+    loc::MethodInputs in;
+    in.omni = &frame;
+    in.estimate = &estimate;
+    EXPECT_EQ(method.locate(in).status, loc::FixStatus::too_few_landmarks);
+    EXPECT_EQ(method.counters().corners_ambiguous, 2u);
+    EXPECT_EQ(method.counters().corners_matched, 1u);
+  }
+  // A gate wider than half the 3 m between line C's corners: a corner seen midway is near both.
+  {
+    loc::ErsowMethod method(ersow_field(), mirror_range(), {.gate_m = 1.6});
+    const auto frame = omni_frame_of(robot, {Eigen::Vector2d(8.25, 0.0), corner_position(corner("L+x-y"))});
+    const auto estimate = estimate_at(robot.x_m, robot.y_m, robot.theta_rad);
+    loc::MethodInputs in;
+    in.omni = &frame;
+    in.estimate = &estimate;
+    EXPECT_EQ(method.locate(in).status, loc::FixStatus::too_few_landmarks);
+    EXPECT_EQ(method.counters().corners_ambiguous, 1u);  // midway, near both
+    EXPECT_EQ(method.counters().corners_matched, 1u);
+  }
+}
+
+TEST(ErsowMethod, NoNewFrameIsNoAttempt) {
+  loc::ErsowMethod method(ersow_field(), mirror_range());
+  const auto estimate = estimate_at(7.0, 0.0, 0.0);
+  loc::MethodInputs in;
+  in.estimate = &estimate;
+  EXPECT_EQ(method.locate(in).status, loc::FixStatus::no_measurement);
+  vision::OmniPercepts unreadable;  // a frame of another size: processed false
+  in.omni = &unreadable;
+  EXPECT_EQ(method.locate(in).status, loc::FixStatus::no_measurement);
+  EXPECT_EQ(method.counters().frames, 0u);
+  EXPECT_THROW(loc::ErsowMethod(ersow_field(), nullptr), std::invalid_argument);
+  EXPECT_THROW(loc::ErsowMethod(ersow_field(), mirror_range(), {.gate_m = 0.0}), std::invalid_argument);
+  field::Field no_corners = ersow_field();
+  no_corners.corners.resize(1);
+  EXPECT_THROW(loc::ErsowMethod(no_corners, mirror_range()), std::invalid_argument);
+}
+
+TEST(ErsowMethod, LocatingAllocatesNothing) {
+  const hal::Pose2 robot{7.35, -0.45, -0.2};
+  loc::ErsowMethod method(ersow_field(), mirror_range());
+  const auto frame = omni_frame_of(robot, {corner_position(corner("L+x+y")), corner_position(corner("L+x-y")),
+                                           Eigen::Vector2d(6.75, -3.25)});
+  const auto estimate = estimate_at(7.3, -0.4, -0.2);
+  loc::MethodInputs in;
+  in.omni = &frame;
+  in.estimate = &estimate;
+  const auto before = touchline::testing::heap_allocations();
+  int valid = 0;
+  for (int i = 0; i < 100; ++i) valid += method.locate(in).valid();
+  EXPECT_EQ(touchline::testing::heap_allocations(), before);
+  EXPECT_EQ(valid, 100);
 }

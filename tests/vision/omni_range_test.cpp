@@ -635,4 +635,51 @@ TEST(CalibrateOmniCommand, FitsTheSamplesAndWritesTheChoice) {
   std::filesystem::remove_all(dir);
 }
 
+// The fits' TOML read back (what a board's ERSOW method loads): every form gives the
+// distances its fitted curve gives, "best" is the chosen one, and a missing form, a model form
+// without its mirror or a broken file is refused with the file and line.
+TEST(RadialDistanceFit, TheTomlReadsBackEveryForm) {
+  const auto nominal = std::make_shared<const vision::OmniGroundModel>(ersow().intrinsics, ersow().viewpoint_height_m);
+  const auto fit = vision::RadialDistanceFit::fit(ersow_samples(), {}, nominal);
+  const auto dir = std::filesystem::temp_directory_path() / ("touchline-omni-toml-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "omni.toml";
+  std::ofstream(file) << vision::radial_fit_toml(fit, "a test");
+  for (const auto& c : fit.curves()) {
+    const auto read = vision::read_radial_curve(file, vision::radial_form_name(c.form), nominal);
+    EXPECT_EQ(read.form, c.form);
+    EXPECT_NEAR(read.heldout_rmse_m, c.heldout_rmse_m, 1e-9);
+    for (double r = c.min_radius_px; r <= c.max_radius_px; r += 7.3) {
+      const auto want = c.distance_m(r), got = read.distance_m(r);
+      ASSERT_EQ(want.has_value(), got.has_value()) << vision::radial_form_name(c.form) << " at " << r;
+      if (want) {
+        EXPECT_NEAR(*got, *want, 1e-7 * std::max(1.0, *want)) << vision::radial_form_name(c.form) << " at " << r;
+      }
+    }
+  }
+  EXPECT_EQ(vision::read_radial_curve(file, "best", nominal).form, fit.best().form);
+  const auto message = [&](const std::filesystem::path& f, std::string_view form,
+                           std::shared_ptr<const vision::OmniGroundModel> m) -> std::string {
+    try {
+      (void)vision::read_radial_curve(f, form, std::move(m));
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_NE(message(file, "cubic", nominal).find("'cubic' is no fit's form"), std::string::npos);
+  EXPECT_NE(message(file, "model_height", nullptr).find("needs the nominal mirror"), std::string::npos);
+  std::ofstream(dir / "old.toml") << "[omni_range]\nform = \"linear\"\n";
+  EXPECT_NE(message(dir / "old.toml", "best", nullptr).find("old.toml:1: no [omni_range.linear] table"), std::string::npos)
+      << message(dir / "old.toml", "best", nullptr);
+  std::ofstream(dir / "bad.toml") << "[omni_range.linear]\ndegree = 1\nx_mid_px = 1\nx_half_px = 1\n"
+                                     "min_radius_px = 0\nmax_radius_px = 9\nheldout_rmse_m = 0\ncoefficients = [1]\n";
+  EXPECT_NE(message(dir / "bad.toml", "linear", nullptr).find("bad.toml:8: [omni_range.linear] coefficients: expected an array of 2"),
+            std::string::npos)
+      << message(dir / "bad.toml", "linear", nullptr);
+  std::ofstream(dir / "broken.toml") << "[omni_range\n";
+  EXPECT_NE(message(dir / "broken.toml", "best", nullptr).find("broken.toml:1: not valid TOML"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace

@@ -22,7 +22,7 @@ void write_curve_keys(std::ostream& out, const RadialCurve& c) {
 
 std::string radial_fit_toml(const RadialDistanceFit& fit, const std::string& header) {
   std::ostringstream out;
-  out.precision(10);
+  out.precision(17);  // read back to the same double
   out << "# " << header << "\n";
   for (const auto& c : fit.curves()) {
     out << "# " << radial_form_name(c.form) << ": held-out RMSE " << c.heldout_rmse_m << " m\n";
