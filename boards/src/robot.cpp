@@ -1218,7 +1218,9 @@ class Robot::Impl {
     if (world_ && fused_) l.methods.push_back(score("odometry", truth_.odometry, truth_.odometry_at_stops));
     if (localizer_) {
       const auto& c = localizer_->counters();
-      if (world_) l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted;
+      if (world_) {
+        l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted + c.fixes.accepted;
+      }
       if (world_ && ballblaster_channel_) {
         MethodScore b = score("ballblaster", truth_.ballblaster, truth_.ballblaster_at_stops);
         b.fixes = c.ballblaster_corners.accepted;

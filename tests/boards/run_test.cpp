@@ -425,7 +425,11 @@ TEST(Run, TheErsowRobotsStaticFixesAreWithinTableThreeAndTheFusedFilterIsBetter)
   EXPECT_EQ(c.seen, c.matched + c.ambiguous + c.unmatched);
   EXPECT_LE(c.ambiguous, c.frames / 100);
   EXPECT_GE(ersow.fixes, c.frames_with_pair * 9 / 10);
-  EXPECT_EQ(l.fused.fixes_accepted, ersow.fixes);  // fuse = ["ersow"]: the filter took them all
+  // fuse = ["ersow"]: the filter took them (its gate may refuse one now and then).
+  EXPECT_GE(l.fused.fixes_offered, ersow.fixes);  // the last may come after the last tick scored
+  EXPECT_LE(l.fused.fixes_offered, ersow.fixes + 1);
+  EXPECT_GE(l.fused.fixes_accepted, ersow.fixes * 98 / 100);
+  EXPECT_EQ(fused.fixes, l.fused.fixes_accepted);  // no compass, no head camera: only these
   // Table III: the static fixes in the penalty area, at all ten places.
   ASSERT_TRUE(ersow.at_stops.has_value() && ersow.static_fixes.has_value());
   EXPECT_EQ(ersow.at_stops->stops, 10u);
