@@ -710,6 +710,33 @@ TEST(Board, AComparedMethodNeedsWhatItRunsOn) {
   EXPECT_THAT(d.message, HasSubstr("found 'balblaster'"));
 }
 
+TEST(Board, TheErsowMethodNeedsTheOmniCameraTask) {
+  const auto d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"ersow\"]"));
+  EXPECT_THAT(d.message, HasSubstr("the ERSOW method fixes from the omni camera task's L corners, but "
+                                   "[executive.tasks] has no 'omni_camera' task"));
+  EXPECT_THAT(d.hint, HasSubstr("omni_camera = { divisor = 40"));
+}
+
+TEST(Board, TheErsowMethodsCalibrationMustLoad) {
+  // A fitted form needs its file; a file that is not there is a run error naming it.
+  auto board = boards::load_board(touchline::testing::source_dir() / "boards" / "sim-ersow.toml");
+  auto entry = board.localization.entries().at("ersow_range_file");
+  entry.value = boards::ParamValue(std::string("calibration/none.toml"));
+  board.localization.set("ersow_range_file", entry);
+  try {
+    boards::Robot robot(board, {});
+    ADD_FAILURE() << "no error";
+  } catch (const boards::RunError& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("calibration/none.toml"));
+  }
+  entry.value = boards::ParamValue(std::string("calibration/sim-ersow-omni.toml"));
+  board.localization.set("ersow_range_file", entry);
+  auto form = board.localization.entries().at("ersow_range");
+  form.value = boards::ParamValue(std::string("linear"));
+  board.localization.set("ersow_range", form);
+  EXPECT_NO_THROW(boards::Robot(board, {}));  // the paper's line is in the file too
+}
+
 TEST(Board, OnlyAComparedPaperMethodIsFused) {
   auto d = single(replaced(sim_board_text(), "compare = [\"ballblaster\"]", "compare = [\"ballblaster\"]\nfuse = [\"ballblaster\"]"));
   EXPECT_EQ(d.message, "fuse: 'ballblaster' is not a paper method");
