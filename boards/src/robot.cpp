@@ -495,11 +495,14 @@ class Robot::Impl {
 
   // Each paper method's attempt on this cycle's inputs, published; a fix the board fuses
   // goes into the filter.
-  void run_paper_methods(const TickContext& ctx, const executive::Sample<vision::Percepts>* percepts,
+  void run_paper_methods(const TickContext& ctx, const localization::OdometrySteps& steps,
+                         const executive::Sample<vision::Percepts>* percepts,
                          const executive::Sample<hal::CompassSample>* compass,
                          const executive::Sample<vision::OmniPercepts>* omni) {
     localization::MethodInputs in;
     in.now = ctx.release;
+    in.odometry = &steps;
+    in.estimate_stamp = localizer_->stamp();
     if (percepts && percepts->written() && percepts->version != method_percepts_version_) {
       method_percepts_version_ = percepts->version;
       in.percepts = &percepts->value;
@@ -516,7 +519,7 @@ class Robot::Impl {
       if (fix.status == localization::FixStatus::no_measurement) continue;
       ++run->attempts;
       run->writer.write(fix, fix.stamp);
-      if (run->fuse) localizer_->add_fix(fix);
+      if (run->fuse && fix.valid()) run->method->fuse(*localizer_, fix);
     }
   }
 
@@ -541,7 +544,7 @@ class Robot::Impl {
         if (percepts->written()) localizer_->add_percepts(percepts->value);
       }
       const executive::Sample<vision::OmniPercepts>* omni = omni_percepts_channel_ ? &omni_percepts_reader_.read() : nullptr;
-      if (!paper_methods_.empty()) run_paper_methods(ctx, percepts, heading, omni);
+      if (!paper_methods_.empty()) run_paper_methods(ctx, steps.value, percepts, heading, omni);
       estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
       correction_writer_.write(localizer_->correction(), localizer_->stamp());
       if (const auto* b = localizer_->ballblaster()) ballblaster_writer_.write(b->estimate(), localizer_->stamp());
@@ -1193,6 +1196,7 @@ class Robot::Impl {
       m.nees_mean = e.nees_mean();
       m.nees_within_95 = e.nees_within_95();
       m.correct_block_rate = e.correct_block_rate();
+      m.centred_block_rate = e.centred_block_rate();
       if (has_stops) {
         m.at_stops = MethodScore::AtStops{at_stops.stops(), at_stops.mean_abs_dx_m(), at_stops.mean_abs_dy_m(),
                                           hal::rad_to_deg(at_stops.mean_abs_dheading_rad()),
