@@ -25,6 +25,7 @@ touchline_library(boards SOURCES
   src/strategy_config.cpp
   src/paper_methods.cpp
   src/avbsls_calibration.cpp
+  src/ersow_config.cpp
   src/robot.cpp
   src/run_summary.cpp
   src/run_track.cpp

@@ -19,6 +19,7 @@ touchline_library(vision SOURCES
   src/l_corner.cpp
   src/omni_ground_model.cpp
   src/radial_distance_fit.cpp
+  src/radial_curve_toml.cpp
   src/ssd_detector.cpp
   src/colour_space.cpp
   src/colour_table.cpp
@@ -30,6 +31,7 @@ touchline_library(vision SOURCES
   src/goal_corners.cpp
   src/frame_pipeline.cpp
   src/omni_floor_view.cpp
+  src/omni_l_corners.cpp
   src/csv_numbers.cpp
   DEPENDS touchline::hal touchline::field
   PRIVATE_DEPENDS touchline::opencv ZXing::ZXing PkgConfig::APRILTAG touchline::image tomlplusplus::tomlplusplus)

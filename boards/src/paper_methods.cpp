@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "ersow_config.hpp"
 #include "touchline/boards/diagnostics.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/localization/avbsls_method.hpp"
@@ -84,13 +85,14 @@ std::unique_ptr<localization::PaperMethod> make_sauro(const Board& board) {
 }  // namespace
 
 const std::vector<std::string>& paper_method_names() {
-  static const std::vector<std::string> names = {"avbsls", "sauro"};
+  static const std::vector<std::string> names = {"avbsls", "ersow", "sauro"};
   return names;
 }
 
 std::unique_ptr<localization::PaperMethod> make_paper_method(const Board& board, const std::string& name) {
   if (name == "avbsls") return make_avbsls(board);
   if (name == "sauro") return make_sauro(board);
+  if (name == "ersow") return make_ersow_method(board);
   refuse(board, "compare", "compare: no paper method is called '" + name + "'");
 }
 

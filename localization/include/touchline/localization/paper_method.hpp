@@ -18,6 +18,7 @@
 #include "touchline/localization/pose_fix.hpp"
 #include "touchline/localization/robot_localizer.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
+#include "touchline/vision/omni_l_corners.hpp"
 
 namespace touchline::localization {
 
@@ -28,6 +29,7 @@ struct MethodInputs {
   const PoseEstimate* estimate = nullptr;       // the fused filter's, before this cycle's fixes
   hal::Timestamp estimate_stamp{};              // ... at the time of its newest odometry step
   const OdometrySteps* odometry = nullptr;      // the odometry task's newest steps
+  const vision::OmniPercepts* omni = nullptr;   // the omni camera's L corners, when a new frame came this cycle
 };
 
 // A heading known at `known_at` moved to `t` by the odometry's turn between the two: the
