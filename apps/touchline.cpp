@@ -19,6 +19,7 @@
 #include "log_command.hpp"
 #include "summary_output.hpp"
 #include "pid_command.hpp"
+#include "stop_signals.hpp"
 #include "vision_command.hpp"
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/registry.hpp"
@@ -111,6 +112,8 @@ int run_command(const RunArgs& a) {
   }
 
   options.record_file = record;
+  // From here on SIGTERM and SIGINT stop the robot safely and end the run with its summary.
+  options.stop_request = &touchline::apps::install_stop_signals();
 
   const auto summary = touchline::boards::run_robot(board, options);
   if (const int status = touchline::apps::report_summary(summary, summary_file, quiet); status != kOk) return status;
@@ -122,6 +125,11 @@ int run_command(const RunArgs& a) {
     if (!quiet) std::cout << "plot written to " << plot_file << '\n';
   }
   for (const auto& w : summary.realtime_warnings) std::cerr << "touchline: warning: " << w << '\n';
+  if (summary.stopped_on_request) {
+    // A stop asked for is a success (systemd's `stop` sends SIGTERM): exit 0.
+    std::fprintf(stderr, "touchline: stopped by %s after %.3f s: wheels to zero, head held, %.1f ms after the signal\n",
+                 touchline::boards::signal_name(summary.stop_signal).c_str(), summary.duration_s, summary.stop_latency_ms);
+  }
   if (summary.stopped_by_overrun) {
     std::cerr << "touchline: stopped: task '" << summary.stopped_task << "' overran its deadline (policy stop)\n";
     return kFailure;

@@ -5,5 +5,6 @@ touchline_library(executive SOURCES
   src/logical_clock.cpp
   src/realtime.cpp
   src/statistics.cpp
+  src/stop_request.cpp
   src/trace_hash.cpp
   DEPENDS touchline::hal Threads::Threads)

@@ -86,6 +86,10 @@ touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_
 touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal touchline::image ZLIB::ZLIB)
 add_dependencies(cli_test touchline)
+# SIGTERM stops `touchline run` safely (issue #11): a child process on the real clock, its log read back.
+touchline_test(stop_signal_test SERIAL SOURCES cli/stop_signal_test.cpp
+               DEPENDS touchline::recording nlohmann_json::nlohmann_json)
+add_dependencies(stop_signal_test touchline)
 
 # Tests inside a real Linux kernel in QEMU (label `kernel`).
 add_subdirectory(kernel)

@@ -430,6 +430,7 @@ class Robot::Impl {
     }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
     exec_->set_safe_stop([this] { safe_stop(); });
+    exec_->set_stop_request(options_.stop_request);
     // The tick thread must not block on stderr: overruns go into a fixed ring, printed
     // between chunks of ticks by drain_overrun_log().
     exec_->set_overrun_log([this](const std::string& task, std::uint64_t tick, std::uint64_t count) {
@@ -470,9 +471,14 @@ class Robot::Impl {
     estimate_writer_ = exec_->writes(id, estimate);
   }
 
-  // An overrun with policy `stop`: wheels to zero, the head holds where it is.
+  // An overrun with policy `stop`, or a stop request: wheels to zero, the head holds where it is.
   void safe_stop() {
-    if (auto* drive = as<hal::WheelDrive>(devices_, "drive")) (void)drive->set_wheel_speeds({});
+    if (auto* drive = as<hal::WheelDrive>(devices_, "drive")) {
+      (void)drive->set_wheel_speeds({});
+      // Software speed loops (pid) are run by the wheels task, which runs no more: a zero
+      // target alone would leave the motors at their last duty. Stopping sets it to zero.
+      if (drive->runs_loops()) (void)drive->stop();
+    }
     if (auto* head = as<hal::PanTiltHead>(devices_, "pan_tilt")) {
       if (auto s = head->read_state(kHeadReadTimeout)) {
         (void)head->command({s->pan_rad, s->tilt_rad, 0.0});
@@ -829,9 +835,12 @@ class Robot::Impl {
     s.wakeup_latency = {lat.count(), lat.percentile_us(0.5), lat.percentile_us(0.99), lat.max_us(), lat.mean_us()};
     s.realtime_warnings = exec_->realtime_warnings();
     if (const auto& stop = exec_->stop_reason()) {
-      s.stopped_by_overrun = true;
+      s.stopped_by_overrun = stop->cause == executive::StopReason::Cause::overrun;
+      s.stopped_on_request = stop->cause == executive::StopReason::Cause::request;
       s.stopped_task = stop->task;
       s.stopped_at_tick = stop->tick;
+      s.stop_signal = stop->request_cause;
+      s.stop_latency_ms = static_cast<double>(stop->request_to_safe_stop_ns) / 1e6;
     }
     for (auto id : exec_->execution_order()) {
       const auto& c = exec_->task_config(id);

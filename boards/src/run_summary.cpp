@@ -1,7 +1,9 @@
 // The run summary as JSON (for scripts and CI) and as text (for people).
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -203,6 +205,9 @@ std::string summary_json(const RunSummary& s) {
         {"stopped_by_overrun", s.stopped_by_overrun},
         {"stopped_task", s.stopped_task},
         {"stopped_at_tick", s.stopped_at_tick},
+        {"stopped_on_request", s.stopped_on_request},
+        {"stop_signal", signal_name(s.stop_signal)},
+        {"stop_latency_ms", s.stop_latency_ms},
         {"realtime_warnings", s.realtime_warnings},
         {"tasks", tasks}}},
       {"localization", localization_json(s.localization)},
@@ -248,6 +253,12 @@ std::string summary_json(const RunSummary& s) {
   return out.dump(2) + "\n";
 }
 
+std::string signal_name(int signal) {
+  if (signal == 0) return {};
+  const char* abbrev = sigabbrev_np(signal);
+  return abbrev != nullptr ? std::string("SIG") + abbrev : "signal " + std::to_string(signal);
+}
+
 std::string summary_text(const RunSummary& s) {
   std::ostringstream out;
   out << std::fixed;
@@ -266,6 +277,11 @@ std::string summary_text(const RunSummary& s) {
   if (s.stopped_by_overrun) {
     out << "  STOPPED: task '" << s.stopped_task << "' overran its deadline at tick " << s.stopped_at_tick
         << " and its policy is stop\n";
+  }
+  if (s.stopped_on_request) {
+    out << "  STOPPED: " << (s.stop_signal != 0 ? signal_name(s.stop_signal) : std::string("a stop request"))
+        << " before tick " << s.stopped_at_tick << ": wheels to zero, head held, " << std::setprecision(1)
+        << s.stop_latency_ms << " ms after it came\n";
   }
   out << "  task           rate    thread  releases  overruns   skipped   mean us    max us\n";
   for (const auto& t : s.tasks) {

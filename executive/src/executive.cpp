@@ -341,6 +341,10 @@ bool Executive::run_ticks(std::uint64_t n) {
         if (ticks_run_ >= end) break;
       }
     }
+    if (stop_request_ != nullptr && stop_request_->requested()) {
+      stop_on_request(release);
+      return false;
+    }
     if (!process_tick(release)) return false;
     ++ticks_run_;
     tick_in_cycle_ = (tick_in_cycle_ + 1) % hyperperiod_;
@@ -370,6 +374,19 @@ bool Executive::process_tick(hal::Timestamp release) {
   if (after_tick_) after_tick_(TickContext{ticks_run_, release});
   LogicalClock::leave_release();
   return true;
+}
+
+// The same way out as an overrun's with policy `stop`, at the release of a tick that
+// does not run: the devices see the safe stop at that tick's logical time.
+void Executive::stop_on_request(hal::Timestamp release) {
+  current_tick_ = ticks_run_;
+  LogicalClock::enter_release(release);
+  wait_for_workers(std::chrono::milliseconds(500));
+  if (safe_stop_) safe_stop_();
+  LogicalClock::leave_release();
+  const std::int64_t done = StopRequest::monotonic_ns();
+  stop_reason_ = StopReason{{}, current_tick_, StopReason::Cause::request, stop_request_->cause(),
+                            done - stop_request_->requested_at_ns()};
 }
 
 // At a release of `g`: is its last execution finished by now? If so its outputs are
@@ -422,7 +439,7 @@ void Executive::record_overrun(Group& g) {
     overrun_log_(t.config.name, current_tick_, t.stats.overruns);
   }
   if (t.config.overrun == OverrunPolicy::stop && !stop_reason_) {
-    stop_reason_ = StopReason{t.config.name, current_tick_};
+    stop_reason_ = StopReason{t.config.name, current_tick_, StopReason::Cause::overrun, 0, 0};
   }
 }
 

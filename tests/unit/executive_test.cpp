@@ -405,6 +405,57 @@ TEST(Executive, StopPolicyCallsTheSafeStopAndEndsTheRun) {
   EXPECT_FALSE(rig.exec.run_ticks(1));  // a stopped executive stays stopped
 }
 
+TEST(Executive, AStopRequestIsSeenBeforeTheNextTickAndEndsTheRunSafely) {
+  ex::TaskConfig vision{"vision", 4, 0};
+  OverrunRig rig(vision);
+  ex::StopRequest request;
+  rig.exec.set_stop_request(&request);
+  ex::LogicalClock devices_clock(rig.clock);
+  hal::Timestamp tick_6{}, safe_stop_at{};
+  rig.exec.set_safe_stop([&] {
+    ++rig.safe_stops;
+    safe_stop_at = devices_clock.now();
+  });
+  // A signal arrives while tick 6 runs (the request as a handler makes it).
+  rig.exec.set_after_tick([&](const ex::TickContext& c) {
+    if (c.tick != 6) return;
+    tick_6 = c.release;
+    request.request(15);
+  });
+  EXPECT_TRUE(rig.exec.run_ticks(5));
+  EXPECT_FALSE(rig.exec.run_ticks(100));
+  EXPECT_EQ(rig.safe_stops, 1);
+  // The devices see the safe stop at the logical time of the tick that did not run.
+  EXPECT_EQ(safe_stop_at, tick_6 + 5ms);
+  EXPECT_EQ(rig.exec.ticks_run(), 7u);  // ticks 0..6 ran; tick 7 did not
+  EXPECT_EQ(rig.seen_values.size(), 7u);
+  ASSERT_TRUE(rig.exec.stop_reason().has_value());
+  EXPECT_EQ(rig.exec.stop_reason()->cause, ex::StopReason::Cause::request);
+  EXPECT_EQ(rig.exec.stop_reason()->tick, 7u);
+  EXPECT_EQ(rig.exec.stop_reason()->request_cause, 15);
+  EXPECT_TRUE(rig.exec.stop_reason()->task.empty());
+  EXPECT_GE(rig.exec.stop_reason()->request_to_safe_stop_ns, 0);
+  EXPECT_LT(rig.exec.stop_reason()->request_to_safe_stop_ns, 100'000'000);
+  EXPECT_EQ(rig.exec.task_stats(0).overruns, 0u);
+  EXPECT_FALSE(rig.exec.run_ticks(1));  // stopped stays stopped
+  EXPECT_EQ(rig.safe_stops, 1);
+}
+
+TEST(Executive, AStopRequestKeepsItsFirstTimeAndCause) {
+  ex::StopRequest request;
+  EXPECT_FALSE(request.requested());
+  EXPECT_EQ(request.requested_at_ns(), 0);
+  const auto before = ex::StopRequest::monotonic_ns();
+  request.request(15);
+  const auto at = request.requested_at_ns();
+  EXPECT_GE(at, before);
+  EXPECT_LE(at, ex::StopRequest::monotonic_ns());
+  request.request(2);
+  EXPECT_TRUE(request.requested());
+  EXPECT_EQ(request.requested_at_ns(), at);
+  EXPECT_EQ(request.cause(), 15);
+}
+
 TEST(Executive, TheOverrunIsCountedAgainstTheTaskThatWasRunning) {
   ex::VirtualClock clock;
   ex::Executive exec(five_ms(), clock);

@@ -16,6 +16,7 @@
 #include "touchline/boards/run_track.hpp"
 #include "touchline/control/route.hpp"
 #include "touchline/executive/realtime.hpp"
+#include "touchline/executive/stop_request.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/mocks/sim_world.hpp"
 
@@ -62,6 +63,9 @@ struct RunOptions {
   // A replay (replay_robot()): the devices answer from this session's log, in virtual
   // time, with no simulated world.
   recording::ReplaySession* replay = nullptr;
+  // Looked at before every tick: once requested (a SIGTERM's handler), the robot stops
+  // safely (wheels to zero, the head holds) and the run ends with its summary.
+  const executive::StopRequest* stop_request = nullptr;
 };
 
 struct TaskReport {
@@ -297,6 +301,10 @@ struct RunSummary {
   bool stopped_by_overrun = false;  // a task with policy `stop` overran: the run ended early
   std::string stopped_task;
   std::uint64_t stopped_at_tick = 0;
+  // A StopRequest (SIGTERM, SIGINT) ended the run early, safely, before tick stopped_at_tick.
+  bool stopped_on_request = false;
+  int stop_signal = 0;               // the request's cause: the signal's number (touchline run's)
+  double stop_latency_ms = 0.0;      // from the request to the safe stop's last command
 
   LocalizationReport localization;
   std::vector<DeviceReport> devices;  // by role
@@ -367,5 +375,7 @@ RunSummary replay_robot(const std::string& log_file, const ReplayOptions& option
 std::string summary_json(const RunSummary& summary);
 // The summary as a few lines for people.
 std::string summary_text(const RunSummary& summary);
+// "SIGTERM" for 15 (RunSummary::stop_signal); empty for 0.
+std::string signal_name(int signal);
 
 }  // namespace touchline::boards

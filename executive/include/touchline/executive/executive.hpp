@@ -19,7 +19,8 @@
 // Overruns. An execution that has not finished by its deadline is an overrun, counted
 // against the task that was running. Policy `skip`: the group's next release is skipped
 // and its outputs are published one release late (readers see the old version until
-// then). Policy `stop`: the safe-stop hook runs and run_ticks() returns false. A late
+// then). Policy `stop`: the safe-stop hook runs and run_ticks() returns false. So it does
+// when a StopRequest (set_stop_request) is seen before a tick: a signal's way out. A late
 // wake-up of the tick thread by a period or more skips the missed ticks (slips); there
 // is no rush to catch up.
 //
@@ -40,6 +41,7 @@
 #include "touchline/executive/channel.hpp"
 #include "touchline/executive/realtime.hpp"
 #include "touchline/executive/statistics.hpp"
+#include "touchline/executive/stop_request.hpp"
 #include "touchline/executive/trace_hash.hpp"
 #include "touchline/hal/clock.hpp"
 
@@ -95,8 +97,14 @@ struct TickContext {
 };
 
 struct StopReason {
-  std::string task;    // the task whose overrun stopped the run
-  std::uint64_t tick;  // the deadline it missed
+  enum class Cause : unsigned char { overrun, request };
+  std::string task;    // overrun: the task whose overrun stopped the run
+  std::uint64_t tick;  // overrun: the deadline it missed; request: the tick it was seen before
+  Cause cause = Cause::overrun;
+  int request_cause = 0;  // request: StopRequest::cause() (a signal number)
+  // request: from the request to the safe stop's return, on CLOCK_MONOTONIC (also in
+  // virtual time, where it is how long the program took to stop, not schedule time).
+  std::int64_t request_to_safe_stop_ns = 0;
 };
 
 using TaskId = std::size_t;
@@ -132,6 +140,11 @@ class Executive {
   // Runs on the tick thread when a task with policy `stop` overruns: wheels to zero,
   // servos hold.
   void set_safe_stop(std::function<void()> hook) { safe_stop_ = std::move(hook); }
+  // Looked at before every tick (a load of an atomic): once requested, the running
+  // executions finish, the safe-stop hook runs and run_ticks() returns false, with
+  // stop_reason() saying so. Within one base period of the request, plus the time the
+  // workers take to finish (at most 500 ms). Null: none (the default).
+  void set_stop_request(const StopRequest* request) { stop_request_ = request; }
   // Told of overruns on the tick thread, throttled: a task's first overrun, then at most one
   // report per second of schedule time, with the count so far (what was not reported is in
   // the count). For a log line; it should not block.
@@ -227,6 +240,7 @@ class Executive {
   void order_group(Group& group);
   void start_threads();
   bool process_tick(hal::Timestamp release);
+  void stop_on_request(hal::Timestamp release);
   bool resolve(Group& g, hal::Timestamp release);  // true: release it now
   void release_group(Group& g, hal::Timestamp release);
   void execute_group(Group& g);                    // runs the tasks (inline or in the worker)
@@ -242,6 +256,7 @@ class Executive {
   std::vector<Task> tasks_;
   std::deque<Group> groups_;             // fastest first; stable addresses for the workers
   std::function<void()> safe_stop_;
+  const StopRequest* stop_request_ = nullptr;
   std::function<void(const TickContext&)> after_tick_;
   OverrunLog overrun_log_;
   bool loaded_ = false;
