@@ -90,6 +90,9 @@ add_dependencies(cli_test touchline)
 touchline_test(stop_signal_test SERIAL SOURCES cli/stop_signal_test.cpp
                DEPENDS touchline::recording nlohmann_json::nlohmann_json)
 add_dependencies(stop_signal_test touchline)
+# The systemd unit (systemd-analyze verify, its ExecStart run) and the udev rules of deploy/.
+touchline_test(deploy_files_test SOURCES deploy/deploy_files_test.cpp DEPENDS touchline::hal)
+add_dependencies(deploy_files_test touchline)
 
 # Tests inside a real Linux kernel in QEMU (label `kernel`).
 add_subdirectory(kernel)
