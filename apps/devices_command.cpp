@@ -2,12 +2,14 @@
 
 #include "devices_command.hpp"
 
+#include "device_access.hpp"
 #include "exit_status.hpp"
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <variant>
 #include <vector>
 
@@ -34,8 +36,23 @@ struct Requirement {
 // for a USB HID device that is the same identity, with a hidraw node.
 bool is_hid_name(const std::string& value) { return value.rfind("hid:", 0) == 0; }
 
+// A GPIO chip by its kernel name ("gpiochip0", as libgpiod takes it): the node /dev/gpiochip0.
+bool is_gpiochip_name(const std::string& value) {
+  return value.size() > 8 && value.rfind("gpiochip", 0) == 0 &&
+         value.find_first_not_of("0123456789", 8) == std::string::npos;
+}
+
 bool names_a_device(const std::string& value) {
-  return drivers::is_usb_name(value) || is_hid_name(value) || value.rfind("/dev/", 0) == 0;
+  return drivers::is_usb_name(value) || is_hid_name(value) || value.rfind("/dev/", 0) == 0 || is_gpiochip_name(value);
+}
+
+// The first node the user may not read and write, with why and what fixes it.
+template <class Nodes>
+std::optional<std::string> first_access_problem(const Nodes& nodes) {
+  for (const auto& n : nodes) {
+    if (auto problem = node_access_problem(n)) return problem;
+  }
+  return std::nullopt;
 }
 
 std::vector<Requirement> requirements_of(const boards::Board& board) {
@@ -86,16 +103,24 @@ void judge(Requirement& r, const std::vector<drivers::UsbDevice>& devices) {
       r.satisfied_by = matching.front()->sysfs_name;
       r.reason = "the device is there but has no node (is its driver loaded?)";
     } else {
-      r.satisfied = true;
       r.satisfied_by = matching.front()->sysfs_name;
-      r.reason = join_nodes(*matching.front());
+      std::vector<std::string> nodes;
+      for (const auto& n : matching.front()->nodes) nodes.push_back(n.path);
+      const auto problem = first_access_problem(nodes);
+      r.satisfied = !problem;
+      r.reason = problem ? *problem : join_nodes(*matching.front());
     }
     return;
   }
+  const std::string path = is_gpiochip_name(r.value) ? "/dev/" + r.value : r.value;
   std::error_code ec;
-  const fs::path real = fs::canonical(r.value, ec);
+  const fs::path real = fs::canonical(path, ec);
   if (ec) {
-    r.reason = r.value + " does not exist (" + ec.message() + ")";
+    r.reason = path + " does not exist (" + ec.message() + ")";
+    return;
+  }
+  if (auto problem = node_access_problem(path)) {
+    r.reason = *problem;
     return;
   }
   for (const auto& d : devices) {

@@ -2,7 +2,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <grp.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -27,12 +29,13 @@ struct Outcome {
   std::string err;
 };
 
-// Runs the touchline binary with `args` (shell words), capturing stdout and stderr.
-Outcome touchline_cli(const std::string& args) {
+// Runs the touchline binary with `args` (shell words), capturing stdout and stderr;
+// `prefix` goes before the binary (setpriv, to run as another user).
+Outcome touchline_cli(const std::string& args, const std::string& prefix = "") {
   TempBoardDir scratch;
   const auto out_file = scratch.path() / "stdout";
   const auto err_file = scratch.path() / "stderr";
-  const std::string command = std::string("cd '") + TOUCHLINE_SOURCE_DIR + "' && '" + TOUCHLINE_BINARY + "' " + args +
+  const std::string command = std::string("cd '") + TOUCHLINE_SOURCE_DIR + "' && " + prefix + "'" + TOUCHLINE_BINARY + "' " + args +
                               " >'" + out_file.string() + "' 2>'" + err_file.string() + "' </dev/null";
   const int raw = std::system(command.c_str());
   auto slurp = [](const std::filesystem::path& p) {
@@ -391,6 +394,52 @@ TEST(Cli, DevicesListsTheUsbDevicesAndChecksABoardAgainstThem) {
   r = touchline_cli("devices --board boards/sim.toml");
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("boards/sim.toml: 0 device entries"));
+}
+
+// A node a board names that is there but refused (the service's user lacks the group):
+// `touchline devices` says so, with the node's mode and group and what fixes it. Root may
+// open anything, so as root the command runs as nobody (setpriv, util-linux).
+TEST(Cli, DevicesSaysWhenABoardsNodeIsThereButRefusedAndWhatFixesIt) {
+  namespace fs = std::filesystem;
+  const bool root = geteuid() == 0;
+  const std::string as_user = root ? "setpriv --reuid=65534 --regid=65534 --clear-groups " : "";
+  // Under /dev/shm, so that the board names a /dev path; readable by nobody.
+  const fs::path dir = fs::path("/dev/shm") / ("touchline-test-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  fs::copy(fs::path(TOUCHLINE_SOURCE_DIR) / "boards" / "fields", dir / "fields");
+  std::ifstream webcam(fs::path(TOUCHLINE_SOURCE_DIR) / "boards" / "webcam.toml");
+  const std::string text((std::istreambuf_iterator<char>(webcam)), std::istreambuf_iterator<char>());
+  const fs::path node = dir / "video0";
+  std::ofstream(dir / "webcam.toml") << replaced(text, "device = \"/dev/video0\"", "device = \"" + node.string() + "\"");
+  std::ofstream(node).put('\0');
+  // As a camera is on Debian: group video may read and write it; nobody is not in it.
+  const group* video = getgrnam("video");
+  ASSERT_NE(video, nullptr);
+  if (root) {
+    ASSERT_EQ(chown(node.c_str(), 0, video->gr_gid), 0);
+  }
+  fs::permissions(node, root ? fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::group_write
+                             : fs::perms::none);
+  fs::permissions(dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                           fs::perms::others_exec);
+  const std::string board = (dir / "webcam.toml").string();
+  auto r = touchline_cli("devices --board '" + board + "'", as_user);
+  EXPECT_EQ(r.status, 1) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("[devices.head_camera] device = \"" + node.string() + "\": NOT SATISFIED: " + node.string() +
+                               " is there, but user " + (root ? "nobody" : "") ));
+  EXPECT_THAT(r.out, HasSubstr("cannot read and write it (Permission denied)"));
+  EXPECT_THAT(r.out, HasSubstr("60-touchline.rules"));
+  if (root) {
+    EXPECT_THAT(r.out, HasSubstr("-rw-rw---- root:video; add the user to group video (usermod -aG video USER"));
+  }
+  // Open to all, the same node satisfies the board.
+  fs::permissions(node, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::group_write |
+                            fs::perms::others_read | fs::perms::others_write);
+  r = touchline_cli("devices --board '" + board + "'", as_user);
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("device = \"" + node.string() + "\": ok"));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
 }
 
 // The Raspberry Pi Ball Blaster: it validates anywhere; run here (no GPIO chips: CI and
