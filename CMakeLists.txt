@@ -13,6 +13,7 @@ set(TOUCHLINE_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address;u
 option(TOUCHLINE_FUZZ "Build the libFuzzer targets in fuzz/ (clang only: CXX=clang++-14)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(TouchlineTarget)
 
 # Every dependency comes from Debian's packages; nothing is fetched at configure time.
@@ -56,6 +57,11 @@ add_subdirectory(recording)
 add_subdirectory(boards)
 add_subdirectory(plot)
 add_subdirectory(apps)
+
+# make install and make package: the touchline package (the program, the boards, the
+# service and the udev rules) and libtouchline-dev (the libraries for find_package).
+include(TouchlineInstall)
+include(TouchlinePackage)
 
 if(TOUCHLINE_BUILD_TESTS)
   enable_testing()

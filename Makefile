@@ -4,7 +4,7 @@
 #   make run     build, and run the default simulated robot (boards/sim.toml); plot in build/run.png
 #   make test    build, and run every test
 #
-# Others: make build, make deps, make bench, make bench-kernel, make asan, make tsan, make clean,
+# Others: make build, make deps, make package, make test-arm64, make bench, make bench-kernel, make asan, make tsan, make clean,
 # make help.
 
 PRESET ?= default
@@ -13,7 +13,7 @@ BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
 WERROR := $(if $(CI),ON,OFF)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build run test bench bench-kernel asan tsan clean help
+.PHONY: all deps configure build run test package bench bench-kernel asan tsan clean help
 
 all: build
 
@@ -34,6 +34,12 @@ run: build
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
+
+# Debian packages (CPack) in build/packages: touchline and libtouchline-dev, then checked
+# unpacked (scripts/check-packages). docs/deploy.md.
+package: build
+	@cd $(BUILD_DIR) && cpack -G DEB
+	@scripts/check-packages $(BUILD_DIR)
 
 # Every benchmark, 10 repetitions, medians in build/bench/NAME.json; then the pairs compared.
 BENCHMARKS := executive_bench render_bench dxl_bench qr_bench vision_bench localization_bench

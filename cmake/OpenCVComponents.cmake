@@ -8,11 +8,17 @@ if(NOT TOUCHLINE_OPENCV_INCLUDE_DIR)
 endif()
 add_library(touchline_opencv INTERFACE)
 add_library(touchline::opencv ALIAS touchline_opencv)
-target_include_directories(touchline_opencv SYSTEM INTERFACE ${TOUCHLINE_OPENCV_INCLUDE_DIR})
+# Installed, the static libraries that link it privately still need its libraries: by
+# name there (-lopencv_core, from the -dev packages libtouchline-dev depends on), as the
+# paths found here are this machine's (or a sysroot's).
+set_target_properties(touchline_opencv PROPERTIES EXPORT_NAME opencv)
+target_include_directories(touchline_opencv SYSTEM INTERFACE $<BUILD_INTERFACE:${TOUCHLINE_OPENCV_INCLUDE_DIR}>)
 foreach(component core imgproc ml dnn calib3d objdetect)
   find_library(TOUCHLINE_OPENCV_${component} opencv_${component})
   if(NOT TOUCHLINE_OPENCV_${component})
     message(FATAL_ERROR "libopencv_${component} not found: install libopencv-${component}-dev (scripts/install-deps)")
   endif()
-  target_link_libraries(touchline_opencv INTERFACE ${TOUCHLINE_OPENCV_${component}})
+  target_link_libraries(touchline_opencv INTERFACE
+    $<BUILD_INTERFACE:${TOUCHLINE_OPENCV_${component}}> $<INSTALL_INTERFACE:opencv_${component}>)
 endforeach()
+install(TARGETS touchline_opencv EXPORT touchlineTargets COMPONENT development)

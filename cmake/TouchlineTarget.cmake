@@ -2,7 +2,8 @@
 #
 # touchline_library(NAME folder_name SOURCES ... DEPENDS ...) makes the library
 # touchline_<name> with the alias touchline::<name>, public headers in <folder>/include.
-# Its DEPENDS are PUBLIC, so a library that another one needs is named once, here.
+# Its DEPENDS are PUBLIC, so a library that another one needs is named once, here. Each
+# library is installed (component development) and exported as touchline::<name>.
 
 function(touchline_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -31,9 +32,16 @@ function(touchline_library name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)
   target_link_libraries(touchline_${name} PUBLIC ${ARG_DEPENDS} PRIVATE ${ARG_PRIVATE_DEPENDS})
-  set_target_properties(touchline_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(touchline_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
   touchline_warnings(touchline_${name})
   touchline_sanitize(touchline_${name})
+  # libtouchline-dev (cmake/TouchlineInstall.cmake): the archive, its headers, and the
+  # target in touchlineTargets, as touchline::<name> for find_package(touchline).
+  install(TARGETS touchline_${name} EXPORT touchlineTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT development)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development)
+  endif()
 endfunction()
 
 function(touchline_executable name)

@@ -93,6 +93,14 @@ add_dependencies(stop_signal_test touchline)
 # The systemd unit (systemd-analyze verify, its ExecStart run) and the udev rules of deploy/.
 touchline_test(deploy_files_test SOURCES deploy/deploy_files_test.cpp DEPENDS touchline::hal)
 add_dependencies(deploy_files_test touchline)
+# The install the packages are made of, staged: its touchline runs its sim.toml, and an
+# out-of-tree project builds on find_package(touchline) and plays the same match (about 10 s).
+# Not under the sanitizers: their archives need their runtime in the consumer.
+if(NOT TOUCHLINE_SANITIZE)
+  add_test(NAME Package.AStagedInstallRunsAndBuildsAnOutOfTreeProject
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Package.AStagedInstallRunsAndBuildsAnOutOfTreeProject PROPERTIES TIMEOUT 300)
+endif()
 
 # Tests inside a real Linux kernel in QEMU (label `kernel`).
 add_subdirectory(kernel)
