@@ -4,7 +4,7 @@
 #   make run     build, and run the default simulated robot (boards/sim.toml); plot in build/run.png
 #   make test    build, and run every test
 #
-# Others: make build, make deps, make package, make test-arm64, make bench, make bench-kernel, make asan, make tsan, make clean,
+# Others: make build, make deps, make package, make package-check-clean, make bench, make bench-kernel, make asan, make tsan, make clean,
 # make help.
 
 PRESET ?= default
@@ -13,7 +13,7 @@ BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
 WERROR := $(if $(CI),ON,OFF)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build run test package bench bench-kernel asan tsan clean help
+.PHONY: all deps configure build run test package package-check-clean bench bench-kernel asan tsan clean help
 
 all: build
 
@@ -40,6 +40,12 @@ test: build
 package: build
 	@cd $(BUILD_DIR) && cpack -G DEB
 	@scripts/check-packages $(BUILD_DIR)
+
+# ... and installed with apt into a fresh Debian 12 (mmdebstrap; two minutes, 60 MB
+# fetched from Debian's archive), where it runs sim.toml.
+package-check-clean: package
+	@scripts/install-deps --package-check
+	@scripts/check-packages $(BUILD_DIR) --clean-system
 
 # Every benchmark, 10 repetitions, medians in build/bench/NAME.json; then the pairs compared.
 BENCHMARKS := executive_bench render_bench dxl_bench qr_bench vision_bench localization_bench

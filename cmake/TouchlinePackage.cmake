@@ -25,11 +25,13 @@ set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME touchline)
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SECTION misc)
 set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
     "touchline: runs a soccer robot from its board file\n The touchline command, the sample boards (/usr/share/touchline/boards), the\n systemd unit touchline@.service and udev rules for the robot's devices.")
+# passwd: the postinst's useradd where systemd-sysusers is not there.
 if(TOUCHLINE_DEB_RUNTIME_DEPENDS)
   # A cross build: dpkg-shlibdeps knows only this machine's packages. The list comes from
   # the toolchain file, as the amd64 package's dpkg-shlibdeps gives it.
-  set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "${TOUCHLINE_DEB_RUNTIME_DEPENDS}")
+  set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "passwd, ${TOUCHLINE_DEB_RUNTIME_DEPENDS}")
 else()
+  set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "passwd")  # dpkg-shlibdeps' list is added to it
   set(CPACK_DEBIAN_RUNTIME_PACKAGE_SHLIBDEPS ON)
 endif()
 # systemd-sysusers makes the service's user; udev and systemd read their new files.
