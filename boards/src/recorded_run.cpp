@@ -5,6 +5,7 @@
 #include "recorded_run.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -166,7 +167,7 @@ void begin_recording_or_replay(recording::Recorder* recorder, recording::ReplayS
 void finish_recording(recording::Recorder& recorder, RunSummary& summary) {
   try {
     recorder.finish({summary.ticks, summary.duration_s, summary.trace_hash, summary.wall_time_s, summary.slips,
-                     summary.overruns});
+                     summary.overruns, summary.stopped_on_request, summary.stop_signal});
   } catch (const recording::LogError& e) {
     throw RunError(std::string("--record: ") + e.what());
   }
@@ -182,6 +183,27 @@ void finish_recording(recording::Recorder& recorder, RunSummary& summary) {
   r.dropped = st.dropped;
   r.waits = st.waits;
 }
+
+namespace {
+
+// A run that a stop request (SIGTERM) ended before tick `ticks`: the replay plays those
+// ticks, then makes the same request, so that the safe stop's calls to the devices and
+// their stop come at the recorded times.
+RunSummary replay_stopped_on_request(const Board& board, RunOptions run, std::uint64_t ticks, int signal) {
+  executive::StopRequest request;
+  run.stop_request = &request;
+  Robot robot(board, run);
+  robot.start();
+  const auto wall_begin = std::chrono::steady_clock::now();
+  if (robot.run_ticks(ticks)) {
+    request.request(signal);
+    (void)robot.run_ticks(1);
+  }
+  if (run.progress) run.progress(1.0);
+  return robot.finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count());
+}
+
+}  // namespace
 
 RunSummary replay_robot(const std::string& log_file, const ReplayOptions& options) {
   const recording::LogFile log(log_file);
@@ -232,7 +254,10 @@ RunSummary replay_robot(const std::string& log_file, const ReplayOptions& option
   const std::int64_t ticks = std::max<std::int64_t>(
       1, log.complete() ? std::stoll(log.meta("ticks")) : log.recorded_through_ns() / period_ns);
   run.duration_s = static_cast<double>(ticks) * static_cast<double>(board.base_period_us) * 1e-6;
-  RunSummary s = run_robot(board, run);
+  RunSummary s = log.complete() && log.meta("stopped_on_request") == "1"
+                     ? replay_stopped_on_request(board, run, static_cast<std::uint64_t>(ticks),
+                                                 std::stoi(log.meta("stop_signal")))
+                     : run_robot(board, run);
   s.board = log.meta("board_file");
   ReplayReport& r = s.replay;
   r.enabled = true;

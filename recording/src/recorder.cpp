@@ -404,6 +404,10 @@ void Recorder::finish(const LogEnd& end) {
   w.meta("wall_time_s", exact(end.wall_time_s));
   w.meta("slips", std::to_string(end.slips));
   w.meta("overruns", std::to_string(end.overruns));
+  if (end.stopped_on_request) {
+    w.meta("stopped_on_request", "1");
+    w.meta("stop_signal", std::to_string(end.stop_signal));
+  }
   w.meta("dropped_records", std::to_string(dropped_));
   w.meta("ended_utc", utc_now());
   w.db.exec("COMMIT");

@@ -20,6 +20,7 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/boards/robot.hpp"
 #include "touchline/boards/vision_config.hpp"
+#include "touchline/executive/stop_request.hpp"
 #include "touchline/recording/log_file.hpp"
 #include "touchline/recording/recorder.hpp"
 
@@ -111,6 +112,39 @@ TEST_F(Recorded, SimReplaysToTheRecordedTraceHash) {
 }
 
 // The AVBSLS robot's head is the real Dynamixel driver on the bus emulator.
+// SIGTERM ends a recorded run early and safely: the replay makes the same stop request at
+// the same tick, and the safe stop's calls to the devices come as recorded.
+TEST_F(Recorded, ARunStoppedOnRequestReplaysWithItsSafeStop) {
+  touchline::executive::StopRequest request;
+  RunOptions o;
+  o.duration_s = 3.0;
+  o.record_file = log_.string();
+  o.stop_request = &request;
+  const auto board = load_board(source_dir() / "boards" / "sim.toml");
+  touchline::boards::Robot robot(board, o);
+  robot.start();
+  ASSERT_TRUE(robot.run_ticks(200));
+  request.request(15);
+  EXPECT_FALSE(robot.run_ticks(100));
+  const auto recorded = robot.finish(0.0);
+  ASSERT_TRUE(recorded.stopped_on_request);
+  EXPECT_EQ(recorded.ticks, 200u);
+  EXPECT_EQ(recorded.stopped_at_tick, 200u);
+  {
+    const LogFile log(log_.string());
+    EXPECT_EQ(log.meta("stopped_on_request"), "1");
+    EXPECT_EQ(log.meta("stop_signal"), "15");
+    EXPECT_EQ(log.meta("ticks"), "200");
+  }
+  const auto replayed = replay_robot(log_.string());
+  EXPECT_EQ(replayed.replay.divergence, "");
+  EXPECT_TRUE(replayed.replay.trace_hash_matches);
+  EXPECT_TRUE(replayed.stopped_on_request);
+  EXPECT_EQ(replayed.stop_signal, 15);
+  EXPECT_EQ(replayed.stopped_at_tick, 200u);
+  EXPECT_EQ(replayed.ticks, 200u);
+}
+
 TEST_F(Recorded, AvbslsReplaysToTheRecordedTraceHash) {
   const auto recorded = record("sim-avbsls.toml", log_);
   const auto replayed = replay_robot(log_.string());

@@ -56,6 +56,10 @@ struct LogEnd {
   double wall_time_s = 0.0;
   std::uint64_t slips = 0;     // real clock: ticks skipped (a replay in virtual time does not skip them)
   std::uint64_t overruns = 0;
+  // A stop request (SIGTERM) ended the run before tick `ticks`, with this cause (a signal
+  // number): a replay makes the same request there, so that the safe stop's calls come again.
+  bool stopped_on_request = false;
+  int stop_signal = 0;
 };
 
 struct RecordStats {
