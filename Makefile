@@ -4,7 +4,7 @@
 #   make run     build, and run the default simulated robot (boards/sim.toml); plot in build/run.png
 #   make test    build, and run every test
 #
-# Others: make build, make deps, make package, make package-check-clean, make bench, make bench-kernel, make asan, make tsan, make clean,
+# Others: make build, make deps, make package, make package-check-clean, make test-arm64, make package-arm64, make bench, make bench-kernel, make asan, make tsan, make clean,
 # make help.
 
 PRESET ?= default
@@ -13,7 +13,7 @@ BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
 WERROR := $(if $(CI),ON,OFF)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build run test package package-check-clean bench bench-kernel asan tsan clean help
+.PHONY: all deps configure build run test package package-check-clean arm64-configure test-arm64 package-arm64 bench bench-kernel asan tsan clean help
 
 all: build
 
@@ -47,6 +47,28 @@ package-check-clean: package
 	@scripts/install-deps --package-check
 	@scripts/check-packages $(BUILD_DIR) --clean-system
 
+# arm64 (docs/deploy.md): the cross build of preset arm64 (crossbuild-essential-arm64,
+# against a sysroot of Debian's arm64 -dev packages that scripts/arm64-sysroot unpacks into
+# build-arm64/sysroot once), and the unit tests of the libraries under qemu-aarch64. Not in
+# make test, nor in CI: a cross build of the libraries takes tens of minutes on 2 cores.
+ARM64_TESTS := hal_test dxl_control_table_test dxl_protocol_test dxl_bus_test dxl_emulator_test image_test ppm_test \
+  executive_test debounce_test quadrature_test velocity_pid_test wheel_controller_test control_test behaviour_test \
+  mocks_test qr_render_test vision_basics_test head_history_test undistort_table_test localization_test \
+  localization_ekf_test odometry_steps_test robot_localizer_test
+arm64-configure:
+	@scripts/install-deps --arm64
+	@scripts/arm64-sysroot build-arm64/sysroot
+	@cmake --preset arm64 -DTOUCHLINE_WERROR=$(WERROR) >/dev/null
+
+test-arm64: arm64-configure
+	@cmake --build build-arm64 -j $(JOBS) --target $(ARM64_TESTS)
+	ctest --test-dir build-arm64 --output-on-failure -j $(JOBS) -LE kernel -E '^Package\.|_NOT_BUILT$$'
+
+# The arm64 packages (the whole program, cross-built) into build-arm64/packages.
+package-arm64: arm64-configure
+	@cmake --build build-arm64 -j $(JOBS) --target touchline
+	@cd build-arm64 && cpack -G DEB
+
 # Every benchmark, 10 repetitions, medians in build/bench/NAME.json; then the pairs compared.
 BENCHMARKS := executive_bench render_bench dxl_bench qr_bench vision_bench localization_bench
 bench: build
@@ -79,4 +101,4 @@ tsan:
 	@$(MAKE) --no-print-directory test PRESET=tsan
 
 clean:
-	rm -rf build build-debug build-asan build-tsan
+	rm -rf build build-debug build-asan build-tsan build-arm64
