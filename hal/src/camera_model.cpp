@@ -166,7 +166,9 @@ std::optional<Vec3> unproject(const OmniIntrinsics& k, const Pixel& pixel) {
   const double dx = pixel[0] - k.cx;
   const double dy = pixel[1] - k.cy;
   const double r = std::sqrt(dx * dx + dy * dy);
-  if (r < k.inner_radius_px || r > k.outer_radius_px) return std::nullopt;
+  // A pixel on a ring's edge is on the mirror, whichever way its radius rounded.
+  constexpr double kEdgePx = 1e-9;
+  if (r < k.inner_radius_px - kEdgePx || r > k.outer_radius_px + kEdgePx) return std::nullopt;
   if (k.kind == MirrorKind::traced) {
     const double a = traced_angle(k, r);
     return Vec3{std::sin(a) * dx / r, std::sin(a) * dy / r, std::cos(a)};

@@ -23,13 +23,19 @@ bool all_finite(const double* v, std::size_t n) {
 }
 
 // A symmetric matrix, within rounding (the caller's A B A^T is symmetric only to a few ulps).
+// The tolerance scales with the matrix's largest variance too: an entry that is zero in
+// exact arithmetic comes out as a rounding residue, of another size on each side of the
+// diagonal where the compiler fuses multiply-adds differently (aarch64 does; x86-64 without
+// FMA does not).
 template <int N>
 bool symmetric(const std::array<double, static_cast<std::size_t>(N * N)>& m) {
+  double size = 0.0;
+  for (int i = 0; i < N; ++i) size = std::max(size, std::abs(m[static_cast<std::size_t>(i * N + i)]));
   for (int i = 0; i < N; ++i) {
     for (int j = i + 1; j < N; ++j) {
       const double a = m[static_cast<std::size_t>(i * N + j)];
       const double b = m[static_cast<std::size_t>(j * N + i)];
-      if (std::abs(a - b) > 1e-9 * (std::abs(a) + std::abs(b)) + 1e-300) return false;
+      if (std::abs(a - b) > 1e-9 * (std::abs(a) + std::abs(b) + size) + 1e-300) return false;
     }
   }
   return true;
@@ -56,12 +62,20 @@ bool positive_semidefinite(const std::array<double, 9>& q) {
   if (!symmetric<3>(q)) return false;
   const double d0 = q[0], d1 = q[4], d2 = q[8];
   if (d0 < 0.0 || d1 < 0.0 || d2 < 0.0) return false;
+  // Within rounding of the matrix's own size (its largest variance, divided out so that
+  // nothing overflows): a minor that is zero in exact arithmetic, beside a variance that is
+  // zero, comes out as minus a residue's square where multiply-adds are fused, and must not
+  // be refused for it.
+  const double s = std::max({d0, d1, d2});
+  if (!std::isfinite(s)) return false;
+  if (s == 0.0) return q[1] == 0.0 && q[2] == 0.0 && q[5] == 0.0;
+  const double a0 = d0 / s, a1 = d1 / s, a2 = d2 / s, a01 = q[1] / s, a02 = q[2] / s, a12 = q[5] / s;
   constexpr double kTol = 1e-9;
-  if (d0 * d1 - q[1] * q[1] < -kTol * d0 * d1) return false;
-  if (d0 * d2 - q[2] * q[2] < -kTol * d0 * d2) return false;
-  if (d1 * d2 - q[5] * q[5] < -kTol * d1 * d2) return false;
-  const double det = d0 * (d1 * d2 - q[5] * q[5]) - q[1] * (q[1] * d2 - q[5] * q[2]) + q[2] * (q[1] * q[5] - d1 * q[2]);
-  return det >= -kTol * d0 * d1 * d2;
+  if (a0 * a1 - a01 * a01 < -kTol) return false;
+  if (a0 * a2 - a02 * a02 < -kTol) return false;
+  if (a1 * a2 - a12 * a12 < -kTol) return false;
+  const double det = a0 * (a1 * a2 - a12 * a12) - a01 * (a01 * a2 - a12 * a02) + a02 * (a01 * a12 - a1 * a02);
+  return det >= -kTol;
 }
 
 bool positive(double v) { return std::isfinite(v) && v > 0.0; }

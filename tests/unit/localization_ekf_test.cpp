@@ -241,6 +241,27 @@ TEST(FusingFilter, BadInputIsRejectedByReasonAndLeavesTheStateAlone) {
   EXPECT_EQ(filter.health().state, hal::HealthState::ok);
 }
 
+// A differential drive's step covariance is singular: no sideways motion, x and theta
+// fully correlated. Computed with fused multiply-adds (aarch64), the entries that are zero in
+// exact arithmetic come out as rounding residues, different on each side of the diagonal,
+// and the zero minors as minus a residue's square; such a step is still a step. (Failed on
+// arm64 under qemu before the tolerances were taken relative to the matrix's size.)
+TEST(FusingFilter, ASingularStepCovarianceWithRoundingResiduesIsAccepted) {
+  loc::FusingFilter filter;
+  ASSERT_EQ(filter.reset(start_at(0.0, 0.0, 0.0), ms(0)), FilterOutcome::accepted);
+  auto u = step(10, 0.1, 0.02);
+  const double vx = 4e-6, vt = 9e-6, cxt = std::sqrt(vx * vt);  // correlation 1
+  u.covariance = {vx, 3e-23, cxt, -2e-23, 0.0, 1e-22, cxt, -1e-22, vt};
+  EXPECT_EQ(filter.predict(u), FilterOutcome::accepted);
+  // A residue is not a licence: a real asymmetry or a correlation past 1 is still refused.
+  auto asym = step(20, 0.1, 0.0);
+  asym.covariance = {vx, 0.0, cxt, 0.0, 0.0, 0.0, 0.9 * cxt, 0.0, vt};
+  EXPECT_EQ(filter.predict(asym), FilterOutcome::bad_covariance);
+  auto past_one = step(20, 0.1, 0.0);
+  past_one.covariance = {vx, 0.0, 1.001 * cxt, 0.0, 0.0, 0.0, 1.001 * cxt, 0.0, vt};
+  EXPECT_EQ(filter.predict(past_one), FilterOutcome::bad_covariance);
+}
+
 // robot_localization's users fuse odometry that marks unused axes with the largest double as
 // their variance and get NaNs (e.g. yujinrobot/kobuki#383). Here such an axis is simply
 // not learnt from: the others update as usual, nothing overflows.
