@@ -9,6 +9,7 @@ touchline_library(localization SOURCES
   src/sauro.cpp
   src/sauro_method.cpp
   src/sanbot.cpp
+  src/sanbot_method.cpp
   src/fusing_filter.cpp
   src/avbsls.cpp
   src/avbsls_bpn.cpp

@@ -14,6 +14,7 @@ touchline_library(vision SOURCES
   src/ibdms.cpp
   src/landmark_payload.cpp
   src/qr_landmark.cpp
+  src/qr_corner_refinement.cpp
   src/apriltag_landmark.cpp
   src/omni_candidates.cpp
   src/l_corner.cpp

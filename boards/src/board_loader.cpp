@@ -76,6 +76,9 @@ const std::vector<ParamSpec>& motion_keys() {
                 "then stop and hold on the last waypoint"},
       optional_number("lookahead_m", 0.3, 0.01, 10.0, "pure-pursuit lookahead distance"),
       optional_number("cruise_speed_m_s", 0.3, 0.01, 10.0, "driving speed along the path"),
+      optional_number("turn_to_landmarks_deg", 0.0, 0.0, 180.0,
+                      "at a stop, turn toward the nearest omni-camera landmark candidate when it is further off the "
+                      "heading than this (the SanBot rule, 15; needs an omni_candidates task); 0: never"),
   };
   return keys;
 }

@@ -346,6 +346,10 @@ void add_sim_camera(Registry& r) {
                   optional_number("noise", 2.0, 0.0, 50.0, "sensor noise, standard deviation in 8-bit levels"),
                   ParamSpec{"motion_blur", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0,
                             {}, "blur while the head pans during the exposure"},
+                  ParamSpec{"pixel_jitter", ParamType::boolean, false, ParamValue(false), std::nullopt, std::nullopt, 0,
+                            {},
+                            "pinhole: each pixel sees the scene at a seeded point within it, not at its centre (as a "
+                            "sensor integrates: edges off the pixel grid, for sub-pixel measures)"},
                   optional_number("exposure_s", 0.02, 0.0001, 1.0, "exposure time, for the blur"),
                   optional_number("exposure_drift", 0.0, 0.0, 0.9, "auto-exposure drift amplitude (0.2: +-20 %)"),
                   optional_number("exposure", 1.0, 0.01, 100.0,
@@ -386,6 +390,7 @@ void add_sim_camera(Registry& r) {
                    c.fixed_tilt_rad = hal::deg_to_rad(role.number("tilt_deg"));
                    c.noise_std = p.number("noise");
                    c.motion_blur = p.boolean("motion_blur");
+                   c.pixel_jitter = p.boolean("pixel_jitter");
                    c.exposure_s = p.number("exposure_s");
                    c.exposure_drift = p.number("exposure_drift");
                    c.optics = {p.number("exposure"), p.number("psf_sigma_px")};

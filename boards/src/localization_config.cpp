@@ -61,6 +61,13 @@ const std::vector<ParamSpec>& localization_keys() {
       optional_number("corner_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a goal corner's bearing standard deviation"),
       optional_boolean("poles", true, "fused: use the bearings of the landmark poles the camera task finds whole"),
       optional_number("pole_bearing_std_deg", 1.0, 0.01, 90.0, "fused: a pole's bearing standard deviation"),
+      optional_boolean("candidates", false,
+                       "fused: take the omni_candidates task's candidates as bearings of the field's coded landmarks, "
+                       "each matched by its predicted bearing (SanBot sec. 4.3)"),
+      optional_number("candidate_bearing_std_deg", 1.0, 0.01, 90.0,
+                      "fused: a candidate's bearing standard deviation (the paper's Table 1: about 1 degree)"),
+      optional_number("candidate_gate_deg", 4.0, 0.1, 90.0,
+                      "fused: a candidate matches the one code predicted within this bearing, or none"),
       ParamSpec{"compare", ParamType::string_array, false, ParamValue(std::vector<std::string>{}), std::nullopt,
                 std::nullopt, 0, compare_names(),
                 "fused: paper methods to run on the same inputs and score beside it (ballblaster: the Ball Blaster "
@@ -98,6 +105,18 @@ const std::vector<ParamSpec>& localization_keys() {
       optional_number("sauro_gate_sigmas", 3.0, 0.5, 20.0,
                       "compare sauro: a spot matches a beacon predicted within this many standard deviations "
                       "(of the fused estimate's prediction), and only one"),
+      optional_string("sanbot_measure", "edges",
+                      "compare sanbot: the code's image measured by its two edges, each placed by eqs. 1 and 3 (exact "
+                      "anywhere in the image), or by the paper's eqs. 1-4 with eq. 2's width (exact at its centre only)",
+                      {"edges", "width"}),
+      optional_number("sanbot_range_std_m", 0.013, 1e-4, 10.0,
+                      "compare sanbot: a code's distance standard deviation (the paper's 1.3 cm, sec. 4.2)"),
+      optional_number("sanbot_orientation_std_deg", 2.0, 0.01, 90.0,
+                      "compare sanbot: a code's viewing-angle standard deviation (the paper's 2 degrees, sec. 4.2)"),
+      optional_number("sanbot_bearing_std_deg", 0.1, 0.001, 90.0,
+                      "compare sanbot: the bearing of a code's centre in the front camera"),
+      optional_number("sanbot_max_code_offset_m", 0.1, 0.0, 100.0,
+                      "compare sanbot: a code's payload must put it this close to the field's landmark of its id"),
   });
   return keys;
 }
@@ -158,6 +177,9 @@ localization::RobotLocalizerConfig robot_localizer_config(const Board& board, co
   c.corner_range_min_std_m = l.number("corner_range_min_std_m");
   c.corner_bearing_std_rad = hal::deg_to_rad(l.number("corner_bearing_std_deg"));
   c.use_poles = l.boolean("poles");
+  c.use_candidates = l.boolean("candidates");
+  c.candidate_bearing_std_rad = hal::deg_to_rad(l.number("candidate_bearing_std_deg"));
+  c.candidate_gate_rad = hal::deg_to_rad(l.number("candidate_gate_deg"));
   c.pole_bearing_std_rad = hal::deg_to_rad(l.number("pole_bearing_std_deg"));
   if (const auto* camera = board.device("head_camera")) c.camera_forward_m = camera->role_params.number("mount_forward_m");
   const auto& compare = l.strings("compare");

@@ -7,7 +7,9 @@
 #include "touchline/boards/diagnostics.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/localization/avbsls_method.hpp"
+#include "touchline/localization/sanbot_method.hpp"
 #include "touchline/localization/sauro_method.hpp"
+#include "touchline/boards/vision_config.hpp"
 
 namespace touchline::boards {
 
@@ -82,10 +84,40 @@ std::unique_ptr<localization::PaperMethod> make_sauro(const Board& board) {
     refuse(board, "compare", std::string("compare sauro: ") + e.what());
   }
 }
+
+// SanBot (paper 003): the front camera's codes, read where the omni camera's candidates are
+// (the front_camera and omni_candidates tasks), each checked against the field's own.
+std::unique_ptr<localization::PaperMethod> make_sanbot(const Board& board) {
+  if (board.field.model.coded_landmarks.empty()) {
+    refuse(board, "compare", "compare sanbot: the method reads coded landmarks, and the field '" + board.field.model.name +
+                                 "' has none");
+  }
+  if (board.device("front_camera") == nullptr || board.task("front_camera") == nullptr ||
+      board.task("omni_candidates") == nullptr) {
+    refuse(board, "compare",
+           "compare sanbot: the method needs a front_camera with a 'front_camera' task and an omni_camera with an "
+           "'omni_candidates' task (the front camera reads where the omni camera finds candidates)",
+           "add them, or remove \"sanbot\" from compare");
+  }
+  const ParamSet& l = board.localization;
+  localization::SanbotMethodConfig c;
+  c.front = vision_camera(board, "front_camera");
+  c.measure = l.string("sanbot_measure") == "width" ? localization::SanbotMethodConfig::Measure::width
+                                                    : localization::SanbotMethodConfig::Measure::edges;
+  c.range_std_m = l.number("sanbot_range_std_m");
+  c.orientation_std_rad = hal::deg_to_rad(l.number("sanbot_orientation_std_deg"));
+  c.bearing_std_rad = hal::deg_to_rad(l.number("sanbot_bearing_std_deg"));
+  c.max_code_offset_m = l.number("sanbot_max_code_offset_m");
+  try {
+    return std::make_unique<localization::SanbotMethod>(board.field.model, c);
+  } catch (const std::invalid_argument& e) {
+    refuse(board, "compare", std::string("compare sanbot: ") + e.what());
+  }
+}
 }  // namespace
 
 const std::vector<std::string>& paper_method_names() {
-  static const std::vector<std::string> names = {"avbsls", "ersow", "sauro"};
+  static const std::vector<std::string> names = {"avbsls", "ersow", "sanbot", "sauro"};
   return names;
 }
 
@@ -93,6 +125,7 @@ std::unique_ptr<localization::PaperMethod> make_paper_method(const Board& board,
   if (name == "avbsls") return make_avbsls(board);
   if (name == "sauro") return make_sauro(board);
   if (name == "ersow") return make_ersow_method(board);
+  if (name == "sanbot") return make_sanbot(board);
   refuse(board, "compare", "compare: no paper method is called '" + name + "'");
 }
 

@@ -42,7 +42,9 @@
 #include "touchline/version.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 #include "touchline/vision/head_history.hpp"
+#include "touchline/vision/omni_candidates.hpp"
 #include "touchline/vision/omni_l_corners.hpp"
+#include "touchline/vision/qr_landmark.hpp"
 #include "touchline/boards/omni_camera.hpp"
 #include "touchline/localization/ersow_method.hpp"
 #include "ersow_config.hpp"
@@ -74,6 +76,25 @@ template <class H> void hash_append(H& h, const OmniPercepts& p) {
   for (std::size_t i = 0; i < p.corner_count; ++i) {
     hash_append(h, p.corners[i].pixel[0]);
     hash_append(h, p.corners[i].pixel[1]);
+  }
+}
+// The omni camera's landmark candidates: which frame, and each one's bearing.
+template <class H> void hash_append(H& h, const OmniCandidatePercepts& p) {
+  hash_append(h, p.capture_time);
+  hash_append(h, p.processed);
+  hash_append(h, static_cast<std::uint64_t>(p.count));
+  for (std::size_t i = 0; i < p.count; ++i) hash_append(h, p.candidates[i].bearing_rad);
+}
+// The front camera's codes: which frame, and each code's id and corners.
+template <class H> void hash_append(H& h, const FrontCodePercepts& p) {
+  hash_append(h, p.capture_time);
+  hash_append(h, static_cast<std::uint64_t>(p.count));
+  for (std::size_t i = 0; i < p.count; ++i) {
+    hash_append(h, static_cast<std::int64_t>(p.codes[i].payload.id));
+    for (const auto& c : p.codes[i].corners) {
+      hash_append(h, c[0]);
+      hash_append(h, c[1]);
+    }
   }
 }
 template <class H> void hash_append(H& h, const HeadHistory& history) {
@@ -141,6 +162,13 @@ const std::vector<TaskInfo>& task_catalog() {
        "finds the field's L corners in each omni-camera frame (classified by the [vision] colour table onto a floor "
        "view) and publishes their pixels, radii and bearings, stamped with the capture time: the ERSOW method's "
        "input ([localization] compare = [\"ersow\"])"},
+      {"omni_candidates", {"omni_camera"}, {}, false, true,
+       "finds landmark candidates in each omni-camera frame (the SanBot paper's unrolled ring, sec. 4.3) and "
+       "publishes their bearings, stamped with the capture time"},
+      {"front_camera", {"front_camera"}, {}, false, true,
+       "reads the QR-code landmarks in the front camera, in the column of the nearest omni candidate within "
+       "[vision] front_read_within_deg of the heading, while the robot stands still (SanBot sec. 4.4): the sanbot "
+       "method's input ([localization] compare = [\"sanbot\"])"},
   };
   return catalog;
 }
@@ -368,6 +396,13 @@ class Robot::Impl {
     if (board_.task("omni_camera") != nullptr) {
       omni_percepts_channel_ = &exec_->channel<vision::OmniPercepts>("omni_percepts");
     }
+    if (board_.task("omni_candidates") != nullptr) {
+      omni_candidates_channel_ = &exec_->channel<vision::OmniCandidatePercepts>("omni_candidates");
+    }
+    if (board_.task("front_camera") != nullptr) {
+      front_codes_channel_ = &exec_->channel<vision::FrontCodePercepts>("front_codes");
+    }
+    wheel_command_channel_ = &wheel_command;
     if (board_.task("strategy") != nullptr) {
       head_request_channel_ = &exec_->channel<behaviour::HeadRequest>("head_request");
     }
@@ -408,8 +443,17 @@ class Robot::Impl {
           const hal::WheelSpeeds speeds = follower_->update(at, ctx.release);
           (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
           command_writer_.write(speeds, pose.stamp);
+          if (turn_to_landmarks_rad_ > 0.0) turn_to_landmark(at, ctx.release);
         });
         motion_reader_ = exec_->reads(id, odom_pose);
+        turn_to_landmarks_rad_ = hal::deg_to_rad(board_.motion.number("turn_to_landmarks_deg"));
+        if (turn_to_landmarks_rad_ > 0.0) {
+          if (omni_candidates_channel_ == nullptr) {
+            throw RunError(board_.file + ": [motion] turn_to_landmarks_deg needs an omni_candidates task to find the "
+                           "landmarks it turns to");
+          }
+          motion_candidates_reader_ = exec_->reads(id, *omni_candidates_channel_);
+        }
         if (correction_channel_) correction_reader_ = exec_->reads(id, *correction_channel_);
         command_writer_ = exec_->writes(id, wheel_command);
       } else if (spec.name == "localization") {
@@ -440,6 +484,10 @@ class Robot::Impl {
         add_camera_task(cfg);
       } else if (spec.name == "omni_camera") {
         add_omni_camera_task(cfg);
+      } else if (spec.name == "omni_candidates") {
+        add_omni_candidates_task(cfg);
+      } else if (spec.name == "front_camera") {
+        add_front_camera_task(cfg);
       } else if (spec.name == "strategy") {
         add_strategy_task(cfg, wheels);
       }
@@ -500,7 +548,8 @@ class Robot::Impl {
   void run_paper_methods(const TickContext& ctx, const localization::OdometrySteps& steps,
                          const executive::Sample<vision::Percepts>* percepts,
                          const executive::Sample<hal::CompassSample>* compass,
-                         const executive::Sample<vision::OmniPercepts>* omni) {
+                         const executive::Sample<vision::OmniPercepts>* omni,
+                         const executive::Sample<vision::FrontCodePercepts>* codes) {
     localization::MethodInputs in;
     in.now = ctx.release;
     in.odometry = &steps;
@@ -512,6 +561,10 @@ class Robot::Impl {
     if (omni && omni->written() && omni->version != method_omni_version_) {
       method_omni_version_ = omni->version;
       in.omni = &omni->value;
+    }
+    if (codes && codes->written() && codes->version != method_codes_version_) {
+      method_codes_version_ = codes->version;
+      in.codes = &codes->value;
     }
     if (compass && compass->written()) in.compass = &compass->value;
     const PoseEstimate before = localizer_->estimate();
@@ -531,7 +584,11 @@ class Robot::Impl {
   void add_fused_localization_task(const executive::TaskConfig& cfg, executive::Channel<PoseEstimate>& estimate) {
     const bool compass = board_.task("compass") != nullptr && board_.localization.boolean("compass");
     const bool camera = board_.task("camera") != nullptr;
-    const auto id = exec_->add_task(cfg, [this, compass, camera](const TickContext& ctx) {
+    const bool use_candidates = board_.localization.boolean("candidates");
+    if (use_candidates && omni_candidates_channel_ == nullptr) {
+      throw RunError(board_.file + ": [localization] candidates = true needs an omni_candidates task");
+    }
+    const auto id = exec_->add_task(cfg, [this, compass, camera, use_candidates](const TickContext& ctx) {
       const auto& steps = steps_reader_.read();
       if (!steps.written()) return;
       localizer_->add_odometry(steps.value);
@@ -546,7 +603,13 @@ class Robot::Impl {
         if (percepts->written()) localizer_->add_percepts(percepts->value);
       }
       const executive::Sample<vision::OmniPercepts>* omni = omni_percepts_channel_ ? &omni_percepts_reader_.read() : nullptr;
-      if (!paper_methods_.empty()) run_paper_methods(ctx, steps.value, percepts, heading, omni);
+      if (use_candidates) {
+        const auto& c = localization_candidates_reader_.read();
+        if (c.written()) localizer_->add_candidates(c.value);
+      }
+      const executive::Sample<vision::FrontCodePercepts>* codes =
+          front_codes_channel_ ? &front_codes_reader_.read() : nullptr;
+      if (!paper_methods_.empty()) run_paper_methods(ctx, steps.value, percepts, heading, omni, codes);
       estimate_writer_.write(localizer_->estimate(), localizer_->stamp());
       correction_writer_.write(localizer_->correction(), localizer_->stamp());
       if (const auto* b = localizer_->ballblaster()) ballblaster_writer_.write(b->estimate(), localizer_->stamp());
@@ -559,6 +622,8 @@ class Robot::Impl {
     estimate_writer_ = exec_->writes(id, estimate);
     for (auto& run : paper_methods_) run->writer = exec_->writes(id, *run->channel);
     if (omni_percepts_channel_) omni_percepts_reader_ = exec_->reads(id, *omni_percepts_channel_);
+    if (front_codes_channel_) front_codes_reader_ = exec_->reads(id, *front_codes_channel_);
+    if (use_candidates) localization_candidates_reader_ = exec_->reads(id, *omni_candidates_channel_);
   }
 
   // An overrun with policy `stop`, or a stop request: wheels to zero, the head holds where it is.
@@ -681,6 +746,120 @@ class Robot::Impl {
       omni_writer_.write(omni_percepts_, omni_percepts_.capture_time);
     });
     omni_writer_ = exec_->writes(id, *omni_percepts_channel_);
+  }
+
+  // The SanBot paper's landmark candidates (vision/omni_candidates.hpp), each frame's on the
+  // omni_candidates channel at its capture time.
+  void add_omni_candidates_task(const executive::TaskConfig& cfg) {
+    if (board_.task("omni_camera") != nullptr) {
+      throw RunError(board_.file + ": the omni_camera and omni_candidates tasks would share the omni camera's frames: "
+                     "give the board one of them");
+    }
+    auto* camera = as<hal::Camera>(devices_, "omni_camera");
+    try {
+      candidate_finder_ = std::make_unique<vision::OmniCandidateFinder>(omni_camera_model(board_).intrinsics,
+                                                                        vision::OmniCandidateConfig{});
+    } catch (const BoardError& e) {
+      throw RunError(e.what());
+    } catch (const std::invalid_argument& e) {
+      throw RunError(board_.file + ": [devices.omni_camera]: " + e.what());
+    }
+    const auto id = exec_->add_task(cfg, [this, camera](const TickContext&) {
+      auto frame = camera->acquire(std::chrono::milliseconds(5));
+      if (!frame) return;  // no new frame yet, or a fault: the camera's health has it
+      const auto unreadable = candidate_finder_->unreadable_frames();
+      omni_candidates_.capture_time = frame->capture_time;
+      omni_candidates_.count = candidate_finder_->find(*frame, omni_candidates_.candidates);
+      omni_candidates_.processed = candidate_finder_->unreadable_frames() == unreadable;
+      camera->release(*frame);
+      omni_candidates_writer_.write(omni_candidates_, omni_candidates_.capture_time);
+    });
+    omni_candidates_writer_ = exec_->writes(id, *omni_candidates_channel_);
+  }
+
+  // The SanBot paper's front camera (sec. 4.4): images are taken only when the omni camera
+  // has a candidate within front_read_within_deg of the heading, and, here, only while the
+  // robot stands still (the route's stops, where the paper measures; a 1280 x 1024 frame
+  // taken while driving is smeared). The codes are read in the column of the candidate
+  // nearest the heading.
+  void add_front_camera_task(const executive::TaskConfig& cfg) {
+    if (omni_candidates_channel_ == nullptr) {
+      throw RunError(board_.file + ": the front_camera task reads where the omni camera finds candidates: it needs an "
+                     "omni_candidates task");
+    }
+    auto* camera = as<hal::Camera>(devices_, "front_camera");
+    try {
+      front_lens_ = vision_camera(board_, "front_camera");
+    } catch (const BoardError& e) {
+      throw RunError(e.what());
+    }
+    const auto& f = board_.field.model;
+    qr_reader_ = std::make_unique<vision::QrLandmarkReader>(vision::PayloadLimits{f.length_m / 2, f.width_m / 2, 0.05, 0.05, 0.5});
+    const double within = hal::deg_to_rad(board_.vision.number("front_read_within_deg"));
+    const double column = hal::deg_to_rad(board_.vision.number("front_read_column_deg"));
+    const auto id = exec_->add_task(cfg, [this, camera, within, column](const TickContext& ctx) {
+      const auto& candidates = front_candidates_reader_.read();
+      const auto& command = front_command_reader_.read();
+      if (!candidates.written() || !command.written()) return;
+      for (const double w : command.value.rad_s) {
+        if (w != 0.0) {  // moving
+          front_still_since_.reset();
+          return;
+        }
+      }
+      if (!front_still_since_) front_still_since_ = command.stamp;
+      // A candidate seen since the robot came to rest (the motors' lag after the zero
+      // command, kStillAfter), in the window straight ahead.
+      if (candidates.value.capture_time < *front_still_since_ + kStillAfter ||
+          ctx.release - candidates.value.capture_time > std::chrono::milliseconds(500)) {
+        return;
+      }
+      const vision::OmniCandidate* guide = nullptr;
+      const auto& c = candidates.value;
+      for (std::size_t i = 0; i < c.count; ++i) {
+        if (std::abs(c.candidates[i].bearing_rad) > within) continue;
+        if (guide == nullptr || std::abs(c.candidates[i].bearing_rad) < std::abs(guide->bearing_rad)) guide = &c.candidates[i];
+      }
+      if (guide == nullptr) return;
+      auto frame = camera->acquire(std::chrono::milliseconds(5));
+      if (!frame) return;  // no new frame yet, or a fault: the camera's health has it
+      front_codes_.capture_time = frame->capture_time;
+      front_codes_.guide_bearing_rad = guide->bearing_rad;
+      const auto region = vision::region_for_bearing(front_lens_, guide->bearing_rad, column);
+      front_codes_.count = region ? qr_reader_->read(*frame, front_codes_.codes, region) : 0;
+      camera->release(*frame);
+      front_codes_writer_.write(front_codes_, front_codes_.capture_time);
+    });
+    front_candidates_reader_ = exec_->reads(id, *omni_candidates_channel_);
+    front_command_reader_ = exec_->reads(id, *wheel_command_channel_);
+    front_codes_writer_ = exec_->writes(id, *front_codes_channel_);
+  }
+
+  // The SanBot rule (sec. 4.4) at a stop: once the robot holds still, if no omni candidate
+  // is within turn_to_landmarks_deg of the heading, it turns to face the nearest one (a few
+  // times a stop at most, should candidates keep moving).
+  void turn_to_landmark(const hal::Pose2& at, hal::Timestamp now) {
+    if (follower_->stops_made() != turn_stop_) {
+      turn_stop_ = follower_->stops_made();
+      turns_this_stop_ = 0;
+    }
+    if (follower_->phase() != control::FollowerPhase::holding) {
+      not_holding_since_ = now;
+      return;
+    }
+    const auto& c = motion_candidates_reader_.read();
+    if (!c.written() || c.value.capture_time <= not_holding_since_ || turns_this_stop_ >= kMaxTurnsPerStop) return;
+    // A candidate already within the window is read where it is: no turn.
+    for (std::size_t i = 0; i < c.value.count; ++i) {
+      if (std::abs(c.value.candidates[i].bearing_rad) <= turn_to_landmarks_rad_) return;
+    }
+    const vision::OmniCandidate* nearest = vision::nearest_candidate(c.value);
+    if (nearest == nullptr) return;
+    if (follower_->turn_at_stop(at.theta_rad + nearest->bearing_rad)) {
+      ++turns_this_stop_;
+      ++landmark_turns_;
+      not_holding_since_ = now;
+    }
   }
 
   // Each new omni frame's corners against the world at its capture time: the field's L
@@ -1175,6 +1354,7 @@ class Robot::Impl {
     r.stops_made = follower_->stops_made();
     const auto& t = truth_.truth_at_stops;
     r.stops_measured = t.stops();
+    r.landmark_turns = landmark_turns_;
     r.stop_position_error_mean_m = t.mean_position_error_m();
     r.stop_position_error_max_m = t.worst_position_error_m();
     r.stop_heading_error_max_deg = hal::rad_to_deg(t.worst_abs_dheading_rad());
@@ -1276,7 +1456,8 @@ class Robot::Impl {
     if (localizer_) {
       const auto& c = localizer_->counters();
       if (world_) {
-        l.methods[0].fixes = c.compass.accepted + c.goal_corners.accepted + c.poles.accepted + c.fixes.accepted;
+        l.methods[0].fixes =
+            c.compass.accepted + c.goal_corners.accepted + c.poles.accepted + c.fixes.accepted + c.candidates.accepted;
       }
       if (world_ && ballblaster_channel_) {
         MethodScore b = score("ballblaster", truth_.ballblaster, truth_.ballblaster_at_stops);
@@ -1314,6 +1495,8 @@ class Robot::Impl {
       r.poles_accepted = c.poles.accepted;
       r.fixes_offered = c.fixes.offered;
       r.fixes_accepted = c.fixes.accepted;
+      r.candidates_offered = c.candidates.offered;
+      r.candidates_accepted = c.candidates.accepted;
       if (const auto* one = localizer_->filter()) {
         r.gated = one->counters().gated;
         r.late = one->counters().late;
@@ -1437,6 +1620,30 @@ class Robot::Impl {
   std::vector<std::unique_ptr<PaperMethodRun>> paper_methods_;
   std::uint64_t method_percepts_version_ = 0;  // the frame the paper methods were last given
   std::uint64_t method_omni_version_ = 0;      // and the omni frame
+  std::uint64_t method_codes_version_ = 0;     // and the front camera's codes
+  // The omni_candidates and front_camera tasks (SanBot), and the motion task's turns.
+  std::unique_ptr<vision::OmniCandidateFinder> candidate_finder_;
+  vision::OmniCandidatePercepts omni_candidates_;
+  executive::Channel<vision::OmniCandidatePercepts>* omni_candidates_channel_ = nullptr;
+  executive::Writer<vision::OmniCandidatePercepts> omni_candidates_writer_;
+  executive::Reader<vision::OmniCandidatePercepts> front_candidates_reader_, motion_candidates_reader_,
+      localization_candidates_reader_;
+  std::unique_ptr<vision::QrLandmarkReader> qr_reader_;
+  hal::CameraIntrinsics front_lens_;
+  vision::FrontCodePercepts front_codes_;
+  executive::Channel<vision::FrontCodePercepts>* front_codes_channel_ = nullptr;
+  executive::Writer<vision::FrontCodePercepts> front_codes_writer_;
+  executive::Reader<vision::FrontCodePercepts> front_codes_reader_;
+  executive::Channel<hal::WheelSpeeds>* wheel_command_channel_ = nullptr;
+  executive::Reader<hal::WheelSpeeds> front_command_reader_;
+  std::optional<hal::Timestamp> front_still_since_;  // the first zero wheel command of this stand
+  static constexpr auto kStillAfter = std::chrono::milliseconds(150);
+  static constexpr int kMaxTurnsPerStop = 3;
+  double turn_to_landmarks_rad_ = 0.0;
+  std::uint64_t turn_stop_ = 0;
+  int turns_this_stop_ = 0;
+  hal::Timestamp not_holding_since_{};
+  std::uint64_t landmark_turns_ = 0;
 
   // The omni_camera task (add_omni_camera_task) and its percepts' scoring.
   std::unique_ptr<vision::OmniLCornerStage> omni_stage_;

@@ -70,6 +70,7 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                     {"goal_corners", {{"offered", f.goal_corners_offered}, {"accepted", f.goal_corners_accepted}}},
                     {"poles", {{"offered", f.poles_offered}, {"accepted", f.poles_accepted}}},
                     {"fixes", {{"offered", f.fixes_offered}, {"accepted", f.fixes_accepted}}},
+                    {"candidates", {{"offered", f.candidates_offered}, {"accepted", f.candidates_accepted}}},
                     {"gated", f.gated},
                     {"late", f.late},
                     {"too_old", f.too_old},
@@ -160,6 +161,7 @@ nlohmann::ordered_json route_json(const RouteReport& r) {
           {"finished", r.finished},
           {"stops_made", r.stops_made},
           {"stops_measured", r.stops_measured},
+          {"landmark_turns", r.landmark_turns},
           {"stop_position_error_mean_m", r.stop_position_error_mean_m},
           {"stop_position_error_max_m", r.stop_position_error_max_m},
           {"stop_heading_error_max_deg", r.stop_heading_error_max_deg},
@@ -378,6 +380,9 @@ std::string summary_text(const RunSummary& s) {
         << " of " << f.compass_offered << " compass headings accepted, " << f.gated << " gated, " << f.late
         << " late, " << f.too_old << " too old";
     if (f.fixes_offered > 0) out << ", " << f.fixes_accepted << " of " << f.fixes_offered << " paper-method fixes";
+    if (f.candidates_offered > 0) {
+      out << ", " << f.candidates_accepted << " of " << f.candidates_offered << " omni candidates' bearings";
+    }
     if (f.widened > 0) out << ", widened " << f.widened << " times";
     out << "; " << f.frames << " frames read, " << f.frames_missed
         << " missed; health " << f.health;
@@ -438,7 +443,9 @@ std::string summary_text(const RunSummary& s) {
         << (r.loop ? "looped" : r.finished ? "driven to its end" : "open, not finished") << "; " << r.stops_made
         << " stops made, " << r.stops_measured << " measured; the truth at them " << std::setprecision(3)
         << r.stop_position_error_mean_m << " m from the waypoint on average (worst " << r.stop_position_error_max_m
-        << " m), heading off by " << std::setprecision(2) << r.stop_heading_error_max_deg << " deg at worst\n";
+        << " m), heading off by " << std::setprecision(2) << r.stop_heading_error_max_deg << " deg at worst";
+    if (r.landmark_turns > 0) out << " (" << r.landmark_turns << " turns toward landmarks)";
+    out << "\n";
   }
   out << "\n";
   out << "devices\n";

@@ -90,6 +90,11 @@ const std::vector<ParamSpec>& vision_keys() {
         optional_integer("ball_min_pixels", 12, 1, 1'000'000, "a smaller blob of the ball's colour is noise"),
         optional_integer("goal_min_pixels", 60, 1, 1'000'000, "fewer pixels of a goal's colour are no goal"),
         optional_integer("beacon_threshold", 200, 1, 255, "luma from which a pixel is part of a beacon's spot"),
+        optional_number("front_read_within_deg", 15.0, 0.1, 90.0,
+                        "front_camera task: read codes only for an omni candidate this close to the heading (SanBot "
+                        "sec. 4.4: 15)"),
+        optional_number("front_read_column_deg", 8.0, 0.5, 90.0,
+                        "front_camera task: read in the column this far either side of the candidate's bearing"),
         ParamSpec{"floor_rules", ParamType::boolean, false, ParamValue(true), std::nullopt, std::nullopt, 0, {},
                   "the Ball Blaster report's grass-above-goal and goal-below-grass rules (off on fields with poles)"},
     };

@@ -175,7 +175,7 @@ hal::WheelSpeeds PathFollower::update(const hal::Pose2& pose, hal::Timestamp now
         return kinematics_.limited_wheel_speeds(twist_);
       }
       case FollowerPhase::turning: {
-        const double e = hal::wrap_angle(*wp[stop_waypoint_].heading_rad - pose.theta_rad);
+        const double e = hal::wrap_angle(*stop_heading_ - pose.theta_rad);
         if (std::abs(e) <= config_.heading_tolerance_rad) {
           begin_hold(now);
           continue;
@@ -223,7 +223,8 @@ void PathFollower::begin_stop(std::size_t waypoint, hal::Timestamp now) {
   ++stops_made_;
   stop_waypoint_ = waypoint;
   settled_ = false;
-  if (config_.route.waypoints[waypoint].heading_rad) {
+  stop_heading_ = config_.route.waypoints[waypoint].heading_rad;
+  if (stop_heading_) {
     phase_ = FollowerPhase::turning;
   } else {
     begin_hold(now);
@@ -235,8 +236,17 @@ void PathFollower::begin_hold(hal::Timestamp now) {
   hold_start_ = now;
 }
 
+bool PathFollower::turn_at_stop(double heading_rad) {
+  if (phase_ != FollowerPhase::turning && phase_ != FollowerPhase::holding) return false;
+  stop_heading_ = hal::wrap_angle(heading_rad);
+  settled_ = false;
+  phase_ = FollowerPhase::turning;
+  return true;
+}
+
 void PathFollower::leave_stop() {
   settled_ = false;
+  stop_heading_.reset();
   const auto n = config_.route.waypoints.size();
   if (start_stop_) {
     start_stop_ = false;  // the first segment starts here

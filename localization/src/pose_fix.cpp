@@ -39,6 +39,7 @@ std::string_view describe(FixStatus status) {
       return "the distances make no triangle with the landmarks, or the robot is on the line through them";
     case FixStatus::outside_range_model: return "the distance model has no value at the measured pixel radius";
     case FixStatus::feature_not_measured: return "the method needs a feature the frame did not give";
+    case FixStatus::unknown_landmark: return "the code's payload is not a landmark of this field";
   }
   return "unknown status";
 }

@@ -37,6 +37,17 @@ RobotLocalizer::RobotLocalizer(const RobotLocalizerConfig& config, const field::
     throw std::invalid_argument("localization: the field has " + std::to_string(field.poles.size()) +
                                 " poles; the percepts carry at most " + std::to_string(poles_.size()));
   }
+  if (config.use_candidates) {
+    if (!positive(config.candidate_bearing_std_rad) || !positive(config.candidate_gate_rad)) {
+      throw std::invalid_argument("localization: the candidates' bearing noise and gate must be positive");
+    }
+    if (field.coded_landmarks.size() > codes_.size()) {
+      throw std::invalid_argument("localization: the field has " + std::to_string(field.coded_landmarks.size()) +
+                                  " coded landmarks; the candidates are matched to at most " +
+                                  std::to_string(codes_.size()));
+    }
+    for (const auto& c : field.coded_landmarks) codes_[code_count_++] = {{c.center[0], c.center[1]}, c.facing_rad};
+  }
   pole_count_ = field.poles.size();
   for (std::size_t i = 0; i < pole_count_; ++i) poles_[i] = field.poles[i].position;
   goal_count_ = field.goals.size();
@@ -179,6 +190,46 @@ void RobotLocalizer::add_range_bearing(hal::Timestamp stamp, const field::Point2
   m.bearing_rad = bearing_rad;
   m.covariance = {range_std_m * range_std_m, 0.0, 0.0, bearing_std_rad * bearing_std_rad};
   count(counters_.fixes, update(m));
+}
+
+void RobotLocalizer::add_candidates(const vision::OmniCandidatePercepts& p) {
+  if (!started_ || !config_.use_candidates || !p.processed || p.capture_time == last_candidates_) return;
+  last_candidates_ = p.capture_time;
+  const hal::Pose2 at = estimate().pose;
+  // Each code's predicted bearing, when the robot is on its printed side.
+  std::array<double, 32> predicted{};
+  std::array<bool, 32> facing{};
+  for (std::size_t k = 0; k < code_count_; ++k) {
+    const double dx = at.x_m - codes_[k].center[0], dy = at.y_m - codes_[k].center[1];
+    facing[k] = dx * std::cos(codes_[k].facing_rad) + dy * std::sin(codes_[k].facing_rad) > 0.0;
+    predicted[k] = hal::wrap_angle(std::atan2(-dy, -dx) - at.theta_rad);
+  }
+  const auto off = [&](std::size_t i, std::size_t k) {
+    return std::abs(hal::wrap_angle(p.candidates[i].bearing_rad - predicted[k]));
+  };
+  for (std::size_t i = 0; i < p.count && i < p.candidates.size(); ++i) {
+    std::size_t match = code_count_;
+    int within = 0;
+    for (std::size_t k = 0; k < code_count_; ++k) {
+      if (!facing[k] || off(i, k) > config_.candidate_gate_rad) continue;
+      ++within;
+      match = k;
+    }
+    if (within != 1) continue;  // no code there, or two: ambiguous
+    // ... and no other candidate nearer that code's prediction.
+    bool nearest = true;
+    for (std::size_t j = 0; j < p.count && j < p.candidates.size(); ++j) {
+      nearest = nearest && (j == i || off(j, match) >= off(i, match));
+    }
+    if (!nearest) continue;
+    BearingMeasurement m;
+    m.stamp = p.capture_time;
+    m.landmark_x_m = codes_[match].center[0];
+    m.landmark_y_m = codes_[match].center[1];
+    m.bearing_rad = p.candidates[i].bearing_rad;
+    m.variance_rad2 = config_.candidate_bearing_std_rad * config_.candidate_bearing_std_rad;
+    count(counters_.candidates, update(m));
+  }
 }
 
 }  // namespace touchline::localization

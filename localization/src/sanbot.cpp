@@ -68,4 +68,51 @@ std::optional<CodeSighting> sighting_from_image(const CodeImage& im, double side
   return s;
 }
 
+CodeImage code_image(const std::array<hal::Pixel, 4>& c, const hal::CameraIntrinsics& k) {
+  const auto length = [](const hal::Pixel& a, const hal::Pixel& b) { return std::hypot(b[0] - a[0], b[1] - a[1]); };
+  CodeImage im;
+  im.focal_px = k.fx;
+  im.left_edge_px = length(c[0], c[3]);
+  im.right_edge_px = length(c[1], c[2]);
+  im.width_px = 0.5 * (length(c[0], c[1]) + length(c[3], c[2]));
+  // The diagonals top-left to bottom-right and top-right to bottom-left: p + t (q - p).
+  const double ax = c[2][0] - c[0][0], ay = c[2][1] - c[0][1];
+  const double bx = c[3][0] - c[1][0], by = c[3][1] - c[1][1];
+  const double den = ax * by - ay * bx;
+  double u = 0.25 * (c[0][0] + c[1][0] + c[2][0] + c[3][0]);
+  if (std::abs(den) > 1e-9) {
+    const double t = ((c[1][0] - c[0][0]) * by - (c[1][1] - c[0][1]) * bx) / den;
+    u = c[0][0] + t * ax;
+  }
+  im.offset_px = u - k.cx;
+  return im;
+}
+
+std::optional<CodeSighting> sighting_from_edges(const std::array<hal::Pixel, 4>& c, const hal::CameraIntrinsics& k,
+                                                double side_m) {
+  if (!(k.fx > 0.0) || !(k.fy > 0.0) || !std::isfinite(side_m) || !(side_m > 0.0)) return std::nullopt;
+  // An edge from its top and bottom corners, in the robot's frame (x ahead, y left).
+  const auto edge = [&](const hal::Pixel& top, const hal::Pixel& bottom) -> std::optional<Eigen::Vector2d> {
+    const double h = std::hypot(bottom[0] - top[0], bottom[1] - top[1]);
+    if (!std::isfinite(h) || !(h > 0.0)) return std::nullopt;
+    const double z = k.fy * side_m / h;                              // eq. (1)
+    const double right = (0.5 * (top[0] + bottom[0]) - k.cx) * z / k.fx;  // eq. (3)
+    return Eigen::Vector2d(z, -right);
+  };
+  const auto left = edge(c[0], c[3]);
+  const auto right = edge(c[1], c[2]);
+  if (!left || !right) return std::nullopt;
+  const Eigen::Vector2d centre = 0.5 * (*left + *right);
+  const Eigen::Vector2d across = *right - *left;  // the viewer's right along the code
+  if (!centre.allFinite() || !(centre.x() > 0.0) || !(across.norm() > 0.0)) return std::nullopt;
+  CodeSighting s;
+  s.range_m = centre.norm();
+  s.bearing_rad = std::atan2(centre.y(), centre.x());
+  // The code faces the viewer's right turned clockwise by 90 degrees; alpha is from the
+  // direction into the code (facing + pi) to the optical axis (0 here).
+  const double facing = std::atan2(across.y(), across.x()) - std::numbers::pi / 2.0;
+  s.orientation_rad = hal::wrap_angle(-facing - std::numbers::pi);
+  return s;
+}
+
 }  // namespace touchline::localization

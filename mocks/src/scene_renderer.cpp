@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -80,10 +81,23 @@ SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsic
       break;
     }
   }
+  perspective_rays(nullptr);
+  build_scene();
+}
+
+void SceneRenderer::set_pixel_jitter(std::uint64_t seed) {
+  if (omni_) return;
+  std::mt19937_64 rng(seed);
+  perspective_rays(&rng);
+}
+
+void SceneRenderer::perspective_rays(std::mt19937_64* jitter) {
+  std::uniform_real_distribution<double> within(-0.5, 0.5);
   rays_.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
   for (int v = 0; v < height_; ++v) {
     for (int u = 0; u < width_; ++u) {
-      const hal::Pixel px{static_cast<double>(u), static_cast<double>(v)};
+      hal::Pixel px{static_cast<double>(u), static_cast<double>(v)};
+      if (jitter) px = {px[0] + within(*jitter), px[1] + within(*jitter)};
       const auto r = hal::unproject(intrinsics_, px);
       // Keep the ray only where it reprojects onto its pixel: a lens model the inverse
       // could not follow shows nothing there (black) rather than a wrong view.
@@ -95,7 +109,6 @@ SceneRenderer::SceneRenderer(field::Field field, hal::CameraIntrinsics intrinsic
                : std::array<float, 3>{0.0f, 0.0f, 0.0f};
     }
   }
-  build_scene();
 }
 
 SceneRenderer::SceneRenderer(field::Field field, hal::OmniIntrinsics intrinsics)

@@ -52,6 +52,7 @@ SimCamera::SimCamera(std::string name, SimWorld& world, const hal::Clock& clock,
                                             config.intrinsics)),
       noise_seed_(world.device_seed(this->name())) {
   renderer_.set_optics(config_.optics);
+  if (config_.pixel_jitter) renderer_.set_pixel_jitter(noise_seed_ ^ 0x6a09e667f3bcc909ULL);
 }
 
 hal::Result<hal::ConfigureReport> SimCamera::on_configure() {

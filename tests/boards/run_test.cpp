@@ -655,3 +655,50 @@ TEST(Run, TheSauroBoardLocatesFromItsBeaconsAtTable1sStops) {
   }
   EXPECT_LE(s.route.stops[4].methods[0].position_error_m, table1_m[4] / 3.0);
 }
+
+// sim-sanbot (paper 003), one lap of Fig. 11's route: the omnidirectional camera's
+// candidates turn the robot toward a landmark where none is ahead, the front camera reads
+// the code a candidate within 15 degrees points at, and one code gives the pose (the
+// sanbot method). The filter fuses those fixes, the candidates' bearings, the compass and
+// the odometry. docs/boards.md has the ten laps of the board.
+TEST(Run, TheSanbotRobotReadsACodeAtEveryStopWithinThePapersMeansAndTheFusedFilterHalvesThem) {
+  const auto s = run(boards::load_board(touchline::testing::source_dir() / "boards" / "sim-sanbot.toml"), 1, 75.0);
+  const auto& l = s.localization;
+  ASSERT_EQ(l.method, "fused");
+  const auto find = [&](const std::string& name) {
+    const auto it = std::find_if(l.methods.begin(), l.methods.end(), [&](const auto& m) { return m.name == name; });
+    EXPECT_NE(it, l.methods.end()) << name;
+    return it;
+  };
+  const auto sanbot = find("sanbot");
+  const auto fused = find("fused");
+  ASSERT_NE(sanbot, l.methods.end());
+  ASSERT_NE(fused, l.methods.end());
+  EXPECT_GT(sanbot->fixes, 60u);
+  EXPECT_EQ(sanbot->offered, sanbot->fixes);  // every code read is the field's, its corners refined
+  ASSERT_TRUE(sanbot->at_stops.has_value());
+  ASSERT_TRUE(fused->at_stops.has_value());
+  EXPECT_EQ(fused->at_stops->stops, 7u);
+  EXPECT_EQ(sanbot->at_stops->stops, 7u);  // a code read and measured at each of Table 2's seven stops
+  ASSERT_EQ(s.route.stops.size(), 7u);
+  for (const auto& stop : s.route.stops) {
+    ASSERT_EQ(stop.methods.size(), 1u);
+    EXPECT_EQ(stop.methods[0].visits, 1u) << "stop at waypoint " << stop.waypoint;
+  }
+  EXPECT_GT(s.route.landmark_turns, 0u);   // and at some, only after turning to a candidate
+  EXPECT_GT(l.fused.candidates_accepted, 500u);
+  EXPECT_GT(l.fused.fixes_accepted, 60u);
+  const auto& m = *sanbot->at_stops;
+  const auto& f = *fused->at_stops;
+  // The paper's means (3 cm, 5 cm, 4 degrees) for the method alone (measured on this lap:
+  // 1.6 cm, 1.4 cm, 1.0 degree).
+  EXPECT_LT(m.mean_abs_dx_m, 0.03);
+  EXPECT_LT(m.mean_abs_dy_m, 0.05);
+  EXPECT_LT(m.mean_abs_dheading_deg, 4.0);
+  // Fused: half the paper's means (measured 0.6 cm, 0.8 cm, 0.4 degrees), and better than
+  // the method alone.
+  EXPECT_LT(f.mean_abs_dx_m, 0.015);
+  EXPECT_LT(f.mean_abs_dy_m, 0.025);
+  EXPECT_LT(f.mean_abs_dheading_deg, 2.0);
+  EXPECT_LT(f.mean_position_error_m, m.mean_position_error_m);
+}

@@ -21,7 +21,10 @@ namespace boards = touchline::boards;
 // task's place on the Ball Blaster's board, and the omni camera's, which only the ERSOW
 // robot has: between them, the whole catalogue.
 TEST(SteadyState, TheThreeBoardsRunEveryKindOfTask) {
-  std::set<std::string> names;
+  // Every task but the SanBot board's two: they call libraries that allocate on every frame
+  // (OpenCV's findContours for the omni candidates, zxing-cpp's decoder for the codes), on
+  // the cameras' own threads, and hand the control loop fixed-size percepts.
+  std::set<std::string> names = {"omni_candidates", "front_camera"};
   for (const char* file : {"/boards/sim.toml", "/boards/sim-ballblaster.toml", "/boards/sim-ersow.toml"}) {
     for (const auto& t : boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + file).tasks) names.insert(t.name);
   }

@@ -17,6 +17,7 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/localization/geometry.hpp"
 #include "touchline/localization/sanbot.hpp"
+#include "touchline/localization/sanbot_method.hpp"
 #include "touchline/mocks/percept_oracle.hpp"
 
 namespace hal = touchline::hal;
@@ -360,4 +361,113 @@ TEST(Sanbot, FixAllocatesNothing) {
   for (int i = 0; i < 10; ++i) valid += loc::sanbot_fix(code, s, kStamp).valid();
   EXPECT_EQ(touchline::testing::heap_allocations(), before);
   EXPECT_EQ(valid, 10);
+}
+
+// The method as the robot runs it (localization/sanbot_method.hpp): a front-camera reading
+// of one code, its four corners projected exactly through a pinhole lens, gives the pose.
+namespace {
+// The corners of `code` (side `side_m`, centre at the camera's height) seen by a camera at
+// the robot's centre looking along its heading: top-left, top-right, bottom-right,
+// bottom-left as printed.
+std::array<hal::Pixel, 4> project_code(const hal::Pose2& robot, const field::CodedLandmark& code,
+                                       const hal::CameraIntrinsics& k) {
+  const double right = code.facing_rad + std::numbers::pi / 2.0;  // a viewer's right, facing the code
+  const double half = code.size_m / 2.0;
+  const std::array<std::array<double, 2>, 4> at = {{{-half, half}, {half, half}, {half, -half}, {-half, -half}}};
+  std::array<hal::Pixel, 4> out{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double px = code.center[0] + at[i][0] * std::cos(right) - robot.x_m;
+    const double py = code.center[1] + at[i][0] * std::sin(right) - robot.y_m;
+    const double fwd = px * std::cos(robot.theta_rad) + py * std::sin(robot.theta_rad);
+    const double left = -px * std::sin(robot.theta_rad) + py * std::cos(robot.theta_rad);
+    out[i] = {k.cx - k.fx * left / fwd, k.cy - k.fy * at[i][1] / fwd};
+  }
+  return out;
+}
+
+touchline::vision::FrontCodePercepts reading(const hal::Pose2& robot, const field::CodedLandmark& code,
+                                            const hal::CameraIntrinsics& k, int id, double x, double y) {
+  touchline::vision::FrontCodePercepts p;
+  p.capture_time = kStamp;
+  p.count = 1;
+  p.codes[0].corners = project_code(robot, code, k);
+  p.codes[0].payload = {id, x, y, code.facing_rad, code.size_m};
+  p.codes[0].capture_time = kStamp;
+  p.codes[0].refined = true;  // exact corners
+  return p;
+}
+}  // namespace
+
+TEST(SanbotMethod, OneCodeInTheFrontCameraGivesThePoseAtItsCaptureTime) {
+  const field::Field home = sanbot_home();
+  loc::SanbotMethodConfig c;
+  c.front = hal::CameraIntrinsics::from_fov(1280, 1024, 60.0 * kDeg);
+  loc::SanbotMethod method(home, c);
+  loc::MethodInputs in;
+  EXPECT_EQ(method.locate(in).status, loc::FixStatus::no_measurement);  // no reading this cycle
+  const auto& l3 = home.coded_landmarks.at(2);
+  for (const double off : {-12.0, 0.0, 8.0}) {
+    for (const double look : {-6.0, 3.0}) {
+      const hal::Pose2 robot = in_front(pose_of(l3), 1.4, off * kDeg, look * kDeg);
+      const auto p = reading(robot, l3, c.front, 3, l3.center[0], l3.center[1]);
+      in.codes = &p;
+      const loc::PoseFix f = method.locate(in);
+      SCOPED_TRACE(::testing::Message() << off << " deg off the normal, looking " << look << " deg aside");
+      ASSERT_TRUE(f.valid()) << loc::describe(f.status);
+      EXPECT_EQ(f.stamp, kStamp);
+      EXPECT_EQ(f.method, loc::FixMethod::sanbot);
+      // Exact corners, and each edge placed on its own: exact, for an upright code.
+      EXPECT_NEAR(f.estimate.pose.x_m, robot.x_m, 1e-9);
+      EXPECT_NEAR(f.estimate.pose.y_m, robot.y_m, 1e-9);
+      EXPECT_NEAR(hal::wrap_angle(f.estimate.pose.theta_rad - robot.theta_rad), 0.0, 1e-9);
+      // Its covariance: the configured 1.3 cm along the sight line, at least.
+      EXPECT_GT(f.estimate.cov(0, 0) + f.estimate.cov(1, 1), 0.013 * 0.013);
+    }
+  }
+  EXPECT_EQ(method.foreign_codes(), 0u);
+  // Whole-pixel corners (the decoder's, unrefined) are not measured.
+  auto coarse = reading(in_front(pose_of(l3), 1.4, 0.0, 0.0), l3, c.front, 3, l3.center[0], l3.center[1]);
+  coarse.codes[0].refined = false;
+  in.codes = &coarse;
+  EXPECT_EQ(method.locate(in).status, loc::FixStatus::feature_not_measured);
+
+  // The paper's eq. (2) instead: exact at the image's centre, but a code 6 degrees aside
+  // looks wider than tall (the perspective stretch), and the angle is read as zero.
+  c.measure = loc::SanbotMethodConfig::Measure::width;
+  loc::SanbotMethod paper(home, c);
+  const hal::Pose2 centred = in_front(pose_of(l3), 1.4, 0.0, 0.0);
+  const auto straight = reading(centred, l3, c.front, 3, l3.center[0], l3.center[1]);
+  in.codes = &straight;
+  auto f = paper.locate(in);
+  ASSERT_TRUE(f.valid());
+  EXPECT_NEAR(f.estimate.pose.x_m, centred.x_m, 1e-9);
+  EXPECT_NEAR(f.estimate.pose.y_m, centred.y_m, 1e-9);
+  EXPECT_NEAR(hal::wrap_angle(f.estimate.pose.theta_rad - centred.theta_rad), 0.0, 1e-9);
+  const hal::Pose2 aside = in_front(pose_of(l3), 1.4, 0.0, -6.0 * kDeg);
+  const auto off_centre = reading(aside, l3, c.front, 3, l3.center[0], l3.center[1]);
+  in.codes = &off_centre;
+  f = paper.locate(in);
+  ASSERT_TRUE(f.valid());
+  EXPECT_NEAR(hal::wrap_angle(f.estimate.pose.theta_rad - aside.theta_rad), 6.0 * kDeg, 0.1 * kDeg);
+}
+
+TEST(SanbotMethod, ACodeThatIsNotTheFieldsIsRefusedAndCounted) {
+  const field::Field home = sanbot_home();
+  loc::SanbotMethodConfig c;
+  c.front = hal::CameraIntrinsics::from_fov(1280, 1024, 60.0 * kDeg);
+  loc::SanbotMethod method(home, c);
+  const auto& l3 = home.coded_landmarks.at(2);
+  const hal::Pose2 robot = in_front(pose_of(l3), 1.4, 0.0, 0.0);
+  loc::MethodInputs in;
+  // L3's id with a pose 0.5 m off (a code another robot holds up), and an id the field has not.
+  for (const auto& p : {reading(robot, l3, c.front, 3, l3.center[0] + 0.5, l3.center[1]),
+                        reading(robot, l3, c.front, 42, l3.center[0], l3.center[1])}) {
+    in.codes = &p;
+    EXPECT_EQ(method.locate(in).status, loc::FixStatus::unknown_landmark);
+  }
+  EXPECT_EQ(method.foreign_codes(), 2u);
+  touchline::vision::FrontCodePercepts none;
+  none.capture_time = kStamp;
+  in.codes = &none;
+  EXPECT_EQ(method.locate(in).status, loc::FixStatus::too_few_landmarks);  // read, but no code in the column
 }

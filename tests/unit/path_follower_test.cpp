@@ -241,3 +241,41 @@ TEST(PathFollower, ADifferentialDriveTurnsInPlaceTowardTheWayOnBeforeLeavingASto
   EXPECT_EQ(f.phase(), control::FollowerPhase::driving);
   EXPECT_GT(f.last_twist().vx_m_s, 0.0);
 }
+
+// The SanBot rule (paper 003 sec. 4.4): at a stop, a sensor asks the robot to turn toward
+// a landmark; it turns in place to that heading and holds the whole stop time there.
+TEST(PathFollower, TurnAtStopTurnsToTheAskedHeadingAndHoldsTheStopTimeAgain) {
+  control::PathFollowerConfig c;
+  c.route.loop = false;
+  c.route.waypoints = {via(-0.5, 0.0), {0.0, 0.0, 0.0, 1.0}, via(0.5, 0.0)};
+  c.lookahead_m = 0.2;
+  c.wheels = touchline::testing::small_differential_drive();
+  control::PathFollower f(c);
+  EXPECT_FALSE(f.turn_at_stop(1.0));  // driving: not at a stop
+  (void)f.update({-0.5, 0.0, 0.0}, hal::Timestamp::from_seconds(0.0));
+  EXPECT_FALSE(f.turn_at_stop(1.0));
+  (void)f.update({-0.001, 0.0, 0.0}, hal::Timestamp::from_seconds(1.0));  // arrived, facing its heading
+  ASSERT_EQ(f.phase(), control::FollowerPhase::holding);
+  (void)f.update({0.0, 0.0, 0.0}, hal::Timestamp::from_seconds(1.6));
+  EXPECT_TRUE(f.settled());
+  // Asked to look 40 degrees to the left: it turns left, on the spot, and is not settled.
+  ASSERT_TRUE(f.turn_at_stop(hal::deg_to_rad(40.0)));
+  EXPECT_FALSE(f.settled());
+  (void)f.update({0.0, 0.0, 0.0}, hal::Timestamp::from_seconds(1.62));
+  EXPECT_EQ(f.phase(), control::FollowerPhase::turning);
+  EXPECT_EQ(f.last_twist().vx_m_s, 0.0);
+  EXPECT_GT(f.last_twist().omega_rad_s, 0.0);
+  // Turned: it holds there (not back at the stop's 0 degrees) for the whole 1 s again.
+  const hal::Pose2 turned{0.0, 0.0, hal::deg_to_rad(40.0)};
+  (void)f.update(turned, hal::Timestamp::from_seconds(2.0));
+  EXPECT_EQ(f.phase(), control::FollowerPhase::holding);
+  (void)f.update(turned, hal::Timestamp::from_seconds(2.4));
+  EXPECT_FALSE(f.settled());
+  (void)f.update(turned, hal::Timestamp::from_seconds(2.6));
+  EXPECT_TRUE(f.settled());
+  EXPECT_EQ(f.phase(), control::FollowerPhase::holding);
+  (void)f.update(turned, hal::Timestamp::from_seconds(3.01));  // held out: leaving
+  EXPECT_EQ(f.phase(), control::FollowerPhase::departing);
+  EXPECT_FALSE(f.turn_at_stop(0.0));
+  EXPECT_EQ(f.stops_made(), 1u);
+}

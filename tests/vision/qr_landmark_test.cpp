@@ -13,6 +13,7 @@
 #include "touchline/boards/board.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/vision/landmark_payload.hpp"
+#include "touchline/vision/qr_corner_refinement.hpp"
 #include "touchline/vision/qr_landmark.hpp"
 
 namespace hal = touchline::hal;
@@ -175,7 +176,7 @@ const hal::CameraIntrinsics kVga = hal::CameraIntrinsics::from_fov(640, 480, hal
 const hal::CameraIntrinsics kSanbotFront = hal::CameraIntrinsics::from_fov(1280, 1024, hal::deg_to_rad(60.0));
 
 Scene render(std::vector<field::CodedLandmark> codes, double wall_x, const hal::Pose2& robot, std::uint64_t seed,
-             const hal::CameraIntrinsics& k = kVga) {
+             const hal::CameraIntrinsics& k = kVga, bool jitter = false) {
   Scene s;
   s.k = k;
   s.f.length_m = 20.0;
@@ -183,6 +184,7 @@ Scene render(std::vector<field::CodedLandmark> codes, double wall_x, const hal::
   s.f.walls.push_back({{wall_x + 0.01, -5.0}, {wall_x + 0.01, 5.0}, 2.0, {200, 200, 200}});
   s.f.coded_landmarks = std::move(codes);
   mocks::SceneRenderer r(s.f, s.k);
+  if (jitter) r.set_pixel_jitter(seed);
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(k.width) * k.height * 3);
   mocks::SceneBall no_ball;
   no_ball.visible = false;
@@ -314,3 +316,48 @@ TEST(QrLandmarkReader, ReportsNoMoreThanItHasRoomFor) {
 }
 
 }  // namespace
+
+// Sub-pixel corners (qr_corner_refinement.hpp) on frames whose pixels each sample the
+// scene at a seeded point within them (as a sensor integrates; a renderer sampling pixel
+// centres puts every upright edge on a whole pixel). From 1 to 2 m, head-on and turned 10
+// degrees either way: every corner within 0.5 px of the truth, 0.12 px on average (measured:
+// 0.41 px at worst, at 1 m; the decoder's own are whole pixels, 0.5 px off or more).
+// At 2.5 m a module is 2.2 px, and the decoder's corners are kept: refined, they were off
+// by up to 3.8 px there.
+TEST(QrCornerRefinement, FindsTheCornersToAFifthOfAPixelFromOneToTwoMetres) {
+  double sum = 0.0;
+  int corners = 0;
+  for (const double d : {1.0, 1.5, 2.0}) {
+    for (const double turn_deg : {0.0, 10.0, -10.0}) {
+      const auto code = code_at(222, d, -0.525, std::numbers::pi);
+      const Scene s = render({code}, d, {0.0, -0.525, hal::deg_to_rad(turn_deg)}, 11, kSanbotFront, true);
+      vision::QrLandmarkReader reader({});
+      std::array<vision::QrLandmark, 4> out;
+      ASSERT_EQ(reader.read(s.frame.view(), out), 1u);
+      EXPECT_EQ(reader.stats().refined, 1u) << "at " << d << " m, turned " << turn_deg << " deg";
+      const auto truth = test::projected_corners(code, s.pose, s.k);
+      for (std::size_t i = 0; i < 4; ++i) {
+        const double e = std::hypot(out[0].corners[i][0] - truth[i][0], out[0].corners[i][1] - truth[i][1]);
+        EXPECT_LT(e, 0.5) << "corner " << i << " at " << d << " m, turned " << turn_deg << " deg";
+        sum += e;
+        ++corners;
+      }
+    }
+  }
+  EXPECT_LT(sum / corners, 0.2);
+  const auto far = code_at(222, 2.5, -0.525, std::numbers::pi);
+  const Scene s = render({far}, 2.5, {0.0, -0.525, 0.0}, 11, kSanbotFront, true);
+  vision::QrLandmarkReader reader({});
+  std::array<vision::QrLandmark, 4> out;
+  ASSERT_EQ(reader.read(s.frame.view(), out), 1u);
+  EXPECT_EQ(reader.stats().refined, 0u);
+  EXPECT_LT(max_corner_error(out[0], test::projected_corners(far, s.pose, s.k)), 2.0);
+}
+
+TEST(QrCornerRefinement, RefusesAnImageWithoutACode) {
+  std::vector<std::uint8_t> grey(200 * 200, 128);
+  const vision::LumaImage image{grey.data(), 200, 200, 200, 1};
+  const std::array<hal::Pixel, 4> square = {{{50, 50}, {150, 50}, {150, 150}, {50, 150}}};
+  EXPECT_FALSE(vision::refine_qr_corners(image, square).has_value());
+  EXPECT_FALSE(vision::refine_qr_corners({nullptr, 0, 0, 0, 1}, square).has_value());
+}

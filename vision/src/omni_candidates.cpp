@@ -156,4 +156,12 @@ std::size_t OmniCandidateFinder::find(const hal::FrameView& frame, std::span<Omn
   return n;
 }
 
+const OmniCandidate* nearest_candidate(const OmniCandidatePercepts& p) {
+  const OmniCandidate* best = nullptr;
+  for (std::size_t i = 0; i < p.count && i < p.candidates.size(); ++i) {
+    if (best == nullptr || std::abs(p.candidates[i].bearing_rad) < std::abs(best->bearing_rad)) best = &p.candidates[i];
+  }
+  return best;
+}
+
 }  // namespace touchline::vision

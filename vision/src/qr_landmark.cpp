@@ -1,5 +1,7 @@
 #include "touchline/vision/qr_landmark.hpp"
 
+#include "touchline/vision/qr_corner_refinement.hpp"
+
 #define ZX_USE_UTF8 1  // zxing-cpp 1.4: text() as UTF-8 std::string
 #include <ZXing/ReadBarcode.h>
 
@@ -69,12 +71,19 @@ std::size_t QrLandmarkReader::read_luma(const std::uint8_t* luma, int width, int
     if (n == out.size()) continue;  // counted, no room to report it
     QrLandmark& l = out[n++];
     l.payload = *parsed.payload;
+    l.refined = false;
     // zxing-cpp's corners are whole pixels in a frame whose pixel (0, 0) spans [0, 1]:
     // touchline puts that pixel's centre at (0, 0). Measured on rendered codes: without the
     // half-pixel shift every corner is 0.5 px off along both axes.
     const auto& pos = result.position();  // top-left, top-right, bottom-right, bottom-left
     for (std::size_t i = 0; i < 4; ++i) {
       l.corners[i] = {pos[i].x + left - 0.5, pos[i].y + top - 0.5};
+    }
+    // To a tenth of a pixel, where the code's finder rings allow (qr_corner_refinement.hpp).
+    if (const auto refined = refine_qr_corners({luma, width, height, row_stride, pixel_stride}, l.corners)) {
+      l.corners = *refined;
+      l.refined = true;
+      ++stats_.refined;
     }
     l.capture_time = {};
   }

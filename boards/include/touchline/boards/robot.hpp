@@ -162,6 +162,7 @@ struct FusedReport {
   std::uint64_t goal_corners_offered = 0, goal_corners_accepted = 0;
   std::uint64_t poles_offered = 0, poles_accepted = 0;  // whole poles' bearings
   std::uint64_t fixes_offered = 0, fixes_accepted = 0;  // paper methods' pose fixes ([localization] fuse)
+  std::uint64_t candidates_offered = 0, candidates_accepted = 0;  // omni candidates as code bearings
   std::uint64_t gated = 0;    // rejected by the Mahalanobis gate
   std::uint64_t late = 0;     // applied at their capture time, in the history
   std::uint64_t too_old = 0;  // older than the history
@@ -239,6 +240,7 @@ struct RouteReport {
   bool finished = false;             // an open route driven to its end
   std::uint64_t stops_made = 0;      // arrivals at stops
   std::uint64_t stops_measured = 0;  // of them, held into their second half
+  std::uint64_t landmark_turns = 0;  // turns toward an omni candidate ([motion] turn_to_landmarks_deg)
   // The truth, settled at each stop, against the stop's waypoint: the distance (the mean
   // over stops of each stop's mean, and the worst stop), and the heading where one is set.
   double stop_position_error_mean_m = 0.0;

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "touchline/control/route.hpp"
 #include "touchline/hal/geometry.hpp"
@@ -71,6 +72,13 @@ class PathFollower {
   std::uint64_t stops_made() const { return stops_made_; }
   std::size_t stop_waypoint() const { return stop_waypoint_; }
 
+  // At a stop (turning to its heading, or holding), turn in place to `heading_rad` instead,
+  // and hold there for the whole stop time again: a sensor asked to look elsewhere (the
+  // SanBot rule of turning toward a landmark candidate, paper 003 sec. 4.4). Until the
+  // robot leaves the stop, this heading replaces the stop's. Returns false, doing
+  // nothing, when the robot is not at a stop.
+  bool turn_at_stop(double heading_rad);
+
  private:
   struct Aim;  // the goal point and what is left to the next stop
   Aim aim(const hal::Pose2& pose);
@@ -94,6 +102,7 @@ class PathFollower {
   std::size_t stop_waypoint_ = 0;
   hal::Timestamp hold_start_;
   bool settled_ = false;
+  std::optional<double> stop_heading_;  // the stop's heading, or the one turn_at_stop asked
 };
 
 }  // namespace touchline::control

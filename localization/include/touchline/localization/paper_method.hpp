@@ -19,6 +19,7 @@
 #include "touchline/localization/robot_localizer.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
 #include "touchline/vision/omni_l_corners.hpp"
+#include "touchline/vision/qr_landmark.hpp"
 
 namespace touchline::localization {
 
@@ -30,6 +31,7 @@ struct MethodInputs {
   hal::Timestamp estimate_stamp{};              // ... at the time of its newest odometry step
   const OdometrySteps* odometry = nullptr;      // the odometry task's newest steps
   const vision::OmniPercepts* omni = nullptr;   // the omni camera's L corners, when a new frame came this cycle
+  const vision::FrontCodePercepts* codes = nullptr;  // the front camera's codes, when it read a frame this cycle
 };
 
 // A heading known at `known_at` moved to `t` by the odometry's turn between the two: the

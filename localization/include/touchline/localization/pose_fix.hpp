@@ -42,6 +42,7 @@ enum class FixStatus : std::uint8_t {
   degenerate_triangle,    // the distances make no triangle, or the robot is on the landmarks' line
   outside_range_model,    // the distance model has no value at the measured pixel radius
   feature_not_measured,   // the method needs a feature the frame did not give (cut by its edge)
+  unknown_landmark,       // a coded landmark's payload names no landmark of this field, or another pose
 };
 
 std::string_view name(FixMethod method);

@@ -45,6 +45,7 @@
 #include "touchline/localization/multi_hypothesis_filter.hpp"
 #include "touchline/localization/odometry_steps.hpp"
 #include "touchline/vision/frame_pipeline.hpp"
+#include "touchline/vision/omni_candidates.hpp"
 
 namespace touchline::localization {
 
@@ -63,6 +64,12 @@ struct RobotLocalizerConfig {
   bool use_poles = true;
   double pole_bearing_std_rad = 0.02;
   double camera_forward_m = 0.0;  // where the camera's bearings are taken from
+  // The omni camera's landmark candidates (SanBot sec. 4.3) as bearings of the field's coded
+  // landmarks: a candidate whose bearing is within the gate of exactly one code's predicted
+  // bearing (from the estimate, the code facing the robot), and the nearest candidate to it.
+  bool use_candidates = false;
+  double candidate_bearing_std_rad = 0.0175;  // the paper's Table 1: about a degree
+  double candidate_gate_rad = 0.07;
   // The Ball Blaster EKF alongside (a differential drive's wheel base, the corners' vision).
   struct BallBlaster {
     BallBlasterEkfConfig ekf;
@@ -89,6 +96,7 @@ struct RobotLocalizerCounters {
   MeasurementCounts goal_pair_fixes;      // multi_hypothesis: a goal's two corners as one fix
   MeasurementCounts ballblaster_corners;  // offered to and accepted by the Ball Blaster EKF
   MeasurementCounts fixes;  // a paper method's pose fixes ([localization] fuse)
+  MeasurementCounts candidates;  // omni candidates matched to a coded landmark
 };
 
 class RobotLocalizer {
@@ -113,6 +121,9 @@ class RobotLocalizer {
   // centre, with their standard deviations (counted with the fixes).
   void add_range_bearing(hal::Timestamp stamp, const field::Point2& landmark, double range_m, double range_std_m,
                          double bearing_rad, double bearing_std_rad);
+
+  // One omni frame's landmark candidates (use_candidates), each matched as above.
+  void add_candidates(const vision::OmniCandidatePercepts& candidates);
 
   bool started() const { return started_; }
   PoseEstimate estimate() const { return multi_ ? multi_->estimate() : filter_->estimate(); }
@@ -145,6 +156,13 @@ class RobotLocalizer {
   std::size_t goal_count_ = 0;
   std::array<field::Point2, vision::Percepts::kMaxPoles> poles_{};
   std::size_t pole_count_ = 0;
+  struct Code {
+    field::Point2 center{};
+    double facing_rad = 0.0;
+  };
+  std::array<Code, 32> codes_{};  // the field's coded landmarks, for use_candidates
+  std::size_t code_count_ = 0;
+  hal::Timestamp last_candidates_;
   std::uint64_t last_step_ = 0;
   hal::Pose2 odometry_pose_;  // at the newest step seen
   hal::Timestamp last_compass_;

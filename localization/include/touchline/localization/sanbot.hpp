@@ -31,8 +31,10 @@
 // Nothing here allocates.
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 
+#include "touchline/hal/camera_model.hpp"
 #include "touchline/hal/time.hpp"
 #include "touchline/localization/pose_fix.hpp"
 
@@ -78,5 +80,24 @@ struct CodeImage {
 };
 // nullopt when a size is not positive or not finite.
 std::optional<CodeSighting> sighting_from_image(const CodeImage& image, double side_m);
+
+// The measurements above from a code's four corners in a distortion-free perspective image
+// (top-left, top-right, bottom-right, bottom-left, as printed): each edge's height is its
+// length, the width the mean of the top and bottom edges', and the centre the crossing of
+// the diagonals (where a plane square's centre projects; the corners' mean is off it when
+// the code is turned).
+CodeImage code_image(const std::array<hal::Pixel, 4>& corners, const hal::CameraIntrinsics& k);
+
+// The sighting from the code's two vertical edges, each placed on the floor plane by eqs. (1)
+// and (3) on its own: an edge of image height h at column u is at depth z = f_y s / h along
+// the optical axis and (u - c_x) z / f_x to its right. The code's centre is the two edges'
+// midpoint and its orientation the line between them. Where eq. (2) takes the viewing angle
+// from the foreshortened width, which is exact only at the image's centre (off it, the
+// perspective stretch makes a code a few degrees aside look wider than tall, and eq. (2)
+// reads zero), this is exact for an upright code at the camera's height anywhere in the
+// image; both read the angle from sub-pixel differences of a far code's edges.
+// Corners as for code_image; nullopt when an edge has no positive height or lies behind.
+std::optional<CodeSighting> sighting_from_edges(const std::array<hal::Pixel, 4>& corners,
+                                                const hal::CameraIntrinsics& k, double side_m);
 
 }  // namespace touchline::localization

@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <random>
 #include <span>
 #include <vector>
 
@@ -80,6 +81,12 @@ class SceneRenderer {
   const hal::CameraIntrinsics& intrinsics() const { return intrinsics_; }  // of a perspective camera
   // Throws std::invalid_argument for an exposure that is not positive or a blur below 0.1 px.
   void set_optics(const CameraOptics& optics);
+  // Each pixel of a perspective camera sees the scene at a point drawn at random within its
+  // square (seeded, the same every frame) instead of at its centre: a sensor integrates over
+  // its pixels, and a renderer that samples every centre puts every upright edge on a whole
+  // pixel, which no sub-pixel measurement can undo. The draws dither edges as that
+  // integration does; a measure fitted along an edge averages them. No effect on an omni camera.
+  void set_pixel_jitter(std::uint64_t seed);
   const CameraOptics& optics() const { return optics_; }
   // Fills `rgb` (width * height * 3 bytes, row-major) with the view from `pose`.
   void render(const CameraPose& pose, const SceneBall& ball, std::span<std::uint8_t> rgb) const;
@@ -90,6 +97,7 @@ class SceneRenderer {
   static constexpr field::Rgb kFloorBeyond{90, 90, 90};
 
  private:
+  void perspective_rays(std::mt19937_64* jitter);  // the rays_ table, at centres or jittered
   // What one pixel's ray may hit besides the floor: found per frame from each object's
   // bounding box projected into the image, so each ray tests only the few objects whose
   // box covers its pixel.

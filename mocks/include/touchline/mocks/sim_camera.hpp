@@ -32,6 +32,7 @@ struct SimCameraConfig {
   double noise_std = 2.0;           // sensor noise, in 8-bit levels
   double exposure_s = 0.02;         // for the motion blur
   CameraOptics optics;              // the exposure's brightness and the lens's blur of lights
+  bool pixel_jitter = false;        // each pixel sampled at a seeded point within it (SceneRenderer::set_pixel_jitter)
   bool motion_blur = true;
   double exposure_drift = 0.0;      // amplitude of the auto-exposure drift (0.2: +-20 % brightness)
   double drift_period_s = 8.0;

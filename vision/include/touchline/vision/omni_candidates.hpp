@@ -10,6 +10,7 @@
 // is the heading; seen in one mirror, the image's right is the robot's left).
 // All buffers are allocated at construction; OpenCV's findContours allocates per frame.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -35,6 +36,21 @@ struct OmniCandidate {
   int left = 0, top = 0, width = 0, height = 0;
   double bearing_rad = 0.0;  // (-pi, pi], left of the heading positive
 };
+
+// One omni frame's candidates, as the robot's omni_candidates task publishes them.
+struct OmniCandidatePercepts {
+  static constexpr std::size_t kMaxCandidates = 8;
+  hal::Timestamp capture_time{};
+  bool processed = false;  // false: the frame could not be read (its size or format)
+  std::size_t count = 0;
+  std::array<OmniCandidate, kMaxCandidates> candidates{};
+};
+
+// The candidate the SanBot robot turns toward (sec. 4.4, "the robot turns towards the nearest
+// landmark"): the nearest in bearing, the least turn (the paper's aim is to spare motion; a
+// candidate's height in the panorama says little of its distance, as a cupboard's side or a
+// door frame is a candidate too). nullptr when there is none.
+const OmniCandidate* nearest_candidate(const OmniCandidatePercepts& p);
 
 class OmniCandidateFinder {
  public:

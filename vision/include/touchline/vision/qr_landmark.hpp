@@ -29,8 +29,10 @@ struct ImageRegion {
 struct QrLandmark {
   LandmarkPayload payload;
   // The code's module square in the image, as printed: top-left, top-right, bottom-right,
-  // bottom-left (the three finder patterns sit at the first, second and fourth).
+  // bottom-left (the three finder patterns sit at the first, second and fourth); refined to
+  // sub-pixel when the finder rings allow (stats().refined counts them).
   std::array<hal::Pixel, 4> corners{};
+  bool refined = false;  // corners to sub-pixel (qr_corner_refinement.hpp), not the decoder's whole pixels
   hal::Pixel center() const;
   hal::Timestamp capture_time;
 };
@@ -39,7 +41,18 @@ struct QrReadStats {
   std::uint64_t frames = 0;
   std::uint64_t decoded = 0;   // QR symbols zxing-cpp decoded
   std::uint64_t accepted = 0;  // of them, payloads that passed
+  std::uint64_t refined = 0;   // of them, with corners refined to sub-pixel (the decoder's kept otherwise)
   std::array<std::uint64_t, kPayloadErrorCount> rejected{};  // by PayloadError
+};
+
+// The front camera's reading of one frame, as the robot's front_camera task publishes it:
+// the codes read in the column an omnidirectional candidate's bearing gave.
+struct FrontCodePercepts {
+  static constexpr std::size_t kMaxCodes = 4;
+  hal::Timestamp capture_time{};
+  double guide_bearing_rad = 0.0;  // the candidate's bearing the column was cut around
+  std::size_t count = 0;
+  std::array<QrLandmark, kMaxCodes> codes{};
 };
 
 class QrLandmarkReader {
