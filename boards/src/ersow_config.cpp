@@ -1,5 +1,7 @@
 #include "ersow_config.hpp"
 
+#include "paper_methods.hpp"
+
 #include <filesystem>
 #include <stdexcept>
 
@@ -35,10 +37,6 @@ class CurveRange final : public localization::RadialRange {
   vision::RadialCurve curve_;
   localization::CurveRadialRange range_;
 };
-
-[[noreturn]] void fail(const Board& board, const std::string& key, const std::string& what, std::string hint = {}) {
-  throw BoardError({Diagnostic{board.file, board.localization.position(key), what, std::move(hint)}});
-}
 
 }  // namespace
 
@@ -95,7 +93,7 @@ std::unique_ptr<localization::ErsowMethod> make_ersow_method(const Board& board)
   try {
     camera = omni_camera_model(board);
   } catch (const std::invalid_argument& e) {
-    fail(board, "compare", e.what());
+    refuse_method(board, "compare", e.what());
   }
   localization::ErsowMethodConfig config;
   config.pixel_std_px = l.number("ersow_pixel_std_px");
@@ -113,14 +111,14 @@ std::unique_ptr<localization::ErsowMethod> make_ersow_method(const Board& board)
       model_std = curve->curve().heldout_rmse_m;
       range = std::move(curve);
     } catch (const std::exception& e) {
-      fail(board, "ersow_range_file", e.what());
+      refuse_method(board, "ersow_range_file", e.what());
     }
   }
   config.fix.range_model_std_m = l.has("ersow_range_std_m") ? l.number("ersow_range_std_m") : model_std;
   try {
     return std::make_unique<localization::ErsowMethod>(board.field.model, std::move(range), config);
   } catch (const std::invalid_argument& e) {
-    fail(board, "compare", e.what());
+    refuse_method(board, "compare", e.what());
   }
 }
 

@@ -15,19 +15,14 @@ namespace touchline::boards {
 
 namespace {
 
-[[noreturn]] void refuse(const Board& board, const std::string& key, const std::string& what,
-                         const std::string& hint = {}) {
-  throw BoardError({Diagnostic{board.file, board.localization.position(key), what, hint}});
-}
-
 // AVBSLS (paper 000): the calibration file of the head camera (`touchline calibrate
 // avbsls`), the heading it is given and the noise of its inputs.
 std::unique_ptr<localization::PaperMethod> make_avbsls(const Board& board) {
   const ParamSet& l = board.localization;
   const auto* camera = board.device("head_camera");
-  if (camera == nullptr) refuse(board, "compare", "compare avbsls: the method reads the head camera's poles; the board has no head_camera");
+  if (camera == nullptr) refuse_method(board, "compare", "compare avbsls: the method reads the head camera's poles; the board has no head_camera");
   if (!l.has("avbsls_calibration") || l.string("avbsls_calibration").empty()) {
-    refuse(board, "compare",
+    refuse_method(board, "compare",
            "compare avbsls: the method needs its camera's calibration: give avbsls_calibration = \"<file>.toml\" "
            "(written by `touchline calibrate avbsls`)");
   }
@@ -47,9 +42,9 @@ std::unique_ptr<localization::PaperMethod> make_avbsls(const Board& board) {
     c.max_turn_rate_rad_s = hal::deg_to_rad(l.number("avbsls_max_turn_deg_s"));
     return std::make_unique<localization::AvbslsMethod>(std::move(avbsls), board.field.model, c);
   } catch (const std::runtime_error& e) {  // the file's own message: file:line: what
-    refuse(board, "avbsls_calibration", std::string("avbsls_calibration: ") + e.what());
+    refuse_method(board, "avbsls_calibration", std::string("avbsls_calibration: ") + e.what());
   } catch (const std::invalid_argument& e) {
-    refuse(board, "avbsls_calibration", std::string("avbsls_calibration: ") + e.what());
+    refuse_method(board, "avbsls_calibration", std::string("avbsls_calibration: ") + e.what());
   }
 }
 
@@ -58,12 +53,12 @@ std::unique_ptr<localization::PaperMethod> make_avbsls(const Board& board) {
 std::unique_ptr<localization::PaperMethod> make_sauro(const Board& board) {
   const auto& field = board.field.model;
   if (field.beacons.size() < 2) {
-    refuse(board, "compare", "compare sauro: the method needs at least two beacons, and the field '" + field.name + "' has " +
+    refuse_method(board, "compare", "compare sauro: the method needs at least two beacons, and the field '" + field.name + "' has " +
                       std::to_string(field.beacons.size()));
   }
   const auto* camera = board.device("head_camera");
   if (camera == nullptr || board.task("camera") == nullptr || board.task("compass") == nullptr) {
-    refuse(board, "compare", "compare sauro: the method needs a head_camera with a 'camera' task and a 'compass' task",
+    refuse_method(board, "compare", "compare sauro: the method needs a head_camera with a 'camera' task and a 'compass' task",
            "add them, or remove \"sauro\" from compare");
   }
   const ParamSet& l = board.localization;
@@ -81,7 +76,7 @@ std::unique_ptr<localization::PaperMethod> make_sauro(const Board& board) {
   try {
     return std::make_unique<localization::SauroMethod>(c);
   } catch (const std::invalid_argument& e) {
-    refuse(board, "compare", std::string("compare sauro: ") + e.what());
+    refuse_method(board, "compare", std::string("compare sauro: ") + e.what());
   }
 }
 
@@ -89,12 +84,12 @@ std::unique_ptr<localization::PaperMethod> make_sauro(const Board& board) {
 // (the front_camera and omni_candidates tasks), each checked against the field's own.
 std::unique_ptr<localization::PaperMethod> make_sanbot(const Board& board) {
   if (board.field.model.coded_landmarks.empty()) {
-    refuse(board, "compare", "compare sanbot: the method reads coded landmarks, and the field '" + board.field.model.name +
+    refuse_method(board, "compare", "compare sanbot: the method reads coded landmarks, and the field '" + board.field.model.name +
                                  "' has none");
   }
   if (board.device("front_camera") == nullptr || board.task("front_camera") == nullptr ||
       board.task("omni_candidates") == nullptr) {
-    refuse(board, "compare",
+    refuse_method(board, "compare",
            "compare sanbot: the method needs a front_camera with a 'front_camera' task and an omni_camera with an "
            "'omni_candidates' task (the front camera reads where the omni camera finds candidates)",
            "add them, or remove \"sanbot\" from compare");
@@ -111,10 +106,14 @@ std::unique_ptr<localization::PaperMethod> make_sanbot(const Board& board) {
   try {
     return std::make_unique<localization::SanbotMethod>(board.field.model, c);
   } catch (const std::invalid_argument& e) {
-    refuse(board, "compare", std::string("compare sanbot: ") + e.what());
+    refuse_method(board, "compare", std::string("compare sanbot: ") + e.what());
   }
 }
 }  // namespace
+
+void refuse_method(const Board& board, const std::string& key, const std::string& what, const std::string& hint) {
+  throw BoardError({Diagnostic{board.file, board.localization.position(key), what, hint}});
+}
 
 const std::vector<std::string>& paper_method_names() {
   static const std::vector<std::string> names = {"avbsls", "ersow", "sanbot", "sauro"};
@@ -126,7 +125,7 @@ std::unique_ptr<localization::PaperMethod> make_paper_method(const Board& board,
   if (name == "sauro") return make_sauro(board);
   if (name == "ersow") return make_ersow_method(board);
   if (name == "sanbot") return make_sanbot(board);
-  refuse(board, "compare", "compare: no paper method is called '" + name + "'");
+  refuse_method(board, "compare", "compare: no paper method is called '" + name + "'");
 }
 
 }  // namespace touchline::boards

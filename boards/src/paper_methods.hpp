@@ -19,4 +19,8 @@ const std::vector<std::string>& paper_method_names();
 // (a missing device or task, a calibration file that does not load).
 std::unique_ptr<localization::PaperMethod> make_paper_method(const Board& board, const std::string& name);
 
+// A paper method's refusal: a BoardError at the [localization] key `key` of the board file.
+[[noreturn]] void refuse_method(const Board& board, const std::string& key, const std::string& what,
+                                const std::string& hint = {});
+
 }  // namespace touchline::boards

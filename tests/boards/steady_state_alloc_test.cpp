@@ -70,6 +70,17 @@ TEST(SteadyState, TenThousandTicksOfSauroLocatingFromItsBeaconsAllocateNothing) 
   ten_thousand_ticks_allocate_nothing("/boards/sim-sauro.toml");
 }
 
+// The AVBSLS board: the head on the real Dynamixel driver over the bus emulator, the
+// landmark search, pole bearings fused and the paper's pipeline beside the filter.
+TEST(SteadyState, TheAvbslsRobotOnItsDynamixelHeadAllocatesNothing) {
+  const auto summary = ticks_allocate_nothing("/boards/sim-avbsls.toml", kTicks);
+  ASSERT_GE(summary.localization.methods.size(), 3u);
+  EXPECT_EQ(summary.localization.methods[2].name, "avbsls");
+#ifndef TOUCHLINE_UNDER_SANITIZER
+  EXPECT_GT(summary.localization.methods[2].fixes, 10u);  // it did locate itself meanwhile
+#endif
+}
+
 TEST(SteadyState, TheErsowRobotLocatingItselfFromItsOmniCameraAllocatesNothing) {
   // The omni camera task (its floor view and L-corner detector) and the ERSOW method fused,
   // from the start of the Table III route to its fourth stop (25 s).
