@@ -793,8 +793,10 @@ class Robot::Impl {
     } catch (const BoardError& e) {
       throw RunError(e.what());
     }
-    const auto& f = board_.field.model;
-    qr_reader_ = std::make_unique<vision::QrLandmarkReader>(vision::PayloadLimits{f.length_m / 2, f.width_m / 2, 0.05, 0.05, 0.5});
+    vision::PayloadLimits limits;  // a code's pose on the field, its size the default's
+    limits.half_length_m = board_.field.model.length_m / 2;
+    limits.half_width_m = board_.field.model.width_m / 2;
+    qr_reader_ = std::make_unique<vision::QrLandmarkReader>(limits);
     const double within = hal::deg_to_rad(board_.vision.number("front_read_within_deg"));
     const double column = hal::deg_to_rad(board_.vision.number("front_read_column_deg"));
     const auto id = exec_->add_task(cfg, [this, camera, within, column](const TickContext& ctx) {
@@ -814,13 +816,8 @@ class Robot::Impl {
           ctx.release - candidates.value.capture_time > std::chrono::milliseconds(500)) {
         return;
       }
-      const vision::OmniCandidate* guide = nullptr;
-      const auto& c = candidates.value;
-      for (std::size_t i = 0; i < c.count; ++i) {
-        if (std::abs(c.candidates[i].bearing_rad) > within) continue;
-        if (guide == nullptr || std::abs(c.candidates[i].bearing_rad) < std::abs(guide->bearing_rad)) guide = &c.candidates[i];
-      }
-      if (guide == nullptr) return;
+      const vision::OmniCandidate* guide = vision::nearest_candidate(candidates.value);
+      if (guide == nullptr || std::abs(guide->bearing_rad) > within) return;
       auto frame = camera->acquire(std::chrono::milliseconds(5));
       if (!frame) return;  // no new frame yet, or a fault: the camera's health has it
       front_codes_.capture_time = frame->capture_time;
@@ -850,11 +847,8 @@ class Robot::Impl {
     const auto& c = motion_candidates_reader_.read();
     if (!c.written() || c.value.capture_time <= not_holding_since_ || turns_this_stop_ >= kMaxTurnsPerStop) return;
     // A candidate already within the window is read where it is: no turn.
-    for (std::size_t i = 0; i < c.value.count; ++i) {
-      if (std::abs(c.value.candidates[i].bearing_rad) <= turn_to_landmarks_rad_) return;
-    }
     const vision::OmniCandidate* nearest = vision::nearest_candidate(c.value);
-    if (nearest == nullptr) return;
+    if (nearest == nullptr || std::abs(nearest->bearing_rad) <= turn_to_landmarks_rad_) return;
     if (follower_->turn_at_stop(at.theta_rad + nearest->bearing_rad)) {
       ++turns_this_stop_;
       ++landmark_turns_;

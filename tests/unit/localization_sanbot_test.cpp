@@ -12,6 +12,7 @@
 #include <random>
 #include <string>
 
+#include "../vision/qr_frames.hpp"
 #include "heap_counter.hpp"
 #include "sim_fixtures.hpp"
 #include "touchline/boards/board.hpp"
@@ -366,31 +367,13 @@ TEST(Sanbot, FixAllocatesNothing) {
 // The method as the robot runs it (localization/sanbot_method.hpp): a front-camera reading
 // of one code, its four corners projected exactly through a pinhole lens, gives the pose.
 namespace {
-// The corners of `code` (side `side_m`, centre at the camera's height) seen by a camera at
-// the robot's centre looking along its heading: top-left, top-right, bottom-right,
-// bottom-left as printed.
-std::array<hal::Pixel, 4> project_code(const hal::Pose2& robot, const field::CodedLandmark& code,
-                                       const hal::CameraIntrinsics& k) {
-  const double right = code.facing_rad + std::numbers::pi / 2.0;  // a viewer's right, facing the code
-  const double half = code.size_m / 2.0;
-  const std::array<std::array<double, 2>, 4> at = {{{-half, half}, {half, half}, {half, -half}, {-half, -half}}};
-  std::array<hal::Pixel, 4> out{};
-  for (std::size_t i = 0; i < 4; ++i) {
-    const double px = code.center[0] + at[i][0] * std::cos(right) - robot.x_m;
-    const double py = code.center[1] + at[i][0] * std::sin(right) - robot.y_m;
-    const double fwd = px * std::cos(robot.theta_rad) + py * std::sin(robot.theta_rad);
-    const double left = -px * std::sin(robot.theta_rad) + py * std::cos(robot.theta_rad);
-    out[i] = {k.cx - k.fx * left / fwd, k.cy - k.fy * at[i][1] / fwd};
-  }
-  return out;
-}
-
 touchline::vision::FrontCodePercepts reading(const hal::Pose2& robot, const field::CodedLandmark& code,
                                             const hal::CameraIntrinsics& k, int id, double x, double y) {
   touchline::vision::FrontCodePercepts p;
   p.capture_time = kStamp;
   p.count = 1;
-  p.codes[0].corners = project_code(robot, code, k);
+  // A camera at the robot's centre, at the code's height, looking along the heading.
+  p.codes[0].corners = touchline::test::projected_corners(code, mocks::camera_pose(robot, {0.0, code.center[2]}, 0.0, 0.0), k);
   p.codes[0].payload = {id, x, y, code.facing_rad, code.size_m};
   p.codes[0].capture_time = kStamp;
   p.codes[0].refined = true;  // exact corners
