@@ -5,4 +5,5 @@ touchline_library(behaviour SOURCES
   src/ball_blaster_strategy.cpp
   src/potential_field.cpp
   src/landmark_search.cpp
+  src/stall_detector.cpp
   DEPENDS touchline::hal)

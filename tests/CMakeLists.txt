@@ -44,6 +44,7 @@ touchline_test(velocity_pid_test SOURCES unit/velocity_pid_test.cpp support/heap
 touchline_test(wheel_controller_test SOURCES unit/wheel_controller_test.cpp support/heap_counter.cpp
                DEPENDS touchline::control touchline::mocks touchline::executive)
 touchline_test(behaviour_test SOURCES unit/ball_blaster_strategy_test.cpp unit/potential_field_test.cpp unit/landmark_search_test.cpp
+               unit/stall_detector_test.cpp
                support/heap_counter.cpp
                DEPENDS touchline::behaviour)
 touchline_test(control_test SOURCES unit/path_follower_test.cpp

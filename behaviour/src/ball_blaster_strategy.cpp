@@ -31,11 +31,20 @@ struct Look {
 };
 constexpr std::array<Look, 4> kLooks = {{{0.0, true}, {0.9, false}, {0.0, false}, {-0.9, false}}};
 constexpr double kSearchTurnRad = 2.6;
+constexpr int kTurnsBeforeRelocating = 3;  // 4 x 150 degrees of looking: round once and more
+constexpr double kRelocatedWithinM = 0.15;
+constexpr double kRelocateS = 6.0;         // driving to the next search spot, at most
 constexpr double kGoalAlignedRad = 0.07;  // ADJUST TO GOAL is done at about 4 degrees
 constexpr double kGestureSpinRad = 2.0 * std::numbers::pi;
 constexpr double kScoredWithinM = 0.3;  // lost this close to the goal line: a goal
 constexpr double kCaptureS = 0.3;       // the sensors see the ball this long: it is in the roller
 constexpr double kLostS = 0.1;          // ... and miss it this long: it is gone
+constexpr double kOffAimRad = 0.6;        // SCORE: turned further off the goal, adjust again ...
+constexpr double kFieldOffAimRad = 1.6;   // ... or this, down the potential field
+constexpr double kNoProgressS = 3.0;      // the potential field: this long without coming ...
+constexpr double kProgressM = 0.05;       // ... this much nearer the target is a saddle
+constexpr double kStallAgainS = 10.0;   // a stall this soon after one ...
+constexpr double kStallAgainM = 0.3;    // ... this near it: the same obstacle, the detour on its other side
 
 std::size_t index(BallBlasterState s) { return static_cast<std::size_t>(s); }
 }  // namespace
@@ -48,15 +57,20 @@ PotentialFieldConfig sized(const BallBlasterConfig& c) {
   f.heading_gain_per_s = c.heading_gain_per_s;
   return f;
 }
+
 }  // namespace
 
-BallBlasterStrategy::BallBlasterStrategy(const BallBlasterConfig& config) : config_(config), field_(sized(config)) {
+BallBlasterStrategy::BallBlasterStrategy(const BallBlasterConfig& config)
+    : config_(config), field_(sized(config)), stall_(config.stall) {
   if (!(config.field_length_m > 0.0) || !(config.field_width_m > 0.0)) {
     throw std::invalid_argument("ball blaster strategy: the field needs a positive length and width");
   }
   if (!(config.cruise_speed_m_s > 0.0) || !(config.approach_speed_m_s > 0.0) || !(config.turn_rate_rad_s > 0.0) ||
-      !(config.carry_turn_rate_rad_s > 0.0) || !(config.heading_gain_per_s > 0.0)) {
-    throw std::invalid_argument("ball blaster strategy: speeds, turn rates and the heading gain must be positive");
+      !(config.carry_turn_rate_rad_s > 0.0) || !(config.heading_gain_per_s > 0.0) ||
+      !(config.back_off_speed_m_s > 0.0) || !(config.back_off_m >= 0.0) || !(config.detour_m >= 0.0)) {
+    throw std::invalid_argument(
+        "ball blaster strategy: speeds, turn rates and the heading gain must be positive, the back-off and detour not "
+        "negative");
   }
 }
 
@@ -71,6 +85,7 @@ StrategyOutput BallBlasterStrategy::step(const StrategyInput& in) {
   last_step_ = in.now;
   remember_pose(in);
   take_ball_percept(in);
+  if (stall_.update(in.now, in.wheel_pose, in.pose, in.sonar_m)) on_stall(in);
   // The sonar's echoes become the potential field's obstacles, but for the ball itself.
   if (config_.planner == BallBlasterConfig::Planner::potential_field && ball_known_) {
     const double ball_gap = range_bearing(in.pose, ball_)[0] - config_.sonar_forward_m;
@@ -94,6 +109,8 @@ StrategyOutput BallBlasterStrategy::step(const StrategyInput& in) {
     case State::score: act = score(in); break;
     case State::goal_gesture: act = goal_gesture(in); break;
   }
+  // After a stall the body backs off whatever the state wants; the state's head request stands.
+  if (hal::BodyTwist back; recover(in, back)) act.twist = back;
   // Stuck (against a wall, behind the opponent): start again from the search.
   if (act.next == state_ && state_ != State::find_ball && since(in, entered_at_) > config_.state_timeout_s) {
     ++counters_.timeouts;
@@ -111,6 +128,9 @@ StrategyOutput BallBlasterStrategy::step(const StrategyInput& in) {
     detour_until_ = in.now;
     spinning_ = false;
     spun_rad_ = 0.0;
+    relocating_ = false;
+    search_turns_ = 0;
+    progress_known_ = false;
   }
   return {act.twist, act.head, state_};
 }
@@ -132,6 +152,19 @@ BallBlasterStrategy::Act BallBlasterStrategy::find_ball(const StrategyInput& in)
     const auto [range, bearing] = range_bearing(in.pose, ball_);
     return {State::go_to_ball, {}, look_at_floor(range, bearing)};
   }
+  // Turned round without seeing it (hidden behind another robot, perhaps): look from
+  // another part of the field.
+  if (relocating_) {
+    const auto [range, bearing] = range_bearing(in.pose, relocate_to_);
+    if (range > kRelocatedWithinM && since(in, relocate_since_) < kRelocateS) {
+      return {State::find_ball, plan(in, relocate_to_, range, config_.cruise_speed_m_s, config_.turn_rate_rad_s),
+              {HeadRequest::Mode::look, 0.0, config_.search_tilt_rad}};
+    }
+    relocating_ = false;
+    search_turns_ = 0;
+    look_index_ = 0;
+    look_since_ = in.now;
+  }
   if (turning_) {
     const double error = hal::wrap_angle(turn_goal_rad_ - in.pose.theta_rad);
     if (std::abs(error) > 0.1) {
@@ -152,6 +185,15 @@ BallBlasterStrategy::Act BallBlasterStrategy::find_ball(const StrategyInput& in)
     if (++look_index_ == kLooks.size()) {
       // Towards where the ball was last seen, if it ever was.
       if (ball_known_) search_direction_ = range_bearing(in.pose, ball_)[1] >= 0.0 ? 1.0 : -1.0;
+      if (++search_turns_ > kTurnsBeforeRelocating) {
+        // The search spot farthest from here: a quarter of the field in from two walls.
+        const double sx = config_.field_length_m / 4.0, sy = config_.field_width_m / 4.0;
+        relocate_to_ = {in.pose.x_m > 0.0 ? -sx : sx, in.pose.y_m > 0.0 ? -sy : sy};
+        relocating_ = true;
+        relocate_since_ = in.now;
+        field_.clear_gap();
+        return {State::find_ball, {}, look};
+      }
       turning_ = true;
       turn_goal_rad_ = hal::wrap_angle(in.pose.theta_rad + search_direction_ * kSearchTurnRad);
       look_index_ = 0;
@@ -244,7 +286,11 @@ BallBlasterStrategy::Act BallBlasterStrategy::score(const StrategyInput& in) {
     ++counters_.balls_lost;
     return {State::find_ball, {}, head};
   }
-  if (std::abs(bearing) > 0.6) return {State::adjust_to_goal, {}, head};
+  // Turned off the goal: face it again on the spot, unless the planner turned it, to go
+  // round something (the potential field plans the heading too, so only facing away is off).
+  const bool detouring = avoiding_ || in.now < detour_until_ || recovery_ != Recovery::none;
+  const double off_aim = config_.planner == BallBlasterConfig::Planner::potential_field ? kFieldOffAimRad : kOffAimRad;
+  if (!detouring && std::abs(bearing) > off_aim) return {State::adjust_to_goal, {}, head};
   field_.set_gap({g.x_m, g.y_m}, config_.goal_width_m);
   return {State::score, plan(in, aim_point(), to_line, config_.cruise_speed_m_s, config_.carry_turn_rate_rad_s), head};
 }
@@ -267,6 +313,25 @@ BallBlasterStrategy::Act BallBlasterStrategy::goal_gesture(const StrategyInput& 
 hal::BodyTwist BallBlasterStrategy::plan(const StrategyInput& in, std::array<double, 2> target, double to_obstacle_m,
                                          double speed, double turn) {
   if (config_.planner == BallBlasterConfig::Planner::potential_field) {
+    // A saddle before an obstacle between the robot and its target: the forces cancel and
+    // the robot stops short. No progress for kNoProgressS: go round as after a stall.
+    const double to_target = std::hypot(target[0] - in.pose.x_m, target[1] - in.pose.y_m);
+    if (!progress_known_ || to_target < progress_best_m_ - kProgressM) {
+      progress_known_ = true;
+      progress_best_m_ = to_target;
+      progress_since_ = in.now;
+    } else if (since(in, progress_since_) > kNoProgressS && recovery_ == Recovery::none) {
+      ++counters_.no_progress;
+      progress_known_ = false;
+      const bool again = since(in, last_contact_time_) < kStallAgainS;
+      last_side_ = again ? -last_side_ : (range_bearing(in.pose, target)[1] >= 0.0 ? 1.0 : -1.0);
+      last_contact_time_ = in.now;
+      last_contact_ = {in.pose.x_m, in.pose.y_m};
+      recovery_ = Recovery::turn;
+      recovery_since_ = in.now;
+      recovery_from_ = in.wheel_pose;
+      recovery_turn_goal_rad_ = hal::wrap_angle(in.pose.theta_rad + last_side_ * config_.detour_turn_rad);
+    }
     return field_.twist(in.pose, target, in.now, speed, turn);
   }
   hal::BodyTwist twist;
@@ -290,6 +355,75 @@ bool BallBlasterStrategy::avoid(const StrategyInput& in, double target_m, double
   if (in.now < detour_until_) {
     out = {speed, 0.0, 0.0};
     return true;
+  }
+  return false;
+}
+
+// What stopped the body touched its front: there, when the wheels began to turn in vain
+// (the pose then: the filter has not yet taken back the travel the wheels claimed since).
+void BallBlasterStrategy::on_stall(const StrategyInput& in) {
+  ++counters_.stalls;
+  const hal::Pose2 at = pose_at(stall_.last().from);
+  const double r = config_.field.body_radius_m;
+  const std::array<double, 2> contact = {at.x_m + r * std::cos(at.theta_rad), at.y_m + r * std::sin(at.theta_rad)};
+  field_.add_contact(in.now, contact);
+  if (!config_.stall_recovery) return;
+  recovery_ = Recovery::back_off;
+  recovery_since_ = in.now;
+  recovery_from_ = in.wheel_pose;
+  // Past it on the side of where the robot is going. Which side the obstacle is on, the
+  // robot cannot tell; stopped again at the same place soon after, it tries the other.
+  std::array<double, 2> target{0.0, 0.0};
+  if (ball_held_) {
+    target = aim_point();
+  } else if (ball_known_) {
+    target = ball_;
+  }
+  double side = range_bearing(in.pose, target)[1] >= 0.0 ? 1.0 : -1.0;
+  const bool again = counters_.stalls > 1 && since(in, last_contact_time_) < kStallAgainS &&
+                     std::hypot(contact[0] - last_contact_[0], contact[1] - last_contact_[1]) < kStallAgainM;
+  if (again) side = -last_side_;
+  last_side_ = side;
+  last_contact_ = contact;
+  last_contact_time_ = in.now;
+  recovery_turn_goal_rad_ = hal::wrap_angle(in.pose.theta_rad + side * config_.detour_turn_rad);
+}
+
+// Each phase ends when done, or after the time it would take and a second more.
+bool BallBlasterStrategy::recover(const StrategyInput& in, hal::BodyTwist& out) {
+  const auto next = [&](Recovery r) {
+    recovery_ = r;
+    recovery_since_ = in.now;
+    recovery_from_ = in.wheel_pose;
+  };
+  const auto moved = [&] {
+    return std::hypot(in.wheel_pose.x_m - recovery_from_.x_m, in.wheel_pose.y_m - recovery_from_.y_m);
+  };
+  const double turn = ball_held_ ? config_.carry_turn_rate_rad_s : config_.turn_rate_rad_s;
+  if (recovery_ == Recovery::back_off) {
+    if (moved() < config_.back_off_m && since(in, recovery_since_) < config_.back_off_m / config_.back_off_speed_m_s + 1.0) {
+      out = {-config_.back_off_speed_m_s, 0.0, 0.0};
+      return true;
+    }
+    // The potential field goes round the contact it now remembers.
+    next(config_.planner == BallBlasterConfig::Planner::straight ? Recovery::turn : Recovery::none);
+  }
+  if (recovery_ == Recovery::turn) {
+    const double error = hal::wrap_angle(recovery_turn_goal_rad_ - in.pose.theta_rad);
+    if (std::abs(error) > 0.1 && since(in, recovery_since_) < 3.0) {
+      out = {0.0, 0.0, std::clamp(config_.heading_gain_per_s * error, -turn, turn)};
+      return true;
+    }
+    next(Recovery::detour);
+  }
+  if (recovery_ == Recovery::detour) {
+    const double speed = config_.cruise_speed_m_s;
+    if (moved() < config_.detour_m && since(in, recovery_since_) < config_.detour_m / speed + 1.0 &&
+        in.sonar_m >= config_.obstacle_m) {
+      out = {speed, 0.0, 0.0};
+      return true;
+    }
+    next(Recovery::none);
   }
   return false;
 }

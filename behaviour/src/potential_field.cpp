@@ -32,9 +32,17 @@ void PotentialField::add_echo(hal::Timestamp now, const hal::Pose2& pose, double
     return;
   }
   obstacle_[next_] = at;
-  seen_at_[next_] = now;
+  expires_at_[next_] = now + hal::from_seconds(config_.obstacle_memory_s);
   used_[next_] = true;
   next_ = (next_ + 1) % kObstacles;
+}
+
+void PotentialField::add_contact(hal::Timestamp now, std::array<double, 2> at) {
+  const std::size_t i = kObstacles + next_contact_;
+  obstacle_[i] = at;
+  expires_at_[i] = now + hal::from_seconds(config_.contact_memory_s);
+  used_[i] = true;
+  next_contact_ = (next_contact_ + 1) % kContacts;
 }
 
 void PotentialField::set_gap(std::array<double, 2> center, double width_m) {
@@ -44,9 +52,7 @@ void PotentialField::set_gap(std::array<double, 2> center, double width_m) {
 
 std::size_t PotentialField::obstacles(hal::Timestamp now) const {
   std::size_t n = 0;
-  for (std::size_t i = 0; i < kObstacles; ++i) {
-    n += used_[i] && hal::to_seconds(now - seen_at_[i]) <= config_.obstacle_memory_s ? 1 : 0;
-  }
+  for (std::size_t i = 0; i < obstacle_.size(); ++i) n += used_[i] && now <= expires_at_[i] ? 1 : 0;
   return n;
 }
 
@@ -79,8 +85,8 @@ double PotentialField::repulsion(double x, double y, double theta, hal::Timestam
                         std::abs(w.along - gap_along) < gap_width_m_ / 2.0;
     if (!in_gap) u += wall_term(w.gap, w.bearing, theta);
   }
-  for (std::size_t i = 0; i < kObstacles; ++i) {
-    if (!used_[i] || hal::to_seconds(now - seen_at_[i]) > config_.obstacle_memory_s) continue;
+  for (std::size_t i = 0; i < obstacle_.size(); ++i) {
+    if (!used_[i] || now > expires_at_[i]) continue;
     const double dx = obstacle_[i][0] - x, dy = obstacle_[i][1] - y;
     u += wall_term(std::hypot(dx, dy) - r, std::atan2(dy, dx), theta);
   }

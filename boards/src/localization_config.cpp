@@ -23,10 +23,6 @@ std::vector<ParamSpec> with_paper_method_keys(std::vector<ParamSpec> keys) {
   return keys;
 }
 
-ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
-  return ParamSpec{std::move(key), ParamType::boolean, false, ParamValue(fallback), std::nullopt, std::nullopt, 0, {},
-                   std::move(help)};
-}
 }  // namespace
 
 const std::vector<ParamSpec>& localization_keys() {

@@ -109,6 +109,12 @@ template <class H> void hash_append(H& h, const HeadRequest& r) {
   hash_append(h, r.pan_rad);
   hash_append(h, r.tilt_rad);
 }
+template <class H> void hash_append(H& h, const Stall& s) {
+  hash_append(h, s.number);
+  hash_append(h, s.from);
+  hash_append(h, s.to);
+  hash_append(h, s.wheel_travel_m);
+}
 }  // namespace touchline::behaviour
 
 namespace touchline::localization {
@@ -201,6 +207,8 @@ struct Truth {
   hal::Pose2 last;
   bool have_last = false;
   std::uint64_t ball_held_ticks = 0;
+  std::uint64_t stalls_seen = 0;  // the strategy's stalls, scored against the world
+  std::uint64_t stalls_held = 0;  // ... in whose window the body was truly held
   std::uint64_t reverse_collision_ticks = 0;
   std::uint64_t lift_off_ticks = 0;
   // The camera's percepts against the world at their capture time.
@@ -405,6 +413,7 @@ class Robot::Impl {
     wheel_command_channel_ = &wheel_command;
     if (board_.task("strategy") != nullptr) {
       head_request_channel_ = &exec_->channel<behaviour::HeadRequest>("head_request");
+      if (fused_) stall_channel_ = &exec_->channel<behaviour::Stall>("stall");
     }
     for (const auto& spec : board_.tasks) {
       const auto cfg = task_config(spec);
@@ -592,6 +601,13 @@ class Robot::Impl {
       const auto& steps = steps_reader_.read();
       if (!steps.written()) return;
       localizer_->add_odometry(steps.value);
+      if (stall_channel_) {
+        const auto& stall = localization_stall_reader_.read();
+        if (stall.written() && stall.value.number != stalls_discounted_) {
+          stalls_discounted_ = stall.value.number;
+          (void)localizer_->discount_travel(stall.value.from, stall.value.to);
+        }
+      }
       const executive::Sample<hal::CompassSample>* heading = nullptr;
       const executive::Sample<vision::Percepts>* percepts = nullptr;
       if (compass) {
@@ -624,6 +640,7 @@ class Robot::Impl {
     if (omni_percepts_channel_) omni_percepts_reader_ = exec_->reads(id, *omni_percepts_channel_);
     if (front_codes_channel_) front_codes_reader_ = exec_->reads(id, *front_codes_channel_);
     if (use_candidates) localization_candidates_reader_ = exec_->reads(id, *omni_candidates_channel_);
+    if (stall_channel_) localization_stall_reader_ = exec_->reads(id, *stall_channel_);
   }
 
   // An overrun with policy `stop`, or a stop request: wheels to zero, the head holds where it is.
@@ -1032,6 +1049,7 @@ class Robot::Impl {
       behaviour::StrategyInput in;
       in.now = ctx.release;
       in.pose = pose.value.pose;
+      in.wheel_pose = pose.value.pose;
       if (correction_channel_) in.pose = hal::compose(strategy_correction_reader_.read().value, in.pose);
       if (percepts_channel_) {
         const auto& p = strategy_percepts_reader_.read();
@@ -1045,6 +1063,10 @@ class Robot::Impl {
       if (range_channel_) {
         const auto& r = strategy_range_reader_.read();
         if (r.written() && r.value.valid) in.sonar_m = r.value.distance_m;
+        // An echo inside the minimum range is something against the front, not a free way.
+        if (r.written() && !r.value.valid && r.value.distance_m <= sonar_min_m_) {
+          in.sonar_m = behaviour::StallDetector::kTooNear;
+        }
       }
       if (head_state_channel_) {
         const auto& h = strategy_head_reader_.read().value;
@@ -1056,6 +1078,11 @@ class Robot::Impl {
       (void)drive->set_wheel_speeds(speeds);  // a refusal shows in the drive's health
       command_writer_.write(speeds, ctx.release);
       head_request_writer_.write(out.head, ctx.release);
+      // The wheels turned in vain: the filter takes that travel back.
+      if (stall_channel_ && strategy_->stall_detector().stalls() != stalls_published_) {
+        stalls_published_ = strategy_->stall_detector().stalls();
+        stall_writer_.write(strategy_->stall_detector().last(), ctx.release);
+      }
     });
     strategy_pose_reader_ = exec_->reads(id, *odometry_channel_);
     if (correction_channel_) strategy_correction_reader_ = exec_->reads(id, *correction_channel_);
@@ -1065,12 +1092,21 @@ class Robot::Impl {
     if (head_state_channel_) strategy_head_reader_ = exec_->reads(id, *head_state_channel_);
     command_writer_ = exec_->writes(id, exec_->channel<hal::WheelSpeeds>("wheel_command"));
     head_request_writer_ = exec_->writes(id, *head_request_channel_);
+    if (stall_channel_) stall_writer_ = exec_->writes(id, *stall_channel_);
+    if (auto* sonar = as<hal::RangeSensor>(devices_, "sonar")) sonar_min_m_ = sonar->limits().min_m;
   }
 
   // Outside the schedule and the trace, on the tick thread: compares each newly published
   // estimate with the truth at the time of the data it came from.
   void monitor(const TickContext& ctx) {
     if (ball_channel_ && ball_channel_->peek().value.active) ++truth_.ball_held_ticks;
+    if (stall_channel_ && world_) {
+      const auto& stall = stall_channel_->peek();
+      if (stall.written() && stall.value.number != truth_.stalls_seen) {
+        truth_.stalls_seen = stall.value.number;
+        if (world_->last_held_at() >= stall.value.from) ++truth_.stalls_held;
+      }
+    }
     if (reverse_collision_channel_ && reverse_collision_channel_->peek().value.active) ++truth_.reverse_collision_ticks;
     if (lift_off_channel_ && lift_off_channel_->peek().value.active) ++truth_.lift_off_ticks;
     if (track_) record_track(ctx);
@@ -1297,6 +1333,7 @@ class Robot::Impl {
     s.laps = follower_ ? follower_->laps() : 0;
     if (follower_) summarize_route(s.route);
     s.wall_contacts = world_ ? world_->wall_contacts() : 0;
+    s.robot_contact_s = world_ ? world_->robot_contact_s() : 0.0;
     s.world_history_misses = world_ ? world_->history_misses() : 0;
     const double tick_s = static_cast<double>(board_.base_period_us) * 1e-6;
     s.ball_held_s = static_cast<double>(truth_.ball_held_ticks) * tick_s;
@@ -1312,6 +1349,7 @@ class Robot::Impl {
       v.no_head_angles = c.no_head_angles;
       v.ball_seen = c.ball_seen;
       v.goals_seen = c.goals_seen;
+      v.corners_occluded = c.corners_occluded;
       v.poles_seen = c.poles_seen;
       v.poles_complete = c.poles_complete;
       v.beacons_seen = c.beacons_seen;
@@ -1389,6 +1427,9 @@ class Robot::Impl {
     r.goals_believed = c.goals_believed;
     r.obstacle_stops = c.obstacle_stops;
     r.timeouts = c.timeouts;
+    r.stalls = c.stalls;
+    r.no_progress = c.no_progress;
+    r.stalls_held = truth_.stalls_held;
     for (std::size_t i = 0; i < behaviour::kBallBlasterStates; ++i) {
       r.states.push_back({std::string(behaviour::to_string(static_cast<behaviour::BallBlasterState>(i))), c.entered[i],
                           c.seconds[i]});
@@ -1496,6 +1537,8 @@ class Robot::Impl {
         r.late = one->counters().late;
         r.too_old = one->counters().too_old;
         r.widened = one->counters().widened;
+        r.stalls_discounted = one->counters().travel_discounted;
+        r.travel_discounted_m = one->counters().travel_discounted_m;
       }
       if (const auto* multi = localizer_->multi_hypothesis()) {
         r.multi_hypothesis = true;
@@ -1552,6 +1595,13 @@ class Robot::Impl {
   executive::Channel<hal::RangeSample>* range_channel_ = nullptr;
   executive::Channel<hal::PanTiltState>* head_state_channel_ = nullptr;
   executive::Channel<behaviour::HeadRequest>* head_request_channel_ = nullptr;  // with a strategy task
+  // The strategy's stalls, to the fused filter (with a strategy task and the fused method).
+  executive::Channel<behaviour::Stall>* stall_channel_ = nullptr;
+  executive::Writer<behaviour::Stall> stall_writer_;
+  executive::Reader<behaviour::Stall> localization_stall_reader_;
+  std::uint64_t stalls_published_ = 0;
+  std::uint64_t stalls_discounted_ = 0;
+  double sonar_min_m_ = 0.0;
   executive::Writer<behaviour::HeadRequest> head_request_writer_;
   executive::Reader<behaviour::HeadRequest> head_request_reader_;
   bool head_looking_ = false;  // the head task follows a look request

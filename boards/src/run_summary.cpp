@@ -75,6 +75,8 @@ nlohmann::ordered_json localization_json(const LocalizationReport& l) {
                     {"late", f.late},
                     {"too_old", f.too_old},
                     {"widened", f.widened},
+                    {"stalls_discounted", f.stalls_discounted},
+                    {"travel_discounted_m", f.travel_discounted_m},
                     {"health", f.health},
                     {"health_message", f.health_message}};
     if (f.multi_hypothesis) {
@@ -99,6 +101,7 @@ nlohmann::ordered_json vision_json(const VisionReport& v) {
               {"no_head_angles", v.no_head_angles},
               {"ball_seen", v.ball_seen},
               {"goals_seen", v.goals_seen},
+              {"corners_occluded", v.corners_occluded},
               {"poles_seen", v.poles_seen},
               {"poles_complete", v.poles_complete},
               {"beacons_seen", v.beacons_seen}};
@@ -213,6 +216,9 @@ std::string summary_json(const RunSummary& s) {
                 {"goals_believed", g.goals_believed},
                 {"obstacle_stops", g.obstacle_stops},
                 {"timeouts", g.timeouts},
+                {"stalls", g.stalls},
+                {"stalls_held", g.stalls_held},
+                {"no_progress", g.no_progress},
                 {"final_state", g.final_state},
                 {"states", states}};
   }
@@ -254,6 +260,7 @@ std::string summary_json(const RunSummary& s) {
         {"laps", s.laps},
         {"route", route_json(s.route)},
         {"wall_contacts", s.wall_contacts},
+        {"robot_contact_s", s.robot_contact_s},
         {"world_history_misses", s.world_history_misses},
         {"ball_held_s", s.ball_held_s},
         {"reverse_collision_s", s.reverse_collision_s},
@@ -384,6 +391,10 @@ std::string summary_text(const RunSummary& s) {
       out << ", " << f.candidates_accepted << " of " << f.candidates_offered << " omni candidates' bearings";
     }
     if (f.widened > 0) out << ", widened " << f.widened << " times";
+    if (f.stalls_discounted > 0) {
+      out << ", " << std::setprecision(2) << f.travel_discounted_m << " m of travel taken back after "
+          << f.stalls_discounted << " stalls";
+    }
     out << "; " << f.frames << " frames read, " << f.frames_missed
         << " missed; health " << f.health;
     if (!f.health_message.empty()) out << " (" << f.health_message << ")";
@@ -426,7 +437,8 @@ std::string summary_text(const RunSummary& s) {
         << g.attack_goal << " goal";
     if (g.goals > 0) out << " (" << std::setprecision(1) << g.seconds_per_goal << " s per goal)";
     out << ", " << g.own_goals << " own; ball taken " << g.balls_taken << " times, lost " << g.balls_lost << ", "
-        << g.obstacle_stops << " sonar stops, " << g.timeouts << " timeouts\n              time in";
+        << g.obstacle_stops << " sonar stops, " << g.stalls << " stalls (" << g.stalls_held << " truly held), " << g.no_progress << " detours for no progress, " << g.timeouts
+        << " timeouts\n              time in";
     for (const auto& st : g.states) {
       if (st.entered > 0) out << ' ' << st.name << ' ' << std::setprecision(1) << st.seconds << " s";
     }
@@ -434,6 +446,7 @@ std::string summary_text(const RunSummary& s) {
   }
   out << "match         drove " << std::setprecision(1) << s.distance_driven_m << " m, " << s.laps << " laps, "
       << s.wall_contacts << " wall contacts, ball held " << s.ball_held_s << " s";
+  if (s.robot_contact_s > 0.0) out << ", against another robot " << s.robot_contact_s << " s";
   if (s.reverse_collision_s > 0.0) out << ", reverse collision " << s.reverse_collision_s << " s";
   if (s.lift_off_s > 0.0) out << ", lift-off " << s.lift_off_s << " s";
   out << "\n";

@@ -64,6 +64,10 @@ ParamSpec optional_string(std::string key, std::string fallback, std::string hel
           std::move(choices), std::move(help)};
 }
 
+ParamSpec optional_boolean(std::string key, bool fallback, std::string help) {
+  return {std::move(key), ParamType::boolean, false, ParamValue(fallback), std::nullopt, std::nullopt, 0, {}, std::move(help)};
+}
+
 double ParamSet::number(const std::string& key) const {
   const auto& e = entries_.at(key);
   if (const auto* i = std::get_if<std::int64_t>(&e.value)) return static_cast<double>(*i);

@@ -33,6 +33,15 @@ const std::vector<ParamSpec>& strategy_keys() {
       optional_number("field_influence_m", 0.2, 0.01, 5.0, "potential_field: d0, how near an obstacle pushes"),
       optional_number("field_vortex", 1.0, 0.0, 10.0,
                       "potential_field: the tangential push round an obstacle, as a share of its repulsion"),
+      optional_boolean("stall_recovery", true,
+                       "a stall (the wheels drive on, the sonar's view does not come nearer) backs the robot off; "
+                       "false: stalls are counted only"),
+      optional_number("stall_travel_m", 0.1, 0.02, 1.0,
+                      "the stall detector judges the wheels' last this much of travel ahead ..."),
+      optional_number("stall_window_s", 1.0, 0.1, 1.2, "... if they drove it within this"),
+      optional_number("back_off_m", 0.2, 0.0, 2.0, "after a stall: how far the robot backs off"),
+      optional_number("detour_m", 0.25, 0.0, 2.0,
+                      "straight planner, after backing off: how far it runs past, turned towards the target's side"),
   };
   return keys;
 }
@@ -44,6 +53,54 @@ const field::Goal* attack_goal(const Board& board) {
   const auto& goals = board.field.model.goals;
   const auto it = std::find_if(goals.begin(), goals.end(), [&](const field::Goal& g) { return g.name == name; });
   return it == goals.end() ? nullptr : &*it;
+}
+}  // namespace
+
+namespace {
+// The walls as the sonar meets them: each edge of the area broken by the goal mouths in
+// it, each goal's recess (its sides and back), and the field's inner walls. An open
+// field's edges are no walls (the sonar sees past them); false when they do not fit.
+bool sonar_walls(const Board& board, behaviour::StallDetectorConfig& s) {
+  const auto& f = board.field.model;
+  const double hx = board.field.length_m / 2.0, hy = board.field.width_m / 2.0;
+  std::vector<behaviour::WallSegment> walls;
+  // The edges, each from one corner to the next, and the mouths along it (from, to).
+  const std::array<std::array<std::array<double, 2>, 2>, 4> edges = {
+      {{{{hx, -hy}, {hx, hy}}}, {{{-hx, -hy}, {-hx, hy}}}, {{{-hx, hy}, {hx, hy}}}, {{{-hx, -hy}, {hx, -hy}}}}};
+  for (const auto& e : edges) {
+    if (!f.walled) break;
+    const double ex = e[1][0] - e[0][0], ey = e[1][1] - e[0][1], len = std::hypot(ex, ey);
+    std::vector<std::array<double, 2>> gaps;  // along the edge, from its first corner
+    for (const auto& g : f.goals) {
+      const double ax = g.center[0] - e[0][0], ay = g.center[1] - e[0][1];
+      if (std::abs(ax * ey - ay * ex) / len > 1e-6) continue;  // not on this edge
+      const double along = (ax * ex + ay * ey) / len;
+      gaps.push_back({along - g.width_m / 2.0, along + g.width_m / 2.0});
+    }
+    std::sort(gaps.begin(), gaps.end());
+    double from = 0.0;
+    const auto point = [&](double t) -> std::array<double, 2> { return {e[0][0] + ex * t / len, e[0][1] + ey * t / len}; };
+    for (const auto& gap : gaps) {
+      if (gap[0] > from) walls.push_back({point(from), point(gap[0])});
+      from = std::max(from, gap[1]);
+    }
+    if (from < len) walls.push_back({point(from), point(len)});
+  }
+  for (const auto& g : f.goals) {
+    const double c = std::cos(g.facing_rad), sn = std::sin(g.facing_rad), half = g.width_m / 2.0;
+    const auto at = [&](double into, double across) -> std::array<double, 2> {
+      return {g.center[0] + c * into - sn * across, g.center[1] + sn * into + c * across};
+    };
+    if (!(g.depth_m > 0.0)) continue;
+    walls.push_back({at(0.0, half), at(-g.depth_m, half)});
+    walls.push_back({at(-g.depth_m, half), at(-g.depth_m, -half)});
+    walls.push_back({at(-g.depth_m, -half), at(0.0, -half)});
+  }
+  for (const auto& w : f.walls) walls.push_back({w.from, w.to});
+  if (walls.size() > s.walls.size()) return false;
+  std::copy(walls.begin(), walls.end(), s.walls.begin());
+  s.wall_count = walls.size();
+  return true;
 }
 }  // namespace
 
@@ -114,7 +171,11 @@ behaviour::BallBlasterConfig ball_blaster_config(const Board& board) {
   c.search_tilt_rad = hal::deg_to_rad(s.number("search_tilt_deg"));
   c.ball_lost_after_s = s.number("ball_lost_after_s");
   c.obstacle_m = s.number("obstacle_m");
-  if (board.device("sonar") != nullptr) c.sonar_forward_m = board.world.number("body_radius_m");  // its mount
+  if (const auto* sonar = board.device("sonar")) {
+    c.sonar_forward_m = board.world.number("body_radius_m");  // its mount
+    c.stall.sonar_forward_m = c.sonar_forward_m;
+    c.stall.sonar_half_fov_rad = hal::deg_to_rad(sonar->role_params.number("field_of_view_deg")) / 2.0;
+  }
   c.planner = s.string("planner") == "potential_field" ? behaviour::BallBlasterConfig::Planner::potential_field
                                                       : behaviour::BallBlasterConfig::Planner::straight;
   c.field.body_radius_m = board.world.number("body_radius_m");
@@ -122,6 +183,13 @@ behaviour::BallBlasterConfig ball_blaster_config(const Board& board) {
   c.field.influence_m = s.number("field_influence_m");
   c.field.vortex = s.number("field_vortex");
   c.state_timeout_s = s.number("state_timeout_s");
+  c.stall_recovery = s.boolean("stall_recovery");
+  c.stall.window_s = s.number("stall_window_s");
+  c.stall.min_travel_m = s.number("stall_travel_m");
+  // A field with more walls than the detector holds: only "too near" is judged.
+  if (!sonar_walls(board, c.stall)) c.stall.wall_count = 0;
+  c.back_off_m = s.number("back_off_m");
+  c.detour_m = s.number("detour_m");
   return c;
 }
 

@@ -407,6 +407,32 @@ void FusingFilter::note_position_outcome(const Stored& m, FilterOutcome outcome)
   condition();
 }
 
+double FusingFilter::discount_travel(hal::Timestamp from, hal::Timestamp to) {
+  std::size_t oldest = count_;  // the oldest step changed; count_: none
+  double taken = 0.0;
+  // The oldest step's prior cannot be predicted again: its own prior is gone.
+  for (std::size_t a = 0; a + 1 < count_; ++a) {
+    Step& step = step_at_age(a);
+    if (step.stamp <= from) break;
+    if (step.stamp > to) continue;
+    OdometryIncrement& u = step.increment;
+    const double d2 = u.dx_m * u.dx_m + u.dy_m * u.dy_m;
+    if (!(d2 > 0.0)) continue;
+    taken += std::sqrt(d2);
+    u.dx_m = 0.0;
+    u.dy_m = 0.0;
+    u.covariance[0] += d2;  // body x and y: the travel as one standard deviation
+    u.covariance[4] += d2;
+    bound_noise(u.covariance);
+    oldest = a;
+  }
+  if (oldest == count_) return 0.0;
+  replay_from(oldest + 1);
+  ++counters_.travel_discounted;
+  counters_.travel_discounted_m += taken;
+  return taken;
+}
+
 // From the prior of the step `age` steps back: its measurements, then every later step's
 // prediction and measurements, as they would have run had everything come on time. A
 // replayed measurement whose fate changes moves from one counter to the other.

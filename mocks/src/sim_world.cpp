@@ -49,6 +49,7 @@ SimWorld::SimWorld(const SimWorldConfig& config)
     recess_walls_.push_back({at(-g.depth_m, -half), at(0.0, -half)});
   }
   state_.time = config.start;
+  last_held_at_ = config.start;
   state_.pose = config.robot.start;
   state_.ball_m = config.ball.start_m;
   head_speed_ = config.head.max_speed_rad_s;
@@ -168,6 +169,16 @@ SimWorldState SimWorld::current() const {
   return state_;
 }
 
+double SimWorld::robot_contact_s() const {
+  std::lock_guard lock(mutex_);
+  return static_cast<double>(robot_contact_steps_) * hal::to_seconds(config_.step);
+}
+
+hal::Timestamp SimWorld::last_held_at() const {
+  std::lock_guard lock(mutex_);
+  return last_held_at_;
+}
+
 std::uint64_t SimWorld::wall_contacts() const {
   std::lock_guard lock(mutex_);
   return wall_contacts_;
@@ -206,6 +217,28 @@ bool SimWorld::blocked(double x, double y) const {
     if (std::hypot(x - (w.from[0] + t * dx), y - (w.from[1] + t * dy)) < r) return true;
   }
   return false;
+}
+
+std::array<double, 2> SimWorld::contact_normal(double x, double y) const {
+  double nearest = std::numeric_limits<double>::infinity();
+  std::array<double, 2> normal{0.0, 0.0};
+  const auto consider = [&](double px, double py, double gap) {
+    const double d = std::hypot(x - px, y - py);
+    if (!(gap < nearest) || !(d > 1e-12)) return;
+    nearest = gap;
+    normal = {(x - px) / d, (y - py) / d};
+  };
+  for (const auto& o : config_.other_robots) {
+    consider(o.position_m[0], o.position_m[1], std::hypot(x - o.position_m[0], y - o.position_m[1]) - o.radius_m);
+  }
+  for (const auto& w : config_.field.walls) {
+    const double dx = w.to[0] - w.from[0], dy = w.to[1] - w.from[1];
+    const double len2 = dx * dx + dy * dy;
+    const double t = len2 > 0.0 ? std::clamp(((x - w.from[0]) * dx + (y - w.from[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+    const double px = w.from[0] + t * dx, py = w.from[1] + t * dy;
+    consider(px, py, std::hypot(x - px, y - py));
+  }
+  return normal;
 }
 
 double SimWorld::goal_speed(std::size_t wheel) const {
@@ -260,11 +293,29 @@ void SimWorld::step_robot(double dt) {
     cy = pose.y_m;
   }
   bool touching = cx != x || cy != y;
-  if (blocked(cx, cy)) {  // an inner wall or a robot: the body stays where it was
-    cx = pose.x_m;
-    cy = pose.y_m;
+  for (const auto& o : config_.other_robots) {
+    if (std::hypot(cx - o.position_m[0], cy - o.position_m[1]) < r.body_radius_m + o.radius_m) {
+      ++robot_contact_steps_;
+      break;
+    }
+  }
+  if (blocked(cx, cy)) {  // an inner wall or a robot: the body slides along it, or stays
+    const auto n = contact_normal(pose.x_m, pose.y_m);
+    double mx = cx - pose.x_m, my = cy - pose.y_m;
+    const double into = mx * n[0] + my * n[1];
+    if (into < 0.0) {  // the part of the step into it is lost; the part along it is not
+      mx -= into * n[0];
+      my -= into * n[1];
+    }
+    cx = pose.x_m + mx;
+    cy = pose.y_m + my;
+    if (blocked(cx, cy)) {
+      cx = pose.x_m;
+      cy = pose.y_m;
+    }
     touching = true;
   }
+  if (touching) last_held_at_ = state_.time + config_.step;
   if (touching && !touching_wall_) ++wall_contacts_;
   touching_wall_ = touching;
   pose.x_m = cx;

@@ -227,6 +227,21 @@ void draw_field(cv::Mat& img, const View& v, const field::Field& f) {
 }
 
 // Ticks in metres along the bottom and left of the shown area, and a 1-2-5 scale bar.
+// The robots standing on the field ([world] other_robots): dark discs, their true size.
+void draw_other_robots(cv::Mat& img, const View& v, const boards::Board& board) {
+  const auto& w = board.world;
+  if (!w.has("other_robots")) return;
+  const double radius = w.number("other_robot_radius_m");
+  std::size_t n = 0;
+  for (const auto& o : w.points("other_robots")) {
+    const auto at = v.px(o[0], o[1]);
+    const int r = std::max(4 * static_cast<int>(kSub), v.length(radius));
+    cv::circle(img, at, r, cv::Scalar(40, 40, 44), cv::FILLED, cv::LINE_AA, kShift);
+    cv::circle(img, at, r, kInk, 1, cv::LINE_AA, kShift);
+    text(img, format("robot %zu", ++n), v.whole(o[0], o[1]) + cv::Point(r / static_cast<int>(kSub) + 4, 4), 0.4, kInk);
+  }
+}
+
 void draw_axes(cv::Mat& img, const View& v) {
   const auto corner_bl = v.whole(v.x_min, v.y_min), corner_tr = v.whole(v.x_max, v.y_max);
   cv::rectangle(img, corner_bl, corner_tr, kMutedInk, 1, cv::LINE_AA);
@@ -458,6 +473,10 @@ void draw_legend(cv::Mat& img, int x, int width, const boards::RunSummary& s, co
   legend.heading("Field");
   legend.note(fit(f.name + (f.walled ? ", walled" : ""), 0.4, width));
   if (!f.poles.empty()) legend.note(format("%zu poles (rings: segments, bottom outside)", f.poles.size()));
+  if (board.world.has("other_robots") && !board.world.points("other_robots").empty()) {
+    const std::size_t n = board.world.points("other_robots").size();
+    legend.note(format("%zu other robot%s standing (dark disc%s)", n, n == 1 ? "" : "s", n == 1 ? "" : "s"));
+  }
   if (!f.beacons.empty()) legend.note(format("%zu beacons", f.beacons.size()));
   if (!f.coded_landmarks.empty()) legend.note(format("%zu QR landmarks (plate, tick: its face)", f.coded_landmarks.size()));
   if (!f.corners.empty()) legend.note(format("%zu line corners (ERSOW's L)", f.corners.size()));
@@ -500,6 +519,7 @@ RunPlot plot_run(const boards::RunSummary& s, const boards::Board& board, const 
   int ellipses_drawn = 0, ellipses_too_wide = 0;
 
   draw_field(img, v, f);
+  draw_other_robots(img, v, board);
   draw_sightings(img, v, track, f);
   // The compared methods under the acted-on one.
   for (std::size_t i = track.methods.size(); i-- > 0;) {

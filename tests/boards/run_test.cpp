@@ -595,8 +595,10 @@ TEST(Run, TheBallBlasterScoresAGoalAMinuteOnTheFusedPose) {
   EXPECT_GT(l.methods[1].position_error_max_m, 0.30);
   EXPECT_EQ(s.wall_contacts, 0u);
   EXPECT_EQ(s.overruns, 0u);
+  EXPECT_LE(g.stalls, 1u);  // nothing holds it on the open field: any stall is a false alarm
   const auto json = nlohmann::json::parse(boards::summary_json(s));
   EXPECT_EQ(json["goals"], g.goals);
+  EXPECT_EQ(json["strategy"]["stalls"], g.stalls);
   EXPECT_DOUBLE_EQ(json["seconds_per_goal"].get<double>(), g.seconds_per_goal);
   EXPECT_EQ(json["strategy"]["states"]["score"]["entered"], g.states[6].entered);
 }
@@ -615,6 +617,69 @@ TEST(Run, ThePotentialFieldPlannerScoresToo) {
   EXPECT_EQ(s.strategy.own_goals, 0u);
   EXPECT_EQ(s.wall_contacts, 0u);
   EXPECT_LT(s.localization.position_rmse_m, 0.05);
+}
+
+namespace {
+// sim-ballblaster with other robots standing on its field ([world] other_robots, TOML
+// text) and extra [strategy] keys.
+boards::Board ballblaster_with(TempBoardDir& dir, const std::string& name, const std::string& robots,
+                               const std::string& strategy = "") {
+  std::ifstream in(touchline::testing::source_dir() / "boards" / "sim-ballblaster.toml");
+  std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  text = replaced(text, "[world]\n", "[world]\nother_robots = " + robots + "\n");
+  text = replaced(text, "kind = \"ballblaster\"\n", "kind = \"ballblaster\"\n" + strategy);
+  return boards::load_board(dir.write(name, text));
+}
+}  // namespace
+
+// A robot standing on the way from the start to the middle: START drives at it, with no
+// sonar rule. Its wheels turn on, the sonar's echo off it does not come nearer: a stall.
+// The robot backs off, and the filter takes back the travel the wheels claimed. Without
+// the recovery the stall is still found and taken back, but the robot pushes on for the
+// rest of START.
+TEST(Run, AStallAgainstARobotInThePathIsBackedOffAndItsTravelTakenBack) {
+  TempBoardDir dir;
+  const std::string robots = "[[-0.3, -0.175]]";
+  const auto on = run(ballblaster_with(dir, "on.toml", robots), 1, 30.0);
+  const auto off = run(ballblaster_with(dir, "off.toml", robots, "stall_recovery = false\n"), 1, 30.0);
+  for (const auto* s : {&on, &off}) {
+    ASSERT_GE(s->strategy.stalls, 1u);
+    EXPECT_EQ(s->strategy.stalls_held, s->strategy.stalls);  // every one truly held
+    EXPECT_EQ(s->localization.fused.stalls_discounted, s->strategy.stalls);
+    EXPECT_GT(s->localization.fused.travel_discounted_m, 0.08 * static_cast<double>(s->strategy.stalls));
+    EXPECT_LT(s->localization.position_error_max_m, 0.15);
+    EXPECT_GE(s->strategy.goals, 1u);
+  }
+  EXPECT_LT(on.robot_contact_s, 1.2);
+  EXPECT_GT(off.robot_contact_s, on.robot_contact_s + 0.5);
+}
+
+// sim-ballblaster-opponent: a robot standing before the yellow goal, off the line to it.
+// The potential field goes round it and scores nearly as on the open field, on a pose
+// within 3 cm; the straight planner (the same board with planner = "straight") scores
+// too, but slides along the opponent for seconds where the sonar's cone misses it.
+TEST(Run, AgainstAStandingOpponentThePotentialFieldScoresAndTheStraightPlannerScoresLess) {
+  TempBoardDir dir;
+  const auto path = touchline::testing::source_dir() / "boards" / "sim-ballblaster-opponent.toml";
+  std::ifstream in(path);
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const auto field = run(boards::load_board(path), 1, 120.0);
+  const auto straight = run(boards::load_board(dir.write("straight.toml", replaced(text, "planner = \"potential_field\"",
+                                                                                   "planner = \"straight\""))),
+                            1, 120.0);
+  EXPECT_EQ(field.strategy.planner, "potential_field");
+  EXPECT_EQ(straight.strategy.planner, "straight");
+  for (const auto* s : {&field, &straight}) {
+    EXPECT_GE(s->strategy.goals, 3u) << s->strategy.planner;
+    EXPECT_EQ(s->strategy.own_goals, 0u);
+    EXPECT_LT(s->localization.position_rmse_m, 0.05) << s->strategy.planner;
+    EXPECT_LE(s->strategy.stalls - s->strategy.stalls_held, 1u) << "false stalls";
+  }
+  EXPECT_LT(field.localization.position_rmse_m, 0.03);
+  EXPECT_GE(field.strategy.goals, straight.strategy.goals);
+  EXPECT_GT(straight.strategy.obstacle_stops, 0u);
+  EXPECT_LT(field.robot_contact_s, 2.0);
+  EXPECT_GT(straight.robot_contact_s, field.robot_contact_s);
 }
 
 // sim-sauro (paper 002): the beacons seen as the paper's CCD sees infrared LEDs, the

@@ -193,7 +193,8 @@ TEST(Cli, RenderWritesAPngOfTheCamerasView) {
 }
 
 TEST(Cli, EverySampleBoardRuns) {
-  for (const char* board : {"sim", "sim-avbsls", "sim-ersow", "sim-sauro", "sim-sanbot"}) {
+  for (const char* board : {"sim", "sim-avbsls", "sim-ersow", "sim-sauro", "sim-sanbot", "sim-ballblaster",
+                            "sim-ballblaster-opponent"}) {
     const auto r = touchline_cli(std::string("run --quiet --duration 2 --board boards/") + board + ".toml");
     EXPECT_EQ(r.status, 0) << board << ": " << r.err;
   }

@@ -166,7 +166,8 @@ TEST_F(Recorded, SanbotSauroAndTheBallBlasterPlayingReplayToTheirTraceHashes) {
   // The Ball Blaster's 8 s: it finds the ball, drives to it and takes it (the strategy
   // task's head requests and wheel speeds, checked against the log's).
   for (const auto& [board, seconds] : {std::pair{"sim-sanbot.toml", 2.0}, std::pair{"sim-sauro.toml", 2.0},
-                                       std::pair{"sim-ballblaster.toml", 8.0}}) {
+                                       std::pair{"sim-ballblaster.toml", 8.0},
+                                       std::pair{"sim-ballblaster-opponent.toml", 8.0}}) {
     const auto recorded = record(board, log_, seconds);
     const auto replayed = replay_robot(log_.string());
     EXPECT_EQ(replayed.trace_hash, recorded.trace_hash) << board;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -27,6 +28,7 @@ behaviour::BallBlasterConfig field_config() {
   c.field_length_m = 1.83;
   c.field_width_m = 1.22;
   c.head_tilt_min_rad = -0.7;
+  behaviour::set_rectangle_walls(c.stall, c.field_length_m, c.field_width_m);
   return c;
 }
 
@@ -308,4 +310,140 @@ TEST(BallBlasterStrategy, RefusesAFieldWithoutSizeOrAZeroSpeed) {
   c = field_config();
   c.carry_turn_rate_rad_s = 0.0;
   EXPECT_THROW(behaviour::BallBlasterStrategy{c}, std::invalid_argument);
+}
+
+// An opponent stands off the line to the ball, where the sonar's cone does not reach: the
+// body is held against it while the wheels turn on, and the sonar goes on seeing the far
+// wall. The stall detector notices, the robot backs off, turns to the ball's side and
+// runs past; without the recovery it stays held (the detector still counts).
+TEST(BallBlasterStrategy, HeldByAnOpponentItsSonarMissesItStallsBacksOffAndGoesRoundToTheBall) {
+  for (const bool recovery : {true, false}) {
+    SCOPED_TRACE(recovery ? "with the recovery" : "without");
+    auto c = field_config();
+    c.stall_recovery = recovery;
+    behaviour::BallBlasterStrategy strategy(c);
+    const behaviour::StallDetector walls(c.stall);  // for its model of the sonar's echo
+    hal::Pose2 pose{-0.6, 0.0, 0.0};
+    hal::Pose2 wheels = pose;    // dead reckoning: it moves whenever the wheels do
+    hal::Pose2 believed = pose;  // the filter's: the wheels', until a stall's travel is taken back
+    std::uint64_t stalls = 0;
+    const std::array<double, 2> opponent{-0.2, 0.12};
+    const std::array<double, 2> ball{0.3, 0.0};
+    const double dt = 0.02, contact = 0.1 + 0.09;
+    double held_s = 0.0, pan = 0.0, taken_at = -1.0;
+    std::uint64_t frame = 0;
+    for (double t = 0.0; t < 20.0 && taken_at < 0.0; t += dt) {
+      behaviour::StrategyInput in;
+      in.now = at(t);
+      in.pose = believed;
+      in.wheel_pose = wheels;
+      in.head_pan_rad = pan;
+      // The sonar on the front rim sees the field's walls across its cone, from where the
+      // robot truly is.
+      in.sonar_m = walls.expected_echo(pose).range_m;
+      const double range = std::hypot(ball[0] - pose.x_m, ball[1] - pose.y_m);
+      const double bearing = hal::wrap_angle(std::atan2(ball[1] - pose.y_m, ball[0] - pose.x_m) - pose.theta_rad);
+      in.ball = {++frame, std::abs(hal::wrap_angle(bearing - pan)) < 0.5 && range > 0.15, at(t), bearing, range};
+      in.ball_held = range < 0.15 && std::abs(bearing) < 0.5;
+      if (in.ball_held) taken_at = t;
+      const auto out = strategy.step(in);
+      pan = out.head.pan_rad;
+      const auto move = [&](hal::Pose2 p) {
+        p.theta_rad = hal::wrap_angle(p.theta_rad + out.twist.omega_rad_s * dt);
+        p.x_m += out.twist.vx_m_s * std::cos(p.theta_rad) * dt;
+        p.y_m += out.twist.vx_m_s * std::sin(p.theta_rad) * dt;
+        return p;
+      };
+      wheels = move(wheels);
+      believed = move(believed);
+      if (strategy.counters().stalls != stalls) {  // the filter takes the stall's travel back
+        stalls = strategy.counters().stalls;
+        believed = pose;
+      }
+      const hal::Pose2 next = move(pose);
+      if (std::hypot(next.x_m - opponent[0], next.y_m - opponent[1]) < contact) {
+        pose.theta_rad = next.theta_rad;  // held: it may turn, not move
+        held_s += dt;
+      } else {
+        pose = next;
+      }
+    }
+    EXPECT_GE(strategy.counters().stalls, 1u);
+    if (recovery) {
+      EXPECT_GT(taken_at, 0.0) << "the ball reached";
+      EXPECT_LT(held_s, 3.0) << "held against the opponent, in all";
+    } else {
+      EXPECT_LT(taken_at, 0.0);
+      EXPECT_GT(held_s, 10.0);
+    }
+  }
+}
+
+// A ball it cannot see (hidden behind another robot): FIND BALL looks and turns round once
+// and more, then drives to the quarter of the field across from it and looks again.
+TEST(BallBlasterStrategy, FindBallLooksFromAnotherQuarterWhenTurningRoundFindsNothing) {
+  behaviour::BallBlasterStrategy strategy(field_config());
+  hal::Pose2 pose{-0.4, -0.3, 0.0};
+  double pan = 0.0;
+  const double dt = 0.02;
+  double moved_at = -1.0;
+  for (double t = 0.0; t < 40.0; t += dt) {
+    behaviour::StrategyInput in;
+    in.now = at(t);
+    in.pose = pose;
+    in.wheel_pose = pose;
+    in.head_pan_rad = pan;
+    const auto out = strategy.step(in);
+    pan = out.head.pan_rad;
+    pose.theta_rad = hal::wrap_angle(pose.theta_rad + out.twist.omega_rad_s * dt);
+    pose.x_m += out.twist.vx_m_s * std::cos(pose.theta_rad) * dt;
+    pose.y_m += out.twist.vx_m_s * std::sin(pose.theta_rad) * dt;
+    if (moved_at < 0.0 && std::hypot(pose.x_m - 0.4575, pose.y_m - 0.305) < 0.2) moved_at = t;
+    if (t > 3.0) {
+      EXPECT_EQ(out.state, BallBlasterState::find_ball) << t;  // START hands over at 3 s
+    }
+  }
+  EXPECT_GT(moved_at, 5.0) << "it looked first";
+  EXPECT_LT(moved_at, 30.0) << "it drove to (0.46, 0.31), the quarter across";
+}
+
+// The potential field before a target it cannot reach (a ball seen beyond the end wall,
+// through a gap the field does not have): the wall's push and the ball's pull cancel at
+// the wall. Coming no nearer for 3 s, the robot turns to one side and runs on, rather
+// than stand there for the rest of the state.
+TEST(BallBlasterStrategy, ThePotentialFieldGoesRoundWhenItComesNoNearerItsTarget) {
+  auto c = field_config();
+  c.planner = behaviour::BallBlasterConfig::Planner::potential_field;
+  c.state_timeout_s = 60.0;
+  behaviour::BallBlasterStrategy strategy(c);
+  const behaviour::StallDetector walls(c.stall);  // for its model of the sonar's echo
+  hal::Pose2 pose{0.2, 0.0, 0.0};
+  const std::array<double, 2> ball{1.3, 0.0};
+  const double dt = 0.02;
+  double pan = 0.0, nearest_wall = 1.0, still_for = 0.0, longest_still = 0.0;
+  std::uint64_t frame = 0;
+  for (double t = 0.0; t < 20.0; t += dt) {
+    behaviour::StrategyInput in;
+    in.now = at(t);
+    in.pose = pose;
+    in.wheel_pose = pose;
+    in.head_pan_rad = pan;
+    const double range = std::hypot(ball[0] - pose.x_m, ball[1] - pose.y_m);
+    const double bearing = hal::wrap_angle(std::atan2(ball[1] - pose.y_m, ball[0] - pose.x_m) - pose.theta_rad);
+    in.ball = {++frame, std::abs(hal::wrap_angle(bearing - pan)) < 0.5, at(t), bearing, range};
+    in.sonar_m = walls.expected_echo(pose).range_m;
+    const auto out = strategy.step(in);
+    pan = out.head.pan_rad;
+    if (t > 1.0 && out.state == BallBlasterState::go_to_ball) {
+      still_for = std::abs(out.twist.vx_m_s) < 0.02 && std::abs(out.twist.omega_rad_s) < 0.05 ? still_for + dt : 0.0;
+      longest_still = std::max(longest_still, still_for);
+    }
+    pose.theta_rad = hal::wrap_angle(pose.theta_rad + out.twist.omega_rad_s * dt);
+    pose.x_m += out.twist.vx_m_s * std::cos(pose.theta_rad) * dt;
+    pose.y_m += out.twist.vx_m_s * std::sin(pose.theta_rad) * dt;
+    nearest_wall = std::min(nearest_wall, 0.915 - pose.x_m);
+  }
+  EXPECT_GE(strategy.counters().no_progress, 1u);
+  EXPECT_GT(nearest_wall, 0.1 - 1e-9) << "into the wall";  // the body's radius
+  EXPECT_LT(longest_still, 4.0) << "stood before the wall";
 }

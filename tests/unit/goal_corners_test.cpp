@@ -8,6 +8,7 @@
 #include "touchline/vision/adaptive_sampling.hpp"
 #include "touchline/vision/class_filter.hpp"
 #include "touchline/vision/goal_corners.hpp"
+#include "touchline/mocks/scene_renderer.hpp"
 #include "vision_frames.hpp"
 
 namespace vision = touchline::vision;
@@ -91,4 +92,47 @@ TEST(GoalCorners, NoneWithoutEnoughGoalAndNoneAboveTheHorizon) {
   const vision::GoalCornerConfig yellow{cls("yellow"), cls("white"), cls("green"), 60, 2};
   EXPECT_EQ(vision::find_goal_corners(img, table(), view, yellow, 0.0).goal_pixels, 0);
   EXPECT_FALSE(vision::find_goal_corners(img, table(), view, yellow, 0.0).left.found);
+}
+
+// Another robot (a black cylinder) stands in front of the blue goal's left post: the goal
+// and the wall no longer meet there, and the edges found would be the robot's outline.
+// That corner is refused as occluded; the other is found where it was.
+TEST(GoalCorners, ACornerARobotStandsInFrontOfIsRefusedAsOccluded) {
+  const auto base = tt::ballblaster_field();
+  const auto k = hal::CameraIntrinsics::from_fov(320, 240, 60.0 * 3.14159265358979323846 / 180.0);
+  const vision::GoalCornerConfig config{cls("blue"), cls("white"), cls("green"), 60, 2};
+  tt::Shot shot;
+  shot.robot = {0.0, 0.0, tt::deg(180.0)};
+  shot.tilt = -0.1;
+  shot.ball_visible = false;
+  const auto corners_with = [&](bool robot) {
+    auto f = base;
+    if (robot) {
+      touchline::field::Pole other;  // on the line from the camera to the post at (-0.915, -0.25)
+      other.id = "robot";
+      other.position = {-0.6, -0.17};
+      other.radius_m = 0.09;
+      other.segment_height_m = 0.2;
+      other.segments = {touchline::field::Rgb{35, 35, 38}};
+      other.segment_names = {"robot"};
+      f.poles.push_back(other);
+    }
+    const mocks::SceneRenderer r(f, k);
+    auto frame = tt::render_frame(r, shot, 2.0, 5);
+    frame.encode();
+    const vision::YuyvView view(frame.yuyv.data(), frame.width, frame.height, static_cast<std::size_t>(frame.width) * 2);
+    vision::ClassImage img(frame.width, frame.height);
+    table().classify(view, img);
+    return vision::find_goal_corners(img, table(), view, config, 0.0);
+  };
+  const auto clear = corners_with(false);
+  const auto hidden = corners_with(true);
+  ASSERT_TRUE(clear.left.found);
+  ASSERT_TRUE(clear.right.found);
+  EXPECT_FALSE(clear.left.occluded);
+  EXPECT_FALSE(hidden.left.found);
+  EXPECT_TRUE(hidden.left.occluded);
+  ASSERT_TRUE(hidden.right.found);
+  EXPECT_NEAR(hidden.right.u, clear.right.u, 1.0);
+  EXPECT_NEAR(hidden.right.v, clear.right.v, 1.0);
 }

@@ -693,3 +693,35 @@ TEST(FusingFilter, AfterARunOfGatedLandmarksItWidensAndComesBack) {
     }
   }
 }
+
+// A stall: the wheels claimed 20 cm over 0.4 s that the robot did not make. Told so, the
+// filter takes that travel back from the steps in the window (not the ones before or
+// after), keeps the measurement applied in the window, widens by the travel taken, and
+// leaves the heading alone.
+TEST(FusingFilter, DiscountingAStallTakesItsTravelBackAndReplaysTheStepsAfter) {
+  loc::FusingFilter filter;
+  filter.reset(start_at(0.0, 0.0, 0.0, 1e-4, 1e-4), ms(0));
+  // 30 steps of 20 ms, 1 cm each and a little turn; the robot was held in steps 11 to 20.
+  for (int i = 1; i <= 30; ++i) {
+    ASSERT_EQ(filter.predict(step(20 * i, 0.01, 0.001, 1e-8)), FilterOutcome::accepted);
+    if (i == 15) (void)filter.update(loc::CompassMeasurement{ms(20 * i), 0.015, 1e-4});
+  }
+  const Eigen::Vector3d before = filter.state();
+  const Eigen::Matrix3d p_before = filter.covariance();
+  EXPECT_NEAR(filter.discount_travel(ms(200), ms(400)), 0.10, 1e-12);  // steps ending in (200, 400] ms
+  EXPECT_EQ(filter.counters().travel_discounted, 1u);
+  EXPECT_NEAR(filter.counters().travel_discounted_m, 0.10, 1e-12);
+  // Ten steps' travel fewer along the (small) heading; the heading as before.
+  EXPECT_NEAR(filter.state()(0), before(0) - 0.10, 2e-3);
+  EXPECT_NEAR(filter.state()(2), before(2), 1e-9);
+  // 10 steps of (1 cm)^2 more variance in x and y: about 1e-3 in all.
+  EXPECT_GT(filter.covariance()(0, 0) - p_before(0, 0), 0.9e-3);
+  EXPECT_GT(filter.covariance()(1, 1) - p_before(1, 1), 0.9e-3);
+  EXPECT_TRUE(healthy_covariance(filter.covariance()));
+  // Nothing in the window, or a window older than the history, changes nothing.
+  const Eigen::Vector3d after = filter.state();
+  EXPECT_EQ(filter.discount_travel(ms(1000), ms(2000)), 0.0);
+  EXPECT_EQ(filter.discount_travel(ms(-500), ms(-100)), 0.0);
+  EXPECT_EQ(filter.state(), after);
+  EXPECT_EQ(filter.counters().travel_discounted, 1u);
+}

@@ -450,3 +450,36 @@ TEST(SimWorldGoals, TurningFasterThanTheRollerHoldsFlingsTheBallOut) {
     EXPECT_EQ(w.current().ball_held, turn_rad_s < 2.0) << turn_rad_s << " rad/s";
   }
 }
+
+// At another robot the body loses the part of its motion into it and slides on with the
+// part along it; straight at it, it stays. Its wheels turn throughout.
+TEST(SimWorld, TheBodySlidesRoundAnotherRobotAndStaysWhenDrivenStraightAtIt) {
+  for (const double aim_deg : {0.0, 20.0}) {  // 20: its centre 14 cm off the path, the bodies 19 cm apart at contact
+    SCOPED_TRACE(aim_deg);
+    auto c = ideal();
+    // The other robot 0.4 m ahead, `aim` to the right of the heading.
+    const double aim = aim_deg * std::numbers::pi / 180.0;
+    const std::array<double, 2> other{0.4 * std::cos(aim), -0.4 * std::sin(aim)};
+    c.other_robots.push_back({other, 0.09, 0.2});
+    mocks::SimWorld w(c);
+    w.command_wheel_speeds(w.time(), 10.0, 10.0);  // 0.25 m/s
+    double closest = 1.0;
+    for (int ms = 1; ms <= 4000; ++ms) {
+      w.advance_to(at(ms * 0.001));
+      const auto p = w.robot_pose();
+      closest = std::min(closest, std::hypot(p.x_m - other[0], p.y_m - other[1]));
+    }
+    EXPECT_NEAR(w.current().wheel_angle_rad[0], 40.0, 0.1);  // the wheels turned 1 m's worth throughout
+    EXPECT_GE(closest, 0.19 - 1e-9);  // never into it
+    const auto p = w.robot_pose();
+    if (aim_deg == 0.0) {
+      EXPECT_NEAR(p.x_m, 0.4 - 0.19, 0.001);  // held against it
+      EXPECT_NEAR(p.y_m, 0.0, 1e-9);
+      EXPECT_GT(w.robot_contact_s(), 3.0);
+    } else {
+      EXPECT_GT(p.x_m, 0.5);  // slid round it, and on
+      EXPECT_GT(w.robot_contact_s(), 0.0);
+      EXPECT_LT(w.robot_contact_s(), 2.0);
+    }
+  }
+}

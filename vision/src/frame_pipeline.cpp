@@ -189,6 +189,7 @@ void FramePipeline::run(const hal::FrameView& frame, HeadAngles head, Percepts& 
     s.left = floor_point(c.left, head);
     s.right = floor_point(c.right, head);
     ++counters_.goals_seen;
+    counters_.corners_occluded += (c.left.occluded ? 1u : 0u) + (c.right.occluded ? 1u : 0u);
   }
 
   for (std::size_t i = 0; i < poles_.size(); ++i) {

@@ -38,6 +38,10 @@ GoalCorner corner(const Search& s, const GoalCornerConfig& k, int u0, int v0, in
     }
   }
   if (wall_u < 0) return out;
+  if (std::abs(wall_u - last_goal) - 1 > k.max_gap_px) {
+    out.occluded = true;
+    return out;
+  }
   int last_wall = -1, grass_v = -1;
   for (int v = v0; s.img.contains(wall_u, v); ++v) {
     const ColourClass c = s.at(wall_u, v);
@@ -48,6 +52,10 @@ GoalCorner corner(const Search& s, const GoalCornerConfig& k, int u0, int v0, in
     }
   }
   if (grass_v < 0) return out;
+  if (grass_v - last_wall - 1 > k.max_gap_px) {
+    out.occluded = true;
+    return out;
+  }
   out.u = (last_goal + wall_u) / 2.0;
   out.v = (last_wall + grass_v) / 2.0;
   out.found = out.v >= horizon;

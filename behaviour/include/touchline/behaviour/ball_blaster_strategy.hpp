@@ -4,7 +4,9 @@
 //
 //   START           drive forward towards the middle of the field
 //   FIND BALL       look for the ball: the head looks left, ahead and right, still at each
-//                   (a moving camera smears the ball), then the body turns on the spot
+//                   (a moving camera smears the ball), then the body turns on the spot;
+//                   round once and more without it (another robot may hide it), the
+//                   robot drives to another quarter of the field and looks again
 //   GO TO BALL      drive to the ball, the head following it
 //   ADJUST TO BALL  turn on the spot to face it, then creep on until the roller holds it
 //   SCAN FOR GOAL   turn, slowly enough to keep the ball, towards the goal
@@ -31,6 +33,7 @@
 #include "touchline/hal/time.hpp"
 #include "touchline/behaviour/head_request.hpp"
 #include "touchline/behaviour/potential_field.hpp"
+#include "touchline/behaviour/stall_detector.hpp"
 
 namespace touchline::behaviour {
 
@@ -59,9 +62,12 @@ struct BallPercept {
 struct StrategyInput {
   hal::Timestamp now;
   hal::Pose2 pose;  // the pose the robot acts on, now
+  hal::Pose2 wheel_pose;  // the wheels' own dead reckoning, uncorrected: for the stall detector
   BallPercept ball;
   bool ball_held = false;  // the ball sensors across the roller
-  double sonar_m = std::numeric_limits<double>::infinity();  // free distance ahead
+  // Free distance ahead: infinity for no echo, StallDetector::kTooNear (0) for an echo
+  // inside the sonar's minimum range (something against the front).
+  double sonar_m = std::numeric_limits<double>::infinity();
   double head_pan_rad = 0.0;  // the head as last read
   bool head_moving = false;
 };
@@ -102,6 +108,18 @@ struct BallBlasterConfig {
   double sonar_forward_m = 0.1;      // the sonar ahead of the robot's centre
   double state_timeout_s = 12.0;     // any state but FIND BALL: give up and look for the ball
   double gesture_reverse_s = 1.0;
+  // A stall (the wheels turn, the sonar's view does not come nearer): the robot backs off
+  // `back_off_m`; the straight planner then turns `detour_turn_rad` to the target's side
+  // and runs `detour_m` past (as the potential field does when it comes no nearer its
+  // target for 3 s: a saddle before an obstacle); the potential field remembers where it was stopped. The
+  // detector's walls are the caller's to give (set_rectangle_walls, or the board's, the
+  // goals' recesses included).
+  StallDetectorConfig stall;
+  bool stall_recovery = true;  // false: detected and counted only
+  double back_off_m = 0.2;
+  double back_off_speed_m_s = 0.15;
+  double detour_turn_rad = 1.0;
+  double detour_m = 0.25;
 };
 
 // Entries and time spent, per state.
@@ -113,6 +131,8 @@ struct StrategyCounters {
   std::uint64_t goals_believed = 0;  // lost at the goal line: GOAL GESTURE
   std::uint64_t obstacle_stops = 0;
   std::uint64_t timeouts = 0;
+  std::uint64_t stalls = 0;        // the stall detector's, each followed by a back-off
+  std::uint64_t no_progress = 0;   // the potential field came no nearer its target: a detour
 };
 
 class BallBlasterStrategy {
@@ -126,6 +146,9 @@ class BallBlasterStrategy {
   const StrategyCounters& counters() const { return counters_; }
   // Where it believes the ball is (field frame), and whether it has seen it recently.
   std::array<double, 2> ball_estimate() const { return ball_; }
+  // The stalls found (last(): the newest, for the filter to take its travel back).
+  const StallDetector& stall_detector() const { return stall_; }
+  bool recovering() const { return recovery_ != Recovery::none; }
 
  private:
   using State = BallBlasterState;
@@ -163,6 +186,10 @@ class BallBlasterStrategy {
   // distance is, for the straight planner's sonar rule.
   hal::BodyTwist plan(const StrategyInput& in, std::array<double, 2> target, double to_obstacle_m, double speed,
                       double turn);
+  // A stall: remember where, and start backing off. recover() gives the back-off's twist
+  // while it lasts.
+  void on_stall(const StrategyInput& in);
+  bool recover(const StrategyInput& in, hal::BodyTwist& out);
 
   BallBlasterConfig config_;
   PotentialField field_;
@@ -192,10 +219,29 @@ class BallBlasterStrategy {
   double turn_goal_rad_ = 0.0;
   bool turning_ = false;
   double search_direction_ = 1.0;
+  // ... and after a few turns without the ball, a drive to another part of the field.
+  int search_turns_ = 0;
+  bool relocating_ = false;
+  std::array<double, 2> relocate_to_{};
+  hal::Timestamp relocate_since_{};
   // ADJUST TO BALL: facing the ball yet, and where the creep started.
   bool facing_ = false;
   std::array<double, 2> creep_from_{};
   double creep_limit_m_ = 0.0;
+  // After a stall: backing off, turning to one side, running past (straight planner).
+  enum class Recovery : std::uint8_t { none, back_off, turn, detour };
+  StallDetector stall_;
+  Recovery recovery_ = Recovery::none;
+  hal::Timestamp recovery_since_{};
+  hal::Pose2 recovery_from_;  // the wheel pose where this phase began
+  double recovery_turn_goal_rad_ = 0.0;
+  double last_side_ = 1.0;  // the last detour's side, left positive
+  // The potential field's progress: the nearest it came to its target, and since when.
+  bool progress_known_ = false;
+  double progress_best_m_ = 0.0;
+  hal::Timestamp progress_since_{};
+  std::array<double, 2> last_contact_{};
+  hal::Timestamp last_contact_time_{};
   // Round an obstacle the sonar saw: turning away from it, then a short run past it.
   bool avoiding_ = false;
   hal::Timestamp detour_until_{};

@@ -18,7 +18,10 @@
 //
 // The walls come from the field; the obstacles from the sonar: each echo closer than
 // `sonar_memory_m` is placed on the field and kept for `obstacle_memory_s` (at most
-// kObstacles of them, the oldest replaced). Allocation-free.
+// kObstacles of them, the oldest replaced). A place where the robot was stopped by
+// something it did not see (a stall: an opponent the sonar's cone missed) is kept
+// longer, `contact_memory_s`, among kContacts of its own, so the echoes that come fifty
+// times a second do not push it out. Allocation-free.
 
 #include <array>
 #include <cstddef>
@@ -38,6 +41,7 @@ struct PotentialFieldConfig {
   double influence_m = 0.2;       // d0: an obstacle farther than this from the body does not push
   double vortex = 1.0;            // the tangential push, as a share of the repulsion
   double obstacle_memory_s = 2.0;
+  double contact_memory_s = 10.0;
   double sonar_memory_m = 0.5;    // echoes closer than this become obstacles
   double heading_gain_per_s = 3.0;
 };
@@ -45,12 +49,16 @@ struct PotentialFieldConfig {
 class PotentialField {
  public:
   static constexpr std::size_t kObstacles = 16;
+  static constexpr std::size_t kContacts = 4;
 
   // Throws std::invalid_argument for a field without size or a non-positive influence.
   explicit PotentialField(const PotentialFieldConfig& config);
 
   // An echo `range_m` ahead of a sonar `forward_m` ahead of the centre of a robot at `pose`.
   void add_echo(hal::Timestamp now, const hal::Pose2& pose, double forward_m, double range_m);
+
+  // Something at `at` (field frame) stopped the robot.
+  void add_contact(hal::Timestamp now, std::array<double, 2> at);
 
   // The potential at `pose` for `target` (the gap of set_gap() in its wall, if any).
   double potential(const hal::Pose2& pose, std::array<double, 2> target, hal::Timestamp now) const;
@@ -62,6 +70,7 @@ class PotentialField {
   // The target's goal mouth, a gap in its wall (and no repulsion from the goal's posts).
   void set_gap(std::array<double, 2> center, double width_m);
   void clear_gap() { gap_width_m_ = 0.0; }
+  // The echoes and contacts remembered at `now`.
   std::size_t obstacles(hal::Timestamp now) const;
 
  private:
@@ -71,10 +80,12 @@ class PotentialField {
   double wall_term(double gap_m, double bearing_rad, double theta) const;
 
   PotentialFieldConfig config_;
-  std::array<std::array<double, 2>, kObstacles> obstacle_{};
-  std::array<hal::Timestamp, kObstacles> seen_at_{};
-  std::array<bool, kObstacles> used_{};
+  // Echoes first, then contacts; each kept until its expiry.
+  std::array<std::array<double, 2>, kObstacles + kContacts> obstacle_{};
+  std::array<hal::Timestamp, kObstacles + kContacts> expires_at_{};
+  std::array<bool, kObstacles + kContacts> used_{};
   std::size_t next_ = 0;
+  std::size_t next_contact_ = 0;
   std::array<double, 2> gap_center_{};
   double gap_width_m_ = 0.0;
 };

@@ -167,6 +167,8 @@ struct FusedReport {
   std::uint64_t late = 0;     // applied at their capture time, in the history
   std::uint64_t too_old = 0;  // older than the history
   std::uint64_t widened = 0;  // [localization] widen_after_gated: times the covariance was widened
+  std::uint64_t stalls_discounted = 0;    // stalls whose travel the filter took back
+  double travel_discounted_m = 0.0;       // the travel it took back
   // Method multi_hypothesis: the hypotheses at the end, how many were started from fixes,
   // merged and pruned, the best one's validity, and the goal-pair fixes.
   bool multi_hypothesis = false;
@@ -204,6 +206,7 @@ struct VisionReport {
   std::uint64_t no_head_angles = 0;  // frames older or newer than the head history
   std::uint64_t ball_seen = 0;
   std::uint64_t goals_seen = 0;
+  std::uint64_t corners_occluded = 0;  // goal corners refused: a robot stood in front of the post
   std::uint64_t poles_seen = 0;
   std::uint64_t poles_complete = 0;
   std::uint64_t beacons_seen = 0;
@@ -283,6 +286,9 @@ struct StrategyReport {
   std::uint64_t goals_believed = 0;  // the strategy lost the ball at the goal line (GOAL GESTURE)
   std::uint64_t obstacle_stops = 0;  // the sonar stopped it
   std::uint64_t timeouts = 0;        // a state lasted too long
+  std::uint64_t stalls = 0;          // the wheels turned and the sonar's view did not come nearer
+  std::uint64_t stalls_held = 0;     // ground truth: of those, the body was held in the window
+  std::uint64_t no_progress = 0;     // the potential field came no nearer its target for 3 s: a detour
   struct State {
     std::string name;
     std::uint64_t entered = 0;
@@ -347,6 +353,7 @@ struct RunSummary {
   std::uint64_t laps = 0;
   RouteReport route;
   std::uint64_t wall_contacts = 0;
+  double robot_contact_s = 0.0;      // ground truth: the body held by another robot
   std::uint64_t world_history_misses = 0;  // reads older than the world's history (should be 0)
   double ball_held_s = 0.0;          // the ball_held channel active (the ball_held ball sensors)
   double reverse_collision_s = 0.0;  // a reverse_collision ball sensor active (0 without one)

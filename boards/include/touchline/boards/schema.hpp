@@ -43,6 +43,7 @@ ParamSpec required_integer(std::string key, std::int64_t min, std::int64_t max, 
 ParamSpec optional_integer(std::string key, std::int64_t fallback, std::int64_t min, std::int64_t max, std::string help);
 ParamSpec required_string(std::string key, std::string help, std::vector<std::string> choices = {});
 ParamSpec optional_string(std::string key, std::string fallback, std::string help, std::vector<std::string> choices = {});
+ParamSpec optional_boolean(std::string key, bool fallback, std::string help);
 
 class ParamSet {
  public:

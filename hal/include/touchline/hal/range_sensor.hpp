@@ -14,7 +14,9 @@ struct RangeLimits {
 
 struct RangeSample {
   double distance_m = 0.0;
-  bool valid = false;  // false: no echo within max_m (distance_m is then max_m)
+  // false: no echo between min_m and max_m; distance_m is then max_m when there is none,
+  // min_m when something is nearer than min_m.
+  bool valid = false;
   Timestamp stamp;
 };
 

@@ -145,6 +145,8 @@ struct FilterCounters {
   std::uint32_t consecutive_rejections = 0;
   std::uint32_t consecutive_position_gated = 0;  // since the last accepted measurement of the position
   std::uint64_t widened = 0;                     // times widen_after_gated widened the covariance
+  std::uint64_t travel_discounted = 0;           // times discount_travel() took travel back
+  double travel_discounted_m = 0.0;              // the travel it took back, in all
 };
 
 // The Kalman innovation of one measurement, for a caller that weighs filters against each
@@ -185,6 +187,13 @@ class FusingFilter {
   FilterOutcome update(const PoseFixMeasurement& m);
   // A localization method's fix, at its capture time; an invalid one is counted, not used.
   FilterOutcome update(const PoseFix& fix);
+
+  // The wheels turned between `from` and `to` but the robot did not move (a stall
+  // detector says so): the translation of every odometry step ending in (from, to] is
+  // taken back, its length added to that step's noise (so a false alarm costs
+  // confidence, not position), and the steps after it are replayed. A step older than
+  // the history's second-oldest is not changed. Returns the travel taken back.
+  double discount_travel(hal::Timestamp from, hal::Timestamp to);
 
   bool started() const { return count_ > 0; }
   // The current estimate, at time stamp().

@@ -125,6 +125,13 @@ class RobotLocalizer {
   // One omni frame's landmark candidates (use_candidates), each matched as above.
   void add_candidates(const vision::OmniCandidatePercepts& candidates);
 
+  // The wheels turned from `from` to `to` without the robot moving (FusingFilter::
+  // discount_travel). The one fusing filter only: with multi_hypothesis nothing changes,
+  // and it returns 0, as it does before the filter has started.
+  double discount_travel(hal::Timestamp from, hal::Timestamp to) {
+    return filter_ && started_ ? filter_->discount_travel(from, to) : 0.0;
+  }
+
   bool started() const { return started_; }
   PoseEstimate estimate() const { return multi_ ? multi_->estimate() : filter_->estimate(); }
   // What turns dead reckoning into the estimate, at stamp(): compose(correction(), the

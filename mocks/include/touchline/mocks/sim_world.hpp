@@ -22,8 +22,9 @@
 // report's error model (paper 004, section 5.1), a random error in each wheel's travel
 // whose variance grows as k times the distance it rolled, and a slowly wandering relative
 // error (an Ornstein-Uhlenbeck process) for carpet that grips unevenly. The field is a
-// walled rectangle centred on the origin; the robot stops at a wall while its wheels keep
-// turning.
+// walled rectangle centred on the origin. At a wall, an inner wall or another robot the
+// body loses the part of its motion into it and slides on with the part along it, while
+// its wheels keep turning: driving straight at it, the body stays where it is.
 
 #include <array>
 #include <cstdint>
@@ -49,11 +50,12 @@ struct SimFieldBounds {
   double length_m = 0.0;  // the area along x, edges at +-length/2
   double width_m = 0.0;   // along y, edges at +-width/2
   bool walled = true;     // walls at the edges: sonar sees them, the ball bounces off them
-  std::vector<SimWall> walls;  // inner walls (rooms): robots stop at them, sonar sees them
+  std::vector<SimWall> walls;  // inner walls (rooms): robots slide along them, sonar sees them
 };
 
 // Another robot standing on the field (an opponent, a team mate): a cylinder that the
-// robot stops at, the ball bounces off, sonar sees and cameras render.
+// robot slides round (it does not give way), the ball bounces off, sonar sees and cameras
+// render.
 struct SimOtherRobot {
   std::array<double, 2> position_m{};
   double radius_m = 0.09;
@@ -178,6 +180,11 @@ class SimWorld {
   std::array<double, 2> ball_m() const { return current().ball_m; }
   // Times the robot touched a wall.
   std::uint64_t wall_contacts() const;
+  // How long the body has been held by another robot (it would have moved into it).
+  double robot_contact_s() const;
+  // The end of the latest step in which the body was held (by a wall, or another robot):
+  // it would have moved into it. The start time if never.
+  hal::Timestamp last_held_at() const;
   std::uint64_t history_misses() const;
   std::uint64_t kidnaps() const;
   // Every goal so far, in order (the first kMaxGoalEvents; goals() counts them all).
@@ -202,6 +209,9 @@ class SimWorld {
   void step_ball(double dt);
   void step_head(double dt);
   bool blocked(double x, double y) const;
+  // The unit normal, pointing to (x, y), of the inner wall or robot nearest to a body at
+  // (x, y); (0, 0) when there is none.
+  std::array<double, 2> contact_normal(double x, double y) const;
   bool in_goal_recess(double x, double y, double radius) const;
   bool in_goal_mouth(double x, double y) const;
   void check_goal();
@@ -220,6 +230,8 @@ class SimWorld {
   std::array<double, hal::kMaxWheels> slip_{};
   std::array<double, hal::kMaxWheels> radius_error_{};
   std::uint64_t wall_contacts_ = 0;
+  std::uint64_t robot_contact_steps_ = 0;
+  hal::Timestamp last_held_at_{};
   std::uint64_t history_misses_ = 0;
   std::uint64_t kidnaps_ = 0;
   std::vector<SimGoalEvent> goal_events_;  // reserved to kMaxGoalEvents

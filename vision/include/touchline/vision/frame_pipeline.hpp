@@ -157,6 +157,7 @@ struct PipelineCounters {
   std::uint64_t no_head_angles = 0;
   std::uint64_t ball_seen = 0;
   std::uint64_t goals_seen = 0;     // goal sightings, all goals
+  std::uint64_t corners_occluded = 0;  // goal corners refused: something stood in front of the post
   std::uint64_t poles_seen = 0;     // pole sightings (complete or not)
   std::uint64_t poles_complete = 0;
   std::uint64_t beacons_seen = 0;   // spots

@@ -5,7 +5,9 @@
 // the last goal pixel's and the first wall pixel's. From that wall pixel, search down
 // until a grass pixel: the corner's v is the mean of the last wall pixel's and the first
 // grass pixel's. A corner above the horizon is discarded (it lies on the floor: the
-// report's angle rule of 4.4.2).
+// report's angle rule of 4.4.2). So is one where the goal and the wall, or the wall and
+// the grass, do not meet: more than `max_gap_px` pixels of something else between them
+// is a robot standing in front of the post, and the edges found would be its outline.
 //
 // The searches read the class image and classify, through the table, any pixel sampling
 // left unknown, so they work on a sampled image. A class run must last `run` pixels to
@@ -24,10 +26,12 @@ struct GoalCornerConfig {
   ColourClass grass = kUnknown;
   int min_goal_pixels = 60;
   int run = 2;
+  int max_gap_px = 10;  // between the goal and the wall, the wall and the grass: an edge's blur, a head that sweeps
 };
 
 struct GoalCorner {
   bool found = false;
+  bool occluded = false;  // the goal, wall and grass did not meet there: something stands before it
   double u = 0.0, v = 0.0;
 };
 
