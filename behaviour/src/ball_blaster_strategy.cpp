@@ -191,6 +191,7 @@ BallBlasterStrategy::Act BallBlasterStrategy::find_ball(const StrategyInput& in)
         relocate_to_ = {in.pose.x_m > 0.0 ? -sx : sx, in.pose.y_m > 0.0 ? -sy : sy};
         relocating_ = true;
         relocate_since_ = in.now;
+        progress_known_ = false;  // a new target: its own progress
         field_.clear_gap();
         return {State::find_ball, {}, look};
       }
@@ -323,8 +324,10 @@ hal::BodyTwist BallBlasterStrategy::plan(const StrategyInput& in, std::array<dou
     } else if (since(in, progress_since_) > kNoProgressS && recovery_ == Recovery::none) {
       ++counters_.no_progress;
       progress_known_ = false;
-      const bool again = since(in, last_contact_time_) < kStallAgainS;
+      const bool again = have_contact_ && since(in, last_contact_time_) < kStallAgainS &&
+                         std::hypot(in.pose.x_m - last_contact_[0], in.pose.y_m - last_contact_[1]) < kStallAgainM;
       last_side_ = again ? -last_side_ : (range_bearing(in.pose, target)[1] >= 0.0 ? 1.0 : -1.0);
+      have_contact_ = true;
       last_contact_time_ = in.now;
       last_contact_ = {in.pose.x_m, in.pose.y_m};
       recovery_ = Recovery::turn;
@@ -380,10 +383,11 @@ void BallBlasterStrategy::on_stall(const StrategyInput& in) {
     target = ball_;
   }
   double side = range_bearing(in.pose, target)[1] >= 0.0 ? 1.0 : -1.0;
-  const bool again = counters_.stalls > 1 && since(in, last_contact_time_) < kStallAgainS &&
+  const bool again = have_contact_ && since(in, last_contact_time_) < kStallAgainS &&
                      std::hypot(contact[0] - last_contact_[0], contact[1] - last_contact_[1]) < kStallAgainM;
   if (again) side = -last_side_;
   last_side_ = side;
+  have_contact_ = true;
   last_contact_ = contact;
   last_contact_time_ = in.now;
   recovery_turn_goal_rad_ = hal::wrap_angle(in.pose.theta_rad + side * config_.detour_turn_rad);
@@ -395,6 +399,7 @@ bool BallBlasterStrategy::recover(const StrategyInput& in, hal::BodyTwist& out) 
     recovery_ = r;
     recovery_since_ = in.now;
     recovery_from_ = in.wheel_pose;
+    if (r == Recovery::none) progress_known_ = false;  // the detour's time is no lack of progress
   };
   const auto moved = [&] {
     return std::hypot(in.wheel_pose.x_m - recovery_from_.x_m, in.wheel_pose.y_m - recovery_from_.y_m);

@@ -22,7 +22,7 @@ StallDetector::StallDetector(const StallDetectorConfig& config) : config_(config
         "negative, the walls at most kMaxWalls");
   }
   if (!(config.stalled_share > 0.0 && config.stalled_share < 1.0)) {
-    throw std::invalid_argument("stall detector: the stalled share must lie between 0 (held) and 1 (moving)");
+    throw std::invalid_argument("stall detector: the stalled share must lie strictly between 0 and 1");
   }
 }
 

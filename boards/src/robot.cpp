@@ -142,6 +142,8 @@ namespace {
 // The head's state read: two servo replies on a 1 Mbps line with the factory return
 // delay (500 us) and a USB adapter's latency fit in well under this.
 constexpr auto kHeadReadTimeout = std::chrono::milliseconds(10);
+// A stall is scored as truly held when the body was held this near the instant it was found.
+constexpr auto kHeldSlack = std::chrono::milliseconds(20);
 }  // namespace
 
 const std::vector<TaskInfo>& task_catalog() {
@@ -413,7 +415,7 @@ class Robot::Impl {
     wheel_command_channel_ = &wheel_command;
     if (board_.task("strategy") != nullptr) {
       head_request_channel_ = &exec_->channel<behaviour::HeadRequest>("head_request");
-      if (fused_) stall_channel_ = &exec_->channel<behaviour::Stall>("stall");
+      stall_channel_ = &exec_->channel<behaviour::Stall>("stall");  // the fused filter reads it
     }
     for (const auto& spec : board_.tasks) {
       const auto cfg = task_config(spec);
@@ -1104,7 +1106,9 @@ class Robot::Impl {
       const auto& stall = stall_channel_->peek();
       if (stall.written() && stall.value.number != truth_.stalls_seen) {
         truth_.stalls_seen = stall.value.number;
-        if (world_->last_held_at() >= stall.value.from) ++truth_.stalls_held;
+        // Truly held: held still when the detector spoke (a graze earlier in the window
+        // is not a hold).
+        if (world_->last_held_at() + kHeldSlack >= stall.value.to) ++truth_.stalls_held;
       }
     }
     if (reverse_collision_channel_ && reverse_collision_channel_->peek().value.active) ++truth_.reverse_collision_ticks;

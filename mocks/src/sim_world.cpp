@@ -309,7 +309,9 @@ void SimWorld::step_robot(double dt) {
     }
     cx = pose.x_m + mx;
     cy = pose.y_m + my;
-    if (blocked(cx, cy)) {
+    // The slide turned the step: it may no longer keep within the area's edge.
+    const bool outside = (std::abs(cx) > max_x || std::abs(cy) > max_y) && !in_goal_recess(cx, cy, r.body_radius_m);
+    if (outside || blocked(cx, cy)) {
       cx = pose.x_m;
       cy = pose.y_m;
     }

@@ -236,6 +236,7 @@ class BallBlasterStrategy {
   hal::Pose2 recovery_from_;  // the wheel pose where this phase began
   double recovery_turn_goal_rad_ = 0.0;
   double last_side_ = 1.0;  // the last detour's side, left positive
+  bool have_contact_ = false;  // last_contact_ holds one
   // The potential field's progress: the nearest it came to its target, and since when.
   bool progress_known_ = false;
   double progress_best_m_ = 0.0;

@@ -52,7 +52,9 @@ struct StallDetectorConfig {
   double window_s = 1.0;
   double min_travel_m = 0.1;
   double max_turn_rad = 0.15;    // the heading's change over the window, to judge it
-  double stalled_share = 0.7;     // the echo came nearer by less than this share of the walls': stalled
+  // Stalled when measured less predicted rises faster than this share of the walls' rate:
+  // the echo came nearer by less than 1 - share of what the walls predict.
+  double stalled_share = 0.7;
   double max_residual_m = 0.03;  // the fit's RMS residual above this: another echo, not judged
   // The field's walls, the goals' recesses included (none: unknown, and only "too near"
   // is judged); the sonar, ahead of the centre, and its cone.
