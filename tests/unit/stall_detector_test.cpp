@@ -194,11 +194,13 @@ TEST(StallDetector, ATurnOnTheSpotThatEndsInAStartIsNotAStall) {
   }
 }
 
-// Driving past a goal's post, the nearest echo passes from the wall beside the mouth to
-// the recess behind it. The robot believes itself 4 cm off where it is, so the predicted
-// echo jumps a few cycles before the measured one: across those cycles the difference
-// jumps too. Such a window is not judged; the robot moves and no stall is found.
-TEST(StallDetector, AJumpOfTheNearestEchoAtAGoalPostDoesNotDecide) {
+// Driving past a goal's post, the robot believes itself 4 cm off where it is. Near the
+// post the two poses' nearest echoes come off different walls: the true one off the
+// recess's side, met at a grazing angle (it comes nearer slowly), the believed one off the
+// goal's back (as fast as the robot drives). The difference then rises as in a stall.
+// Such windows are not judged (the slowest rate within the pose margins counts), and no
+// stall is found while the robot moves.
+TEST(StallDetector, NearAGoalPostAPoseAFewCentimetresOffDoesNotMakeAStall) {
   behaviour::StallDetectorConfig c = on_field();
   // The end wall x = 0.915 broken by a mouth from y = -0.25 to 0.25, 10 cm deep.
   c.walls[0] = {{0.915, -0.61}, {0.915, -0.25}};
@@ -209,21 +211,21 @@ TEST(StallDetector, AJumpOfTheNearestEchoAtAGoalPostDoesNotDecide) {
   c.wall_count = 8;
   std::mt19937 rng(11);
   std::normal_distribution<double> noise(0.0, 0.01);
+  int paths_where_the_rates_differ = 0;
   for (const double heading : {0.0, 0.1, 0.25, -0.1}) {
     for (const double y : {0.2, 0.3, 0.35}) {
       behaviour::StallDetector d(c);
-      int jumps = 0;
-      double last = -1.0;
+      bool rates_differ = false;
       for (int k = 0; k < 60; ++k) {
         const double travel = 0.3 * kCycle * k;
         const hal::Pose2 truth{-0.2 + travel * std::cos(heading), y + travel * std::sin(heading), heading};
         const hal::Pose2 believed{truth.x_m + 0.04, truth.y_m - 0.02, heading};
         const double r = d.expected_echo(truth).range_m;
-        if (last >= 0.0 && std::abs(r - last) > 0.03) ++jumps;
-        last = r;
+        rates_differ = rates_differ || std::abs(d.expected_echo(truth).rate - d.expected_echo(believed).rate) > 0.3;
         EXPECT_FALSE(d.update(at(k * kCycle), believed, believed, r + noise(rng))) << heading << " " << y << " " << k;
       }
-      EXPECT_GE(jumps, 0);
+      paths_where_the_rates_differ += rates_differ ? 1 : 0;
     }
   }
+  EXPECT_GE(paths_where_the_rates_differ, 1) << "no path meets the case the test is about";
 }
