@@ -4,27 +4,31 @@
 #   make run     build, and run the default simulated robot (boards/sim.toml); plot in build/run.png
 #   make test    build, and run every test
 #
-# Others: make build, make deps, make package, make package-check-clean, make test-arm64, make package-arm64, make bench, make bench-kernel, make asan, make tsan, make clean,
-# make help.
+#   make sanitize  the sanitizer builds' tests and a short run of every fuzzer (CI runs it after make test)
+#
+# Others: make build, make deps, make package, make package-check-clean, make test-arm64, make package-arm64,
+# make bench, make bench-kernel, make asan, make tsan, make fuzz-smoke, make fuzz, make clean, make help.
 
 PRESET ?= default
 BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
-# CI (CI=true) turns warnings into errors.
+# CI (CI=true) turns warnings into errors, and builds the default tree without debug
+# information: the same -O2 code, a third less build time.
 WERROR := $(if $(CI),ON,OFF)
+CI_FLAGS := $(if $(and $(CI),$(filter default,$(PRESET))),-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -DNDEBUG",)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build run test package package-check-clean arm64-configure test-arm64 package-arm64 bench bench-kernel asan tsan clean help
+.PHONY: all deps configure build run test package package-check-clean arm64-configure test-arm64 package-arm64 bench bench-kernel sanitize asan-build asan tsan fuzz-smoke fuzz clean help
 
 all: build
 
 help:
-	@sed -n '1,9p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '1,11p' Makefile | sed 's/^# \{0,1\}//'
 
 deps:
 	@scripts/install-deps
 
 configure: deps
-	@cmake --preset $(PRESET) -DTOUCHLINE_WERROR=$(WERROR) >/dev/null
+	@cmake --preset $(PRESET) -DTOUCHLINE_WERROR=$(WERROR) $(CI_FLAGS) >/dev/null
 
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
@@ -94,11 +98,39 @@ bench-kernel:
 	  awk '{ cpu[$$1 ~ /touchline/ ? "t" : "b"] = $$4 } END { printf "CPU per frame, touchline / OpenCV: %.2f\n", cpu["t"] / cpu["b"] }'
 	@grep -E "V4l2Frame/(touchline|baseline).*_median" $(BUILD_DIR)/kernel-bench/tests/v4l2_bench/console.log
 
-asan:
-	@$(MAKE) --no-print-directory test PRESET=asan
+# The sanitizer trees (docs/reliability.md), both clang 14 at -O1. build-asan: the asan
+# suite (every test program but the real-clock and CLI-process ones) under the address and
+# undefined-behaviour sanitizers, and the fuzzers. build-tsan: the tsan suite (the
+# executive's and the drivers' threaded tests) under the thread sanitizer. Any report fails
+# the target. CI runs `make sanitize` after `make test`.
+FUZZ_SMOKE_S ?= 30
+FUZZ_S ?= 600
+SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+sanitize: asan fuzz-smoke tsan
 
-tsan:
-	@$(MAKE) --no-print-directory test PRESET=tsan
+asan-build: deps
+	@cmake --preset asan -DTOUCHLINE_WERROR=$(WERROR) >/dev/null
+	@cmake --build build-asan -j $(JOBS) --target asan_suite fuzzers
+
+# Whole matches that take half a minute to two minutes each under ASan (measured); the
+# shorter Run tests play the same code.
+ASAN_SKIP := ^(Run\.(TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
+asan: asan-build
+	$(SANITIZER_ENV) ctest --test-dir build-asan -L asan -E '$(ASAN_SKIP)' --output-on-failure -j $(JOBS)
+
+tsan: deps
+	@cmake --preset tsan -DTOUCHLINE_WERROR=$(WERROR) >/dev/null
+	@cmake --build build-tsan -j $(JOBS) --target tsan_suite
+	$(SANITIZER_ENV) ctest --test-dir build-tsan -L tsan --output-on-failure -j $(JOBS)
+
+# Every fuzzer from its seed corpus (fuzz/corpus), FUZZ_SMOKE_S seconds each in CI,
+# FUZZ_S (10 minutes) each for make fuzz.
+fuzz-smoke: asan-build
+	@scripts/fuzz $(FUZZ_SMOKE_S)
+
+fuzz: asan-build
+	@scripts/fuzz $(FUZZ_S)
 
 clean:
 	rm -rf build build-debug build-asan build-tsan build-arm64

@@ -24,6 +24,15 @@ function(touchline_sanitize target)
   endif()
 endfunction()
 
+# With TOUCHLINE_FUZZ, a library also gets libFuzzer's coverage instrumentation
+# (fuzzer-no-link: no main), so that the fuzzers in fuzz/ are guided by its branches. The
+# test programs of the same tree link it too: the sanitizer runtime has the hooks.
+function(touchline_fuzz_instrument target)
+  if(TOUCHLINE_FUZZ)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
+
 function(touchline_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS;PRIVATE_DEPENDS" ${ARGN})
   add_library(touchline_${name} ${ARG_SOURCES})
@@ -35,6 +44,7 @@ function(touchline_library name)
   set_target_properties(touchline_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
   touchline_warnings(touchline_${name})
   touchline_sanitize(touchline_${name})
+  touchline_fuzz_instrument(touchline_${name})
   # libtouchline-dev (cmake/TouchlineInstall.cmake): the archive, its headers, and the
   # target in touchlineTargets, as touchline::<name> for find_package(touchline).
   install(TARGETS touchline_${name} EXPORT touchlineTargets

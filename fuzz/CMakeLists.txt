@@ -1,52 +1,48 @@
-# libFuzzer targets, built when TOUCHLINE_FUZZ is on. libFuzzer comes with clang only:
-#   CXX=clang++-14 cmake -S . -B build-fuzz -G Ninja -DTOUCHLINE_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
-#   cmake --build build-fuzz --target dxl_packet_fuzz
-#   build-fuzz/fuzz/dxl_packet_fuzz -max_total_time=180 /tmp/dxl-corpus fuzz/corpus/dxl_packet
-#   cmake --build build-fuzz --target hid_report_fuzz
-#   build-fuzz/fuzz/hid_report_fuzz -max_total_time=60 /tmp/hid-corpus fuzz/corpus/hid_report
-#   cmake --build build-fuzz --target landmark_payload_fuzz
-#   build-fuzz/fuzz/landmark_payload_fuzz -max_total_time=60 /tmp/payload-corpus fuzz/corpus/landmark_payload
-# (new inputs go to the first directory, so the seed corpus in git stays as it is).
+# libFuzzer targets, built in the asan preset's tree (clang 14, address and
+# undefined-behaviour sanitizers, TOUCHLINE_FUZZ on): `make fuzz` runs each for minutes,
+# `make sanitize` (CI) for seconds, from its seed corpus in fuzz/corpus/NAME (new inputs go
+# to build-asan/fuzz/corpus/NAME, so the corpus in git stays as it is). docs/reliability.md.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TOUCHLINE_FUZZ needs clang's libFuzzer; configure with CXX=clang++-14 "
                       "(this compiler is ${CMAKE_CXX_COMPILER_ID})")
 endif()
 
-set(TOUCHLINE_FUZZ_SANITIZERS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-
-# The code under test gets libFuzzer's coverage instrumentation (fuzzer-no-link: no main)
-# and the same sanitizers, so the fuzzer is guided by its branches and its bugs trap.
-foreach(library touchline_dynamixel touchline_hal)
-  target_compile_options(${library} PRIVATE -fsanitize=fuzzer-no-link,address,undefined
-                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
-endforeach()
-
-touchline_executable(dxl_packet_fuzz SOURCES dxl_packet_fuzz.cpp DEPENDS touchline::dynamixel)
-target_compile_options(dxl_packet_fuzz PRIVATE ${TOUCHLINE_FUZZ_SANITIZERS})
-target_link_options(dxl_packet_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-
-# The HID report-descriptor parser and report decoders: pure code, compiled into the
-# target itself with the fuzzer's instrumentation (the drivers library needs hidapi,
-# libjpeg and more, none of which the parser uses).
-touchline_executable(hid_report_fuzz SOURCES hid_report_fuzz.cpp ${PROJECT_SOURCE_DIR}/drivers/src/hid_report.cpp)
-target_include_directories(hid_report_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/drivers/include)
-target_compile_options(hid_report_fuzz PRIVATE ${TOUCHLINE_FUZZ_SANITIZERS})
-target_link_options(hid_report_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-
-# The coded landmarks' payload parser: pure code, compiled into the target (the vision
-# library needs OpenCV and zxing-cpp, which the parser does not).
-touchline_executable(landmark_payload_fuzz SOURCES landmark_payload_fuzz.cpp
-                     ${PROJECT_SOURCE_DIR}/vision/src/landmark_payload.cpp)
-target_include_directories(landmark_payload_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/vision/include)
-target_compile_options(landmark_payload_fuzz PRIVATE ${TOUCHLINE_FUZZ_SANITIZERS})
-target_link_options(landmark_payload_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-
-if(TOUCHLINE_BUILD_TESTS)
-  # The seed corpora as regression tests: -runs=0 runs each file once and stops.
-  add_test(NAME dxl_packet_fuzz_corpus
-           COMMAND dxl_packet_fuzz -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/dxl_packet)
-  add_test(NAME hid_report_fuzz_corpus
-           COMMAND hid_report_fuzz -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/hid_report)
-  add_test(NAME landmark_payload_fuzz_corpus
-           COMMAND landmark_payload_fuzz -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/landmark_payload)
+if(NOT "address" IN_LIST TOUCHLINE_SANITIZE)
+  message(FATAL_ERROR "TOUCHLINE_FUZZ needs TOUCHLINE_SANITIZE=\"address;undefined\" (the asan preset)")
 endif()
+
+# Every library of this tree has the fuzzer's coverage instrumentation and the sanitizers
+# (cmake/TouchlineTarget.cmake); a fuzzer adds libFuzzer's main. fuzzers builds them all.
+add_custom_target(fuzzers)
+set(TOUCHLINE_FUZZERS "")
+function(touchline_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS;INCLUDES" ${ARGN})
+  touchline_executable(${name} SOURCES ${ARG_SOURCES} DEPENDS ${ARG_DEPENDS})
+  target_include_directories(${name} PRIVATE ${ARG_INCLUDES})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(fuzzers ${name})
+  if(TOUCHLINE_BUILD_TESTS)
+    # The seed corpus as a regression test: -runs=0 runs each file once and stops.
+    string(REGEX REPLACE "_fuzz$" "" corpus ${name})
+    add_test(NAME ${name}_corpus COMMAND ${name} -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus})
+    set_tests_properties(${name}_corpus PROPERTIES LABELS "asan;fuzz")
+  endif()
+endfunction()
+
+# Dynamixel status and instruction packets, protocols 1.0 and 2.0 (dynamixel/protocol.hpp).
+touchline_fuzzer(dxl_packet_fuzz SOURCES dxl_packet_fuzz.cpp DEPENDS touchline::dynamixel)
+# HID report descriptors and compass reports (drivers/hid_report.hpp).
+touchline_fuzzer(hid_report_fuzz SOURCES hid_report_fuzz.cpp DEPENDS touchline::drivers)
+# NMEA 0183 heading sentences from a serial compass (drivers/nmea.hpp).
+touchline_fuzzer(nmea_fuzz SOURCES nmea_fuzz.cpp DEPENDS touchline::drivers)
+# The TL1 payload of a QR landmark (vision/landmark_payload.hpp).
+touchline_fuzzer(landmark_payload_fuzz SOURCES landmark_payload_fuzz.cpp DEPENDS touchline::vision)
+# AprilTags: what the reader makes of any small GREY frame (vision/apriltag_landmark.hpp).
+touchline_fuzzer(apriltag_fuzz SOURCES apriltag_fuzz.cpp DEPENDS touchline::vision)
+# Board files and field files (boards/board.hpp): TOML, the schema, every check.
+touchline_fuzzer(board_file_fuzz SOURCES board_file_fuzz.cpp DEPENDS touchline::boards)
+target_compile_definitions(board_file_fuzz PRIVATE TOUCHLINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+touchline_fuzzer(field_file_fuzz SOURCES field_file_fuzz.cpp DEPENDS touchline::boards)
+# Recorded logs (recording/log_file.hpp): the file, its meta, its devices and records.
+touchline_fuzzer(log_fuzz SOURCES log_fuzz.cpp DEPENDS touchline::recording)

@@ -6,8 +6,14 @@ include(kernel/KernelTest.cmake)
 # touchline_test(NAME SOURCES ... DEPENDS ...): one GoogleTest program; each of its
 # tests is a CTest test of its own.
 # SERIAL: its tests run alone (timing on the real clock).
+# The sanitizer trees (make sanitize, docs/reliability.md) build suites of these programs:
+# every program is in the `asan` suite (address and undefined-behaviour sanitizers) unless
+# it says NO_ASAN; a THREADED one (threads of its own, or of the code it tests) is also in
+# the `tsan` suite (the thread sanitizer). Their tests carry those labels.
+add_custom_target(asan_suite)
+add_custom_target(tsan_suite)
 function(touchline_test name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL;NO_ASAN;THREADED" "" "SOURCES;DEPENDS" ${ARGN})
   touchline_executable(${name} SOURCES ${ARG_SOURCES} DEPENDS ${ARG_DEPENDS} GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${name} PRIVATE
@@ -17,7 +23,19 @@ function(touchline_test name)
   if(ARG_SERIAL)
     set(_serial TRUE)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 RUN_SERIAL ${_serial})
+  set(_labels "")
+  if(NOT ARG_NO_ASAN)
+    list(APPEND _labels asan)
+    add_dependencies(asan_suite ${name})
+  endif()
+  if(ARG_THREADED)
+    list(APPEND _labels tsan)
+    add_dependencies(tsan_suite ${name})
+  endif()
+  # One label (a list does not survive gtest_discover_tests's PROPERTIES); ctest -L takes
+  # a regular expression, so -L asan and -L tsan both find "asan,tsan".
+  string(REPLACE ";" "," _labels "${_labels}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 RUN_SERIAL ${_serial} LABELS "${_labels}")
 endfunction()
 
 touchline_test(hal_test SOURCES unit/hal_test.cpp DEPENDS touchline::hal)
@@ -26,7 +44,7 @@ touchline_test(dxl_protocol_test SOURCES unit/dxl_protocol_test.cpp support/heap
 touchline_test(dxl_bus_test SOURCES unit/dxl_bus_test.cpp support/heap_counter.cpp DEPENDS touchline::dynamixel)
 find_package(ZLIB REQUIRED)  # reads back the PNGs the tests write (support/png_decode.hpp)
 touchline_test(image_test SOURCES unit/png_test.cpp DEPENDS touchline::image ZLIB::ZLIB)
-touchline_test(executive_test SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
+touchline_test(executive_test THREADED SOURCES unit/executive_test.cpp DEPENDS touchline::executive touchline::drivers)
 touchline_test(localization_test SOURCES unit/odometry_test.cpp unit/stop_error_statistics_test.cpp
                DEPENDS touchline::localization)
 # Geometry, the pose fix, SAURO and SanBot fixes: exact geometry on the papers' fields,
@@ -54,45 +72,45 @@ touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp boa
 # The run's track and its plot (touchline run --plot).
 touchline_test(run_plot_test SOURCES plot/run_plot_test.cpp DEPENDS touchline::plot ZLIB::ZLIB)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp support/heap_counter.cpp DEPENDS touchline::boards)
-touchline_test(realtime_test SERIAL SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
+touchline_test(realtime_test SERIAL NO_ASAN SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
 # Over pseudo-terminals (openpty is in glibc's libc since 2.34: no -lutil).
-touchline_test(serial_port_test SOURCES drivers/serial_port_test.cpp drivers/line_speed_probe.cpp
+touchline_test(serial_port_test THREADED SOURCES drivers/serial_port_test.cpp drivers/line_speed_probe.cpp
                support/heap_counter.cpp
                DEPENDS touchline::drivers)
 # The Dynamixel bus emulator: in memory, and over a pseudo-terminal through the real serial port.
-touchline_test(dxl_emulator_test SOURCES unit/dxl_emulator_test.cpp support/heap_counter.cpp
+touchline_test(dxl_emulator_test THREADED SOURCES unit/dxl_emulator_test.cpp support/heap_counter.cpp
                DEPENDS touchline::mocks touchline::drivers)
 # The bus over the real serial port on a pty, against every fault the emulator injects.
-touchline_test(dxl_faults_test SOURCES drivers/dxl_faults_test.cpp DEPENDS touchline::drivers touchline::mocks)
+touchline_test(dxl_faults_test THREADED SOURCES drivers/dxl_faults_test.cpp DEPENDS touchline::drivers touchline::mocks)
 # The pan/tilt head's driver against the emulator, in virtual time.
-touchline_test(dynamixel_pan_tilt_test SOURCES drivers/dynamixel_pan_tilt_test.cpp
+touchline_test(dynamixel_pan_tilt_test THREADED SOURCES drivers/dynamixel_pan_tilt_test.cpp
                DEPENDS touchline::drivers touchline::mocks touchline::executive)
 # The V4L2 camera backend against a fake device at its syscall seam.
 touchline_test(v4l2_camera_test SOURCES drivers/v4l2_camera_test.cpp support/heap_counter.cpp
                DEPENDS touchline::drivers PkgConfig::TURBOJPEG)
 # usb: names, discovery and hot-plug on a fake device list and sysfs tree; a usb: serial port on a pty.
-touchline_test(usb_discovery_test SOURCES drivers/usb_discovery_test.cpp support/heap_counter.cpp
+touchline_test(usb_discovery_test THREADED SOURCES drivers/usb_discovery_test.cpp support/heap_counter.cpp
                DEPENDS touchline::drivers)
 # The NMEA 0183 parser, and the compass backend over a pseudo-terminal.
-touchline_test(nmea_compass_test SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
+touchline_test(nmea_compass_test THREADED SOURCES drivers/nmea_compass_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(sysfs_pwm_test SOURCES drivers/sysfs_pwm_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(hbridge_motor_test SOURCES drivers/hbridge_motor_test.cpp DEPENDS touchline::drivers)
-touchline_test(quadrature_test SOURCES unit/quadrature_test.cpp DEPENDS touchline::drivers)
+touchline_test(quadrature_test THREADED SOURCES unit/quadrature_test.cpp DEPENDS touchline::drivers)
 touchline_test(vision_basics_test SOURCES unit/vision_basics_test.cpp DEPENDS touchline::vision)
 touchline_test(head_history_test SOURCES unit/head_history_test.cpp support/heap_counter.cpp DEPENDS touchline::vision)
 # The HID report layouts and descriptor parser, and the HID compass backend at its seam.
-touchline_test(hid_compass_test SOURCES drivers/hid_report_test.cpp drivers/hid_compass_test.cpp
+touchline_test(hid_compass_test THREADED SOURCES drivers/hid_report_test.cpp drivers/hid_compass_test.cpp
                support/heap_counter.cpp DEPENDS touchline::drivers)
 # GPIO lines and the ball-sensor device against a fake of the GPIO seam.
-touchline_test(gpio_test SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
+touchline_test(gpio_test THREADED SOURCES drivers/gpio_test.cpp support/heap_counter.cpp DEPENDS touchline::drivers)
 touchline_test(cli_test SOURCES cli/cli_test.cpp DEPENDS touchline::hal touchline::image ZLIB::ZLIB)
 add_dependencies(cli_test touchline)
 # SIGTERM stops `touchline run` safely (issue #11): a child process on the real clock, its log read back.
-touchline_test(stop_signal_test SERIAL SOURCES cli/stop_signal_test.cpp
+touchline_test(stop_signal_test SERIAL NO_ASAN SOURCES cli/stop_signal_test.cpp
                DEPENDS touchline::recording nlohmann_json::nlohmann_json)
 add_dependencies(stop_signal_test touchline)
 # The systemd unit (systemd-analyze verify, its ExecStart run) and the udev rules of deploy/.
-touchline_test(deploy_files_test SOURCES deploy/deploy_files_test.cpp DEPENDS touchline::hal)
+touchline_test(deploy_files_test NO_ASAN SOURCES deploy/deploy_files_test.cpp DEPENDS touchline::hal)
 add_dependencies(deploy_files_test touchline)
 # The install the packages are made of, staged: its touchline runs its sim.toml, and an
 # out-of-tree project builds on find_package(touchline) and plays the same match (about 10 s).

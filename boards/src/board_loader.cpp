@@ -458,7 +458,7 @@ class Loader {
     ParamSet all;
     validate_table(t, specs, other, file_, where, diags_, all);
     for (const auto& [key, entry] : all.entries()) {
-      const bool of_role = std::any_of(rs.params.begin(), rs.params.end(), [&](const ParamSpec& s) { return s.key == key; });
+      const bool of_role = std::any_of(rs.params.begin(), rs.params.end(), [&k = key](const ParamSpec& s) { return s.key == k; });
       (of_role ? spec.role_params : spec.backend_params).set(key, entry);
     }
     const toml::table* st = sim_table_allowed ? subtable(t, "sim", file_, where, diags_) : nullptr;

@@ -135,7 +135,7 @@ std::optional<CornerObservation> observe_corner(const CornerAngles& angles, doub
   o.position(0) += forward_m;  // from the camera's foot to the robot's centre: a constant
   const Eigen::Matrix<double, 2, 3> j = triangulation_jacobian(angles.alpha_rad, angles.beta_rad, height_m);
   o.covariance = j * sigma_abh * j.transpose();  // Sigma_f = grad f_f Sigma_abh grad f_f^T
-  o.covariance = 0.5 * (o.covariance + o.covariance.transpose());
+  o.covariance = (0.5 * (o.covariance + o.covariance.transpose())).eval();  // eval: no aliasing
   return o;
 }
 

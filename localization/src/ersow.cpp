@@ -267,7 +267,7 @@ PoseFix ersow_fix(const LCornerSighting& a, const LCornerSighting& b, const Radi
     jacobian.col(k) = diff / (2.0 * h);
   }
   Eigen::Matrix3d cov = jacobian * input_var.asDiagonal() * jacobian.transpose();
-  cov = 0.5 * (cov + cov.transpose());
+  cov = (0.5 * (cov + cov.transpose())).eval();  // eval: the transpose must not read what is being written
   if (!cov.allFinite() || !is_covariance(cov) || Eigen::LLT<Eigen::Matrix3d>(cov).info() != Eigen::Success)
     return refuse(FixStatus::ill_conditioned);
   // The height's standard deviation: the position's along the normal of AB.

@@ -95,7 +95,7 @@ PoseFix make_fix(FixMethod method, const Eigen::Vector3d& pose, const Eigen::Mat
 bool covariance_at(std::span<const LandmarkBearing> seen, const CompassReading& compass, const Eigen::Vector3d& pose,
                    Eigen::Matrix3d& cov) {
   if (!invert(normal_equations(seen, compass, pose).h, cov)) return false;
-  cov = 0.5 * (cov + cov.transpose());
+  cov = (0.5 * (cov + cov.transpose())).eval();  // eval: the transpose must not read what is being written
   return is_covariance(cov);
 }
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "sqlite.hpp"
@@ -15,6 +16,10 @@
 namespace touchline::recording {
 
 namespace {
+
+// The largest result a record may inflate to: a 4K camera frame in RGB24 is 25 MB. A
+// raw_size beyond it is a damaged log, not a reason to allocate gigabytes.
+constexpr std::int64_t kMaxRawRecordBytes = 64LL << 20;
 
 constexpr std::string_view kSqliteMagic{"SQLite format 3\0", 16};
 
@@ -258,6 +263,7 @@ class RecordCursor::Impl {
   int device_id;
   sql::Database db;
   sql::Statement select;
+  std::optional<std::int64_t> last_seq;  // a damaged index can return rows out of order
 };
 
 RecordCursor::RecordCursor(const std::string& path, int device) : impl_(std::make_unique<Impl>(path, device)) {}
@@ -267,6 +273,12 @@ bool RecordCursor::next(LogRecord& out) {
   auto& s = impl_->select;
   if (!s.step()) return false;
   out.seq = s.integer(0);
+  if (impl_->last_seq && out.seq <= *impl_->last_seq) {
+    throw LogError(impl_->db.path() + ": device " + std::to_string(impl_->device_id) + ": record " +
+                   std::to_string(out.seq) + " comes after record " + std::to_string(*impl_->last_seq) +
+                   ": expected records in rising sequence order (the log is damaged)");
+  }
+  impl_->last_seq = out.seq;
   out.t_ns = s.integer(1);
   out.call_number = s.integer(2);
   out.call = call_from_number(out.call_number);
@@ -282,7 +294,7 @@ bool RecordCursor::next(LogRecord& out) {
   }
   const auto stored = s.blob(6);
   const auto encoding = s.text(7);
-  const auto raw_size = static_cast<std::size_t>(s.integer(8));
+  const std::int64_t raw_size_stored = s.integer(8);
   const auto how = encoding_from_name(encoding);
   if (!how) {
     throw LogError(impl_->db.path() + ": record " + std::to_string(out.seq) + " of device " +
@@ -293,6 +305,12 @@ bool RecordCursor::next(LogRecord& out) {
     out.result.assign(stored.begin(), stored.end());
     return true;
   }
+  if (raw_size_stored < 0 || raw_size_stored > kMaxRawRecordBytes) {
+    throw LogError(impl_->db.path() + ": record " + std::to_string(out.seq) + " of device " +
+                   std::to_string(impl_->device_id) + ": expected a raw_size from 0 to " +
+                   std::to_string(kMaxRawRecordBytes) + " bytes, found " + std::to_string(raw_size_stored));
+  }
+  const auto raw_size = static_cast<std::size_t>(raw_size_stored);
   out.result.resize(raw_size);
   uLongf size = static_cast<uLongf>(raw_size);
   const int rc = uncompress(reinterpret_cast<Bytef*>(out.result.data()), &size,

@@ -394,6 +394,9 @@ TEST_F(Recorded, ALogOfAKilledRunReplays) {
 
   const LogFile log(log_.string());
   EXPECT_FALSE(log.complete());
+  // `touchline log info` reads it, and says it is incomplete.
+  EXPECT_THAT(describe_log(log), HasSubstr("incomplete"));
+  EXPECT_GE(log.recorded_through_ns(), 2'000'000'000);
   const auto replayed = replay_robot(log_.string());
   EXPECT_FALSE(replayed.replay.log_complete);
   EXPECT_EQ(replayed.replay.divergence, "");
@@ -401,6 +404,26 @@ TEST_F(Recorded, ALogOfAKilledRunReplays) {
   RunOptions same;
   same.duration_s = static_cast<double>(replayed.ticks) * 0.005;
   EXPECT_EQ(replayed.trace_hash, run_robot(load_board(source_dir() / "boards" / "sim.toml"), same).trace_hash);
+}
+
+// A damaged record's raw_size (the size its zlib result inflates to) is refused before
+// anything is allocated for it; it was taken as is (a petabyte's resize, found by
+// fuzz/log_fuzz.cpp).
+TEST_F(Recorded, AnImpossibleRawSizeIsADamagedLogNotAnAllocation) {
+  record("sim.toml", log_, 0.2);
+  edit(log_, "UPDATE records SET raw_size = 1000000000000000 WHERE encoding != 'raw'");
+  const LogFile log(log_.string());
+  const auto* camera = log.device("head_camera");
+  ASSERT_NE(camera, nullptr);
+  touchline::recording::RecordCursor cursor(log_.string(), camera->id);
+  touchline::recording::LogRecord r;
+  try {
+    while (cursor.next(r)) {
+    }
+    ADD_FAILURE() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(": expected a raw_size from 0 to 67108864 bytes, found 1000000000000000"));
+  }
 }
 
 TEST_F(Recorded, AFileThatIsNotALogSaysWhatItIs) {

@@ -6,6 +6,12 @@
 #include <cstdlib>
 #include <new>
 
+#if defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define TOUCHLINE_TSAN 1
+#endif
+#endif
+
 namespace {
 std::atomic<std::uint64_t> allocations{0};
 }
@@ -13,6 +19,17 @@ std::atomic<std::uint64_t> allocations{0};
 namespace touchline::testing {
 std::uint64_t heap_allocations() { return allocations.load(std::memory_order_relaxed); }
 }  // namespace touchline::testing
+
+#ifdef TOUCHLINE_TSAN
+// The thread sanitizer's runtime defines operator new and delete itself, and they cannot
+// be replaced; its allocator calls this hook for each allocation instead (malloc's too).
+#include <sanitizer/allocator_interface.h>
+namespace {
+void count_allocation(const volatile void*, std::size_t) { allocations.fetch_add(1, std::memory_order_relaxed); }
+void ignore_free(const volatile void*) {}
+const int installed = __sanitizer_install_malloc_and_free_hooks(count_allocation, ignore_free);
+}  // namespace
+#else
 
 void* operator new(std::size_t size) {
   allocations.fetch_add(1, std::memory_order_relaxed);
@@ -42,3 +59,4 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#endif

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <numbers>
 #include <random>
@@ -98,7 +99,10 @@ View look(const hal::Pose2& robot, double tilt_rad) {
   }
   vision::LCornerDetector detector(kHead.width, kHead.height, {});
   std::array<vision::LCorner, 16> out;
-  const std::size_t n = detector.find(classify(rgb, static_cast<std::uint64_t>(1000.0 * (robot.x_m + 3.0 * robot.y_m))), vision::colour_class_named("white").value(), out);
+  // The noise's seed, from the robot's place; through a signed integer, as a negative
+  // double converted to an unsigned one is undefined (UBSan found it).
+  const auto seed = static_cast<std::uint64_t>(static_cast<std::int64_t>(1000.0 * (robot.x_m + 3.0 * robot.y_m)));
+  const std::size_t n = detector.find(classify(rgb, seed), vision::colour_class_named("white").value(), out);
   view.found.assign(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n));
   return view;
 }
