@@ -114,8 +114,9 @@ asan-build: deps
 	@cmake --build build-asan -j $(JOBS) --target asan_suite fuzzers
 
 # Whole matches that take half a minute to two minutes each under ASan (measured); the
-# shorter Run tests play the same code.
-ASAN_SKIP := ^(Run\.(TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
+# shorter Run tests play the same code, SimFaults the devices' faults (the fault matrix
+# passed under ASan when it was written: 20 to 30 s a row).
+ASAN_SKIP := ^(BallBlaster/FaultMatrix\..*|Run\.(TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
 asan: asan-build
 	$(SANITIZER_ENV) ctest --test-dir build-asan -L asan -E '$(ASAN_SKIP)' --output-on-failure -j $(JOBS)
 

@@ -62,6 +62,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   } catch (const boards::BoardError& e) {
     check_error(e);
+  } catch (const std::exception& e) {
+    touchline::fuzz::fail_with("an exception other than %s: %s", "BoardError", e.what());
   } catch (...) {
     check(false);
   }

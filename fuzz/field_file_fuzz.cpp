@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 
 #include "fuzz_files.hpp"
 #include "touchline/boards/board.hpp"
@@ -32,6 +33,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       check(!d.file.empty() && !d.message.empty());
       check(d.position.line >= 0 && d.position.column >= 0);
     }
+  } catch (const std::exception& e) {
+    touchline::fuzz::fail_with("an exception other than %s: %s", "BoardError", e.what());
   } catch (...) {
     check(false);
   }

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -45,6 +46,13 @@ class FuzzFiles {
  private:
   std::filesystem::path dir_;
 };
+
+// Says what went wrong on stderr, then traps (libFuzzer saves the input).
+inline void fail_with(const char* format, const char* expected, const char* what) {
+  std::fprintf(stderr, format, expected, what);
+  std::fputc('\n', stderr);
+  __builtin_trap();
+}
 
 // __builtin_trap() unless `condition`: libFuzzer reports it as a crash, with the input.
 inline void check(bool condition) {

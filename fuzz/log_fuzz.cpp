@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <limits>
 
 #include "fuzz_files.hpp"
@@ -45,6 +46,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   } catch (const recording::LogError&) {
+  } catch (const std::exception& e) {
+    touchline::fuzz::fail_with("an exception other than %s: %s", "LogError", e.what());
   } catch (...) {
     check(false);
   }

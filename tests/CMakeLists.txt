@@ -71,6 +71,8 @@ touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp boa
                DEPENDS touchline::boards)
 # The run's track and its plot (touchline run --plot).
 touchline_test(run_plot_test SOURCES plot/run_plot_test.cpp DEPENDS touchline::plot ZLIB::ZLIB)
+# The fault matrix (issue #12): each simulated device's fault in the Ball Blaster's match.
+touchline_test(fault_matrix_test SOURCES boards/fault_matrix_test.cpp DEPENDS touchline::boards)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp support/heap_counter.cpp DEPENDS touchline::boards)
 touchline_test(realtime_test SERIAL NO_ASAN SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
 # Over pseudo-terminals (openpty is in glibc's libc since 2.34: no -lutil).

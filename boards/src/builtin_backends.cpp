@@ -200,8 +200,10 @@ void add_sim_backends(Registry& r) {
                               optional_number("rate_hz", 20.0, 0.1, 1000.0, "samples per second"),
                               optional_number("drift_deg_per_min", 0.0, -60.0, 60.0, "slow drift of the bias"),
                               optional_number("motor_disturbance_deg", 0.0, -90.0, 90.0,
-                                              "heading error from the motors' field at full wheel speed")},
-                             {{"freeze", "the sensor repeats its last sample"}}),
+                                              "heading error from the motors' field at full wheel speed"),
+                              optional_number("stale_after_s", 0.5, 0.01, 60.0,
+                                              "a sample older than this is a timeout (as the NMEA and HID backends')")},
+                             {{"freeze", "the sensor sends nothing: its last sample, ageing, then timeouts"}}),
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& p = spec.backend_params;
@@ -219,6 +221,7 @@ void add_sim_backends(Registry& r) {
                      c.max_wheel_speed_rad_s = drive->role_params.number("max_wheel_speed_rad_s");
                    }
                    c.freeze = fault_window(p, "freeze");
+                   c.stale_after_s = p.number("stale_after_s");
                    return std::make_unique<mocks::SimCompass>(spec.role, world_of(ctx, spec), ctx.clock, c);
                  },
                  "true heading with bias and noise", {}});

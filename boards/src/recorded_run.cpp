@@ -243,7 +243,7 @@ RunSummary replay_robot(const std::string& log_file, const ReplayOptions& option
 
   recording::ReplaySession session(log);
   RunOptions run;
-  run.seed = std::stoull(log.meta("seed"));
+  run.seed = log.meta_unsigned("seed");
   run.replay = &session;
   run.progress = options.progress;
   if (const auto route = log.meta("route"); !route.empty()) run.route = route_from(log_file, route);
@@ -252,11 +252,11 @@ RunSummary replay_robot(const std::string& log_file, const ReplayOptions& option
   // A run that failed to start has no tick: its start is replayed (one tick asked), and
   // fails again as it did.
   const std::int64_t ticks = std::max<std::int64_t>(
-      1, log.complete() ? std::stoll(log.meta("ticks")) : log.recorded_through_ns() / period_ns);
+      1, log.complete() ? log.meta_integer("ticks") : log.recorded_through_ns() / period_ns);
   run.duration_s = static_cast<double>(ticks) * static_cast<double>(board.base_period_us) * 1e-6;
   RunSummary s = log.complete() && log.meta("stopped_on_request") == "1"
                      ? replay_stopped_on_request(board, run, static_cast<std::uint64_t>(ticks),
-                                                 std::stoi(log.meta("stop_signal")))
+                                                 static_cast<int>(log.meta_integer("stop_signal")))
                      : run_robot(board, run);
   s.board = log.meta("board_file");
   ReplayReport& r = s.replay;

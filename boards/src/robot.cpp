@@ -519,6 +519,10 @@ class Robot::Impl {
                                                board_.base_period_us, options_.duration_s);
       track_estimates_.resize(compared_.size());
     }
+    if (!realtime_) {
+      for (const auto& [role, device] : devices_) health_watch_.push_back({&role, device.get(), device->health().state});
+      health_log_.reserve(kHealthEventRoom);
+    }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
     exec_->set_safe_stop([this] { safe_stop(); });
     exec_->set_stop_request(options_.stop_request);
@@ -1101,6 +1105,7 @@ class Robot::Impl {
   // Outside the schedule and the trace, on the tick thread: compares each newly published
   // estimate with the truth at the time of the data it came from.
   void monitor(const TickContext& ctx) {
+    watch_health(ctx);
     if (ball_channel_ && ball_channel_->peek().value.active) ++truth_.ball_held_ticks;
     if (stall_channel_ && world_) {
       const auto& stall = stall_channel_->peek();
@@ -1152,6 +1157,22 @@ class Robot::Impl {
       if (i == 0) truth_.estimate_by_waypoint[follower_->stop_waypoint()].add(visit, e.value.pose, truth);
     }
     score_paper_methods(at_stop, visit);
+  }
+
+  // Each device's health against the last tick's; a change is kept with its error (an
+  // hal::Error is a fixed buffer: nothing is allocated on the tick thread).
+  void watch_health(const TickContext& ctx) {
+    for (std::size_t i = 0; i < health_watch_.size(); ++i) {
+      auto& w = health_watch_[i];
+      const auto& h = w.device->health();
+      if (h.state == w.last) continue;
+      if (health_log_.size() < kHealthEventRoom) {
+        health_log_.push_back({ctx.release - start_time_, i, w.last, h.state, h.last_error});
+      } else {
+        ++health_events_dropped_;
+      }
+      w.last = h.state;
+    }
   }
 
   static bool in_area(const std::optional<std::array<double, 4>>& area, const hal::Pose2& p) {
@@ -1333,6 +1354,13 @@ class Robot::Impl {
                      h.counters.timeouts, h.last_error ? std::string(h.last_error->message()) : std::string()};
       s.devices.push_back(std::move(d));
     }
+    for (const auto& e : health_log_) {
+      const bool recovered = e.to == hal::HealthState::ok;
+      s.health_events.push_back({hal::to_seconds(e.at), *health_watch_[e.device].role, std::string(hal::to_string(e.from)),
+                                 std::string(hal::to_string(e.to)),
+                                 e.error && !recovered ? std::string(e.error->message()) : std::string()});
+    }
+    s.health_events_dropped = health_events_dropped_;
     s.distance_driven_m = truth_.distance;
     s.laps = follower_ ? follower_->laps() : 0;
     if (follower_) summarize_route(s.route);
@@ -1713,6 +1741,22 @@ class Robot::Impl {
   };
   std::vector<Compared> compared_;
   hal::Timestamp start_time_{};
+  // The health timeline (virtual time): each device's last state, and the changes.
+  struct HealthWatch {
+    const std::string* role;
+    const hal::Device* device;
+    hal::HealthState last;
+  };
+  struct HealthChange {
+    hal::Duration at;
+    std::size_t device;
+    hal::HealthState from, to;
+    std::optional<hal::Error> error;
+  };
+  static constexpr std::size_t kHealthEventRoom = 1024;
+  std::vector<HealthWatch> health_watch_;
+  std::vector<HealthChange> health_log_;
+  std::uint64_t health_events_dropped_ = 0;
   std::unique_ptr<TrackRecorder> track_;  // with RunOptions::keep_track
   std::vector<PoseEstimate> track_estimates_;
   std::uint64_t last_track_percepts_version_ = 0;

@@ -199,6 +199,10 @@ std::string summary_json(const RunSummary& s) {
                        {"errors", d.errors},         {"timeouts", d.timeouts}, {"operations", d.operations},
                        {"last_error", d.last_error}};
   }
+  json health_events = json::array();
+  for (const auto& e : s.health_events) {
+    health_events.push_back({{"t_s", e.t_s}, {"device", e.role}, {"from", e.from}, {"to", e.to}, {"message", e.message}});
+  }
   json strategy = nullptr;
   if (s.strategy.enabled) {
     const auto& g = s.strategy;
@@ -252,6 +256,8 @@ std::string summary_json(const RunSummary& s) {
         {"tasks", tasks}}},
       {"localization", localization_json(s.localization)},
       {"devices", devices},
+      {"health_events", health_events},
+      {"health_events_dropped", s.health_events_dropped},
       {"vision", vision_json(s.vision)},
       {"omni_vision", omni_vision_json(s.omni_vision)},
       {"strategy", strategy},
@@ -470,6 +476,19 @@ std::string summary_text(const RunSummary& s) {
     out << line;
     if (!d.last_error.empty()) out << "  last: " << d.last_error;
     out << '\n';
+  }
+  // The timeline of health changes, when there was one: the first few, then a count.
+  constexpr std::size_t kShown = 12;
+  for (std::size_t i = 0; i < s.health_events.size() && i < kShown; ++i) {
+    const auto& e = s.health_events[i];
+    char line[160];
+    std::snprintf(line, sizeof line, "  %9.3f s  %-13s %s -> %s", e.t_s, e.role.c_str(), e.from.c_str(), e.to.c_str());
+    out << line;
+    if (!e.message.empty()) out << ": " << e.message;
+    out << '\n';
+  }
+  if (s.health_events.size() > kShown) {
+    out << "  ... and " << (s.health_events.size() - kShown) << " more health changes (--summary has them all)\n";
   }
   if (s.recording.enabled) {
     const auto& r = s.recording;

@@ -24,7 +24,13 @@ hal::Result<hal::CompassSample> SimCompass::read() {
   const auto start = world_.config().start;
   const hal::Timestamp newest = start + period * ((now - start) / period);
   if (have_sample_ && config_.freeze.active(now, start)) {
-    return track(hal::Result<hal::CompassSample>(last_));  // frozen: the same sample, its old stamp
+    // Frozen: the same sample with its old stamp, until it is too old to be one.
+    const double age_s = hal::to_seconds(now - last_.stamp);
+    if (age_s > config_.stale_after_s) {
+      return track(hal::Result<hal::CompassSample>(
+          hal::Error::format(hal::ErrorCode::timeout, name(), "no heading for %.0f ms", age_s * 1e3)));
+    }
+    return track(hal::Result<hal::CompassSample>(last_));
   }
   if (!have_sample_ || newest > last_.stamp) {
     const auto state = world_.state_at(newest);

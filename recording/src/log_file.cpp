@@ -3,12 +3,15 @@
 #include <zlib.h>
 
 #include <array>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <type_traits>
 
 #include "sqlite.hpp"
 #include "touchline/recording/payload.hpp"
@@ -183,10 +186,30 @@ std::string LogFile::meta(const std::string& key) const {
   return it == meta_.end() ? std::string() : it->second;
 }
 
-std::int64_t LogFile::recorded_through_ns() const {
-  const auto v = meta("recorded_through_ns");
-  return v.empty() ? 0 : std::stoll(v);
+namespace {
+template <class T>
+T parse_meta(const LogFile& log, const std::string& key, const char* expected) {
+  const auto v = log.meta(key);
+  if (v.empty()) return T{};
+  T out{};
+  const auto* end = v.data() + v.size();
+  const auto [ptr, ec] = std::from_chars(v.data(), end, out);
+  if (ec != std::errc() || ptr != end || (std::is_floating_point_v<T> && !std::isfinite(static_cast<double>(out)))) {
+    throw LogError(log.path() + ": meta '" + key + "': expected " + expected + ", found '" + v + "'");
+  }
+  return out;
 }
+}  // namespace
+
+std::int64_t LogFile::meta_integer(const std::string& key) const {
+  return parse_meta<std::int64_t>(*this, key, "an integer");
+}
+std::uint64_t LogFile::meta_unsigned(const std::string& key) const {
+  return parse_meta<std::uint64_t>(*this, key, "an unsigned integer");
+}
+double LogFile::meta_number(const std::string& key) const { return parse_meta<double>(*this, key, "a finite number"); }
+
+std::int64_t LogFile::recorded_through_ns() const { return meta_integer("recorded_through_ns"); }
 
 const LogDevice* LogFile::device(const std::string& role) const {
   for (const auto& d : devices_) {
@@ -206,7 +229,7 @@ std::string describe_log(const LogFile& log) {
   out << "\n";
   const double through = static_cast<double>(log.recorded_through_ns()) * 1e-9;
   if (log.complete()) {
-    std::snprintf(buf, sizeof buf, "%.3f s played (%s ticks of %s us)", std::stod(log.meta("played_s")),
+    std::snprintf(buf, sizeof buf, "%.3f s played (%s ticks of %s us)", log.meta_number("played_s"),
                   log.meta("ticks").c_str(), log.meta("base_period_us").c_str());
     out << "duration      " << buf << ", recorded " << log.meta("started_utc") << "\n";
     out << "trace hash    " << log.meta("trace_hash") << "\n";

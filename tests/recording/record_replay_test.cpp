@@ -426,6 +426,30 @@ TEST_F(Recorded, AnImpossibleRawSizeIsADamagedLogNotAnAllocation) {
   }
 }
 
+// A meta value that should be a number and is not is the log's error, naming the key; it
+// was std::stod's bare "stod" (found by fuzz/log_fuzz.cpp).
+TEST_F(Recorded, AMetaValueThatIsNotANumberIsTheLogsError) {
+  record("sim.toml", log_, 0.2);
+  edit(log_, "UPDATE meta SET value = '1.5x' WHERE key = 'played_s'; UPDATE meta SET value = '-3' WHERE key = 'seed'");
+  const LogFile log(log_.string());
+  try {
+    (void)describe_log(log);
+    ADD_FAILURE() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(": meta 'played_s': expected a finite number, found '1.5x'"));
+  }
+  EXPECT_THROW(
+      {
+        try {
+          (void)replay_robot(log_.string());
+        } catch (const LogError& e) {
+          EXPECT_THAT(e.what(), HasSubstr(": meta 'seed': expected an unsigned integer, found '-3'"));
+          throw;
+        }
+      },
+      LogError);
+}
+
 TEST_F(Recorded, AFileThatIsNotALogSaysWhatItIs) {
   const auto board = source_dir() / "boards" / "sim.toml";
   EXPECT_THAT(log_error(board), HasSubstr("sim.toml: not a touchline log: expected an SQLite 3 database"));

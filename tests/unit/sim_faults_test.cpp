@@ -101,7 +101,7 @@ TEST(SimFaults, LostFramesShowAsGapsInTheSequence) {
   EXPECT_NEAR(static_cast<double>(cam.dropped_frames()) / 1000.0, 0.3, 0.05);
 }
 
-TEST(SimFaults, AFrozenCompassRepeatsItsLastSample) {
+TEST(SimFaults, AFrozenCompassRepeatsItsLastSampleThenTimesOut) {
   VirtualClock clock;
   mocks::SimWorld world(world_config());
   mocks::SimCompassConfig cc;
@@ -111,8 +111,15 @@ TEST(SimFaults, AFrozenCompassRepeatsItsLastSample) {
   bring_up(compass);
   clock.sleep_until(at(0.95));
   const auto before = compass.read()->stamp;
-  clock.sleep_until(at(1.7));
+  clock.sleep_until(at(1.3));
   EXPECT_EQ(compass.read()->stamp, before);  // stale: its age grows, as a frozen sensor's does
+  // Older than stale_after_s (0.5 s): no heading, as the NMEA and HID drivers say it.
+  clock.sleep_until(at(1.5));
+  const auto r = compass.read();
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code(), hal::ErrorCode::timeout);
+  EXPECT_EQ(r.error().message(), "compass: no heading for 600 ms");
+  EXPECT_EQ(compass.health().state, hal::HealthState::degraded);
   clock.sleep_until(at(2.05));
   EXPECT_EQ(compass.read()->stamp, at(2.0));
 }

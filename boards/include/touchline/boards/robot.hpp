@@ -109,6 +109,17 @@ struct DeviceReport {
   std::string last_error;
 };
 
+// A device's health changing during the run (ok, degraded, failed), with the error that
+// changed it. Watched after every tick in virtual time; on the real clock a device may be
+// in use on a task group's own thread, and only its state at the end is reported.
+struct HealthEvent {
+  double t_s = 0.0;  // from the start: the release of the tick in which it changed
+  std::string role;
+  std::string from;
+  std::string to;
+  std::string message;  // the last error then ("" when it came back to ok with none)
+};
+
 // One estimator against the simulated world's truth, at the instants it published.
 struct MethodScore {
   std::string name;  // "fused", "odometry", ...
@@ -349,6 +360,8 @@ struct RunSummary {
 
   LocalizationReport localization;
   std::vector<DeviceReport> devices;  // by role
+  std::vector<HealthEvent> health_events;  // in time order; virtual time only
+  std::uint64_t health_events_dropped = 0;  // beyond the room reserved at the start
   double distance_driven_m = 0.0;     // ground truth
   std::uint64_t laps = 0;
   RouteReport route;

@@ -20,7 +20,9 @@ struct SimCompassConfig {
   // of this size at full wheel speed, in proportion below it.
   double motor_disturbance_rad = 0.0;
   double max_wheel_speed_rad_s = 1.0;  // what "full wheel speed" is
-  FaultWindow freeze{};                // the sensor repeats its last sample (stale stamp)
+  FaultWindow freeze{};                // the sensor sends nothing: its last sample again, stamp ageing
+  // A sample older than this is no sample: a timeout, as the NMEA and HID drivers say it.
+  double stale_after_s = 0.5;
 };
 
 class SimCompass final : public hal::Compass {

@@ -46,6 +46,11 @@ class LogFile {
   // A meta value; empty when the log has none.
   std::string meta(const std::string& key) const;
   const std::map<std::string, std::string>& meta_table() const { return meta_; }
+  // A meta value as a number: 0 when the log has none; LogError naming the key and what
+  // was found when it is not one (a damaged or hand-edited log).
+  std::int64_t meta_integer(const std::string& key) const;
+  std::uint64_t meta_unsigned(const std::string& key) const;
+  double meta_number(const std::string& key) const;
   // Whether the recording run ended (a killed run's log is not complete).
   bool complete() const { return meta("complete") == "1"; }
   // Up to where every device's records are in the log, relative to t0.
