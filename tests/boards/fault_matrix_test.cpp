@@ -1,6 +1,6 @@
 // The fault matrix (issue #12, docs/reliability.md#the-fault-matrix): each fault of the
 // simulated devices, injected into the Ball Blaster's match (boards/sim-ballblaster.toml)
-// at 26.5 s for 3 s, in virtual time. For each: the executive kept its 200 Hz tick without an
+// at a fixed time (below) for 3 s, in virtual time. For each: the executive kept its 200 Hz tick without an
 // overrun; the fault showed in the device's health at once, with a message naming it; the
 // estimate degraded as designed (its error bounded, its covariance widening without the
 // landmarks); and the device was back to ok within the time the table states once the
@@ -25,7 +25,6 @@
 
 namespace boards = touchline::boards;
 using ::testing::HasSubstr;
-using touchline::testing::replaced;
 using touchline::testing::source_dir;
 using touchline::testing::TempBoardDir;
 
@@ -69,7 +68,8 @@ struct Row {
   const char* message; // in the error that changed it
   double show_within_s;     // after the fault starts
   double recover_within_s;  // after the fault ends
-  bool widens;              // the estimate loses its landmarks: frames not seen, or not placed without head angles
+  bool widens;              // the estimate loses a source: the goal's corners (no frame, or no head
+                            // angles to place one) or the compass's headings
 };
 void PrintTo(const Row& row, std::ostream* os) { *os << row.name; }
 

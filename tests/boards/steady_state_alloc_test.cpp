@@ -96,20 +96,20 @@ TEST(SteadyState, KeepingTheTrackForAPlotAllocatesNothing) {
   // The track's room is reserved from the duration: sampling it every 0.1 s, and the
   // frames' sightings, take none in the ticks.
   const auto board = boards::load_board(std::string(TOUCHLINE_SOURCE_DIR) + "/boards/sim.toml");
-  constexpr std::uint64_t kTicks = 4'000;
+  constexpr std::uint64_t kTrackTicks = 4'000;
   boards::RunOptions options;
   options.seed = 3;
   options.keep_track = true;
-  options.duration_s = (100 + kTicks) * 0.005;
+  options.duration_s = (100 + kTrackTicks) * 0.005;
   boards::Robot robot(board, options);
   robot.start();
   ASSERT_TRUE(robot.run_ticks(100));
   const std::uint64_t before = touchline::testing::heap_allocations();
-  ASSERT_TRUE(robot.run_ticks(kTicks));
+  ASSERT_TRUE(robot.run_ticks(kTrackTicks));
   const std::uint64_t during = touchline::testing::heap_allocations() - before;
   EXPECT_EQ(during, 0u);
   const auto summary = robot.finish(0.0);
-  EXPECT_GE(summary.track.t_s.size(), kTicks / 20);  // a sample every 20 ticks
+  EXPECT_GE(summary.track.t_s.size(), kTrackTicks / 20);  // a sample every 20 ticks
   EXPECT_FALSE(summary.track.sightings.empty());
   EXPECT_EQ(summary.track.samples_dropped, 0u);
 }
