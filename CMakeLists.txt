@@ -16,6 +16,17 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(TouchlineTarget)
 
+# LLVM's linker where it is installed (scripts/install-deps installs it), with g++ and clang
+# alike: the ~70 test programs each link the static libraries, and lld takes a third of GNU
+# ld's time for one (measured: 0.9 s against 2.8 s). Not for the arm64 cross build.
+include(CheckLinkerFlag)
+if(NOT CMAKE_CROSSCOMPILING)
+  check_linker_flag(CXX "-fuse-ld=lld" TOUCHLINE_HAVE_LLD)
+  if(TOUCHLINE_HAVE_LLD)
+    add_link_options(-fuse-ld=lld)
+  endif()
+endif()
+
 # Every dependency comes from Debian's packages; nothing is fetched at configure time.
 find_package(tomlplusplus 3.3 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
