@@ -7,7 +7,7 @@
 #   make sanitize  the sanitizer builds' tests and a short run of every fuzzer (CI runs it after make test)
 #
 # Others: make build, make deps, make package, make package-check-clean, make test-arm64, make package-arm64,
-# make bench, make bench-kernel, make asan, make tsan, make fuzz-smoke, make fuzz, make clean, make help.
+# make bench, make bench-kernel, make asan, make tsan, make fuzz-smoke, make fuzz, make soak, make clean, make help.
 
 PRESET ?= default
 BUILD_DIR := $(if $(filter default,$(PRESET)),build,build-$(PRESET))
@@ -17,7 +17,7 @@ WERROR := $(if $(CI),ON,OFF)
 CI_FLAGS := $(if $(and $(CI),$(filter default,$(PRESET))),-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -DNDEBUG",)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build run test package package-check-clean arm64-configure test-arm64 package-arm64 bench bench-kernel sanitize asan-build asan tsan fuzz-smoke fuzz clean help
+.PHONY: all deps configure build run test package package-check-clean arm64-configure test-arm64 package-arm64 bench bench-kernel sanitize asan-build asan tsan fuzz-smoke fuzz soak clean help
 
 all: build
 
@@ -115,8 +115,9 @@ asan-build: deps
 
 # Whole matches that take half a minute to two minutes each under ASan (measured); the
 # shorter Run tests play the same code, SimFaults the devices' faults (the fault matrix
-# passed under ASan when it was written: 20 to 30 s a row).
-ASAN_SKIP := ^(BallBlaster/FaultMatrix\..*|Run\.(TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
+# passed under ASan when it was written: 20 to 30 s a row), and the untrusted codes' clean
+# match the codes' whole path (its rows passed under ASan when written).
+ASAN_SKIP := ^(BallBlaster/FaultMatrix\..*|Sanbot/UntrustedCode\..*|Run\.(TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
 asan: asan-build
 	$(SANITIZER_ENV) ctest --test-dir build-asan -L asan -E '$(ASAN_SKIP)' --output-on-failure -j $(JOBS)
 
@@ -124,6 +125,12 @@ tsan: deps
 	@cmake --preset tsan -DTOUCHLINE_WERROR=$(WERROR) >/dev/null
 	@cmake --build build-tsan -j $(JOBS) --target tsan_suite
 	$(SANITIZER_ENV) ctest --test-dir build-tsan -L tsan --output-on-failure -j $(JOBS)
+
+# The soak (docs/reliability.md#the-soak): an hour of the Ball Blaster's match in virtual
+# time with random faults (about 5 minutes here); make test runs five minutes of it.
+SOAK_S ?= 3600
+soak: build
+	TOUCHLINE_SOAK_S=$(SOAK_S) $(BUILD_DIR)/tests/soak_test
 
 # Every fuzzer from its seed corpus (fuzz/corpus), FUZZ_SMOKE_S seconds each in CI,
 # FUZZ_S (10 minutes) each for make fuzz.

@@ -12,10 +12,22 @@ include(kernel/KernelTest.cmake)
 # the `tsan` suite (the thread sanitizer). Their tests carry those labels.
 add_custom_target(asan_suite)
 add_custom_target(tsan_suite)
+# A test program's own files build at less optimisation than the code they test, which
+# keeps the tree's level: their compile time is gtest's and the sanitizers' code generation
+# (measured: run_test.cpp 16 s at -O2 and 11 s at -O1 with g++, 18 s at -O1 and 10 s at -O0
+# with clang's ASan), while their run time is the libraries'. A debug tree keeps its -O0.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug")
+  set(TOUCHLINE_TEST_OPTIMISATION "")
+elseif(TOUCHLINE_SANITIZE)
+  set(TOUCHLINE_TEST_OPTIMISATION -O0)
+else()
+  set(TOUCHLINE_TEST_OPTIMISATION -O1)
+endif()
 function(touchline_test name)
   cmake_parse_arguments(ARG "SERIAL;NO_ASAN;THREADED" "" "SOURCES;DEPENDS" ${ARGN})
   touchline_executable(${name} SOURCES ${ARG_SOURCES} DEPENDS ${ARG_DEPENDS} GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_options(${name} PRIVATE ${TOUCHLINE_TEST_OPTIMISATION})
   target_compile_definitions(${name} PRIVATE
     TOUCHLINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TOUCHLINE_BINARY="$<TARGET_FILE:touchline>")
@@ -73,6 +85,12 @@ touchline_test(boards_test SOURCES boards/board_test.cpp boards/run_test.cpp boa
 touchline_test(run_plot_test SOURCES plot/run_plot_test.cpp DEPENDS touchline::plot ZLIB::ZLIB)
 # The fault matrix (issue #12): each simulated device's fault in the Ball Blaster's match.
 touchline_test(fault_matrix_test SOURCES boards/fault_matrix_test.cpp DEPENDS touchline::boards)
+# The soak (issue #12): random faults in the Ball Blaster's match; an hour with make soak,
+# five minutes here. Not under ASan, whose quarantine keeps freed memory: the heap measure
+# would mean nothing there.
+touchline_test(soak_test NO_ASAN SOURCES boards/soak_test.cpp DEPENDS touchline::boards)
+# Untrusted landmarks (issue #12): codes another team holds up in the SanBot's home.
+touchline_test(untrusted_codes_test SOURCES boards/untrusted_codes_test.cpp DEPENDS touchline::boards)
 touchline_test(steady_state_alloc_test SOURCES boards/steady_state_alloc_test.cpp support/heap_counter.cpp DEPENDS touchline::boards)
 touchline_test(realtime_test SERIAL NO_ASAN SOURCES realtime/realtime_test.cpp DEPENDS touchline::boards)
 # Over pseudo-terminals (openpty is in glibc's libc since 2.34: no -lutil).

@@ -100,6 +100,12 @@ const std::vector<ParamSpec>& world_keys() {
                 {}, "other robots standing on the field [[x_m, y_m], ...]: obstacles that sonar sees"},
       optional_number("other_robot_radius_m", 0.09, 0.01, 1.0, "their radius"),
       optional_number("other_robot_height_m", 0.2, 0.01, 2.0, "their height"),
+      ParamSpec{"foreign_code", ParamType::string, false, ParamValue(std::string{}), {}, {}, 0, {},
+                "a QR code held up in the world, not on the robot's map: the text it encodes (\"\": none)"},
+      ParamSpec{"foreign_code_at", ParamType::number_array, false, ParamValue(std::vector<double>{0.0, 0.0, 0.0}),
+                -1000.0, 1000.0, 3, {}, "where it is held [x_m, y_m, facing_deg]: the direction its printed side faces"},
+      optional_number("foreign_code_size_m", 0.165, 0.02, 2.0, "the side of its module square"),
+      optional_number("foreign_code_height_m", 0.15, 0.0, 3.0, "the height of its centre"),
       optional_number("slip_k_m", 0.0005, 0.0, 0.1,
                       "Ball Blaster slip: variance of a wheel's travel per metre rolled, metres"),
       optional_number("slip_std", 0.02, 0.0, 1.0, "relative wheel slip, standard deviation"),
@@ -570,6 +576,12 @@ class Loader {
           diags_.error(file_, board_.world.position("other_robots"),
                        "'other_robots' in [world]: robot " + std::to_string(i + 1) + " stands where the robot starts");
         }
+      }
+      // Where a foreign code is held; what its payload claims is the robot's to judge.
+      const auto& code_at = board_.world.numbers("foreign_code_at");
+      if (!board_.world.string("foreign_code").empty() && !inside(code_at[0], code_at[1])) {
+        diags_.error(file_, board_.world.position("foreign_code_at"),
+                     "'foreign_code_at' in [world] is outside the field '" + f.name + "' (" + format_size(f) + ")");
       }
     }
     if (board_.motion.has("path")) {

@@ -36,13 +36,22 @@ namespace {
 
 using hal::DeviceKind;
 
-// The two keys of a fault window: fault_NAME_at_s and fault_NAME_for_s.
+// The keys of a fault window: fault_NAME_at_s, fault_NAME_for_s and fault_NAME_every_s.
 void add_fault_keys(std::vector<ParamSpec>& keys, const std::string& name, const std::string& what) {
   keys.push_back(optional_number("fault_" + name + "_at_s", -1.0, -1.0, 1e6, what + " from this time (negative: never)"));
   keys.push_back(optional_number("fault_" + name + "_for_s", 1.0, 0.0, 1e6, "... for this long"));
+  keys.push_back(optional_number("fault_" + name + "_every_s", 0.0, 0.0, 1e6,
+                                 "... and again once in every period this long, at a random (seeded) time in it (0: once)"));
 }
-mocks::FaultWindow fault_window(const ParamSet& p, const std::string& name) {
-  return {p.number("fault_" + name + "_at_s"), p.number("fault_" + name + "_for_s")};
+// A device's fault window; one with an _every_s key repeats, drawn from the run's seed.
+mocks::FaultWindow fault_window(const ParamSet& p, const std::string& name, std::uint64_t run_seed = 0,
+                                const std::string& role = "") {
+  mocks::FaultWindow w{p.number("fault_" + name + "_at_s"), p.number("fault_" + name + "_for_s")};
+  if (p.has("fault_" + name + "_every_s")) {
+    w.every_s = p.number("fault_" + name + "_every_s");
+    w.seed = mocks::fault_seed(run_seed, role, name);
+  }
+  return w;
 }
 std::vector<ParamSpec> with_faults(std::vector<ParamSpec> keys,
                                    std::initializer_list<std::pair<const char*, const char*>> faults) {
@@ -220,7 +229,7 @@ void add_sim_backends(Registry& r) {
                    if (const auto* drive = ctx.board ? ctx.board->device("drive") : nullptr) {
                      c.max_wheel_speed_rad_s = drive->role_params.number("max_wheel_speed_rad_s");
                    }
-                   c.freeze = fault_window(p, "freeze");
+                   c.freeze = fault_window(p, "freeze", world_of(ctx, spec).config().seed, spec.role);
                    c.stale_after_s = p.number("stale_after_s");
                    return std::make_unique<mocks::SimCompass>(spec.role, world_of(ctx, spec), ctx.clock, c);
                  },
@@ -300,7 +309,9 @@ void add_sim_backends(Registry& r) {
                                         hal::deg_to_rad(p.number("max_speed_deg_s"))};
                    auto head = std::make_unique<mocks::SimPanTilt>(
                        spec.role, world_of(ctx, spec), ctx.clock, l, hal::deg_to_rad(spec.backend_params.number("resolution_deg")));
-                   head->set_faults(fault_window(spec.backend_params, "silent"), fault_window(spec.backend_params, "overload"));
+                   const std::uint64_t seed = world_of(ctx, spec).config().seed;
+                   head->set_faults(fault_window(spec.backend_params, "silent", seed, spec.role),
+                                    fault_window(spec.backend_params, "overload", seed, spec.role));
                    return head;
                  },
                  "a head that slews at its speed limit", {}});
@@ -364,8 +375,12 @@ void add_sim_camera(Registry& r) {
                   optional_number("fault_drop_rate", 0.0, 0.0, 1.0, "share of frames lost"),
                   optional_number("fault_stall_at_s", -1.0, -1.0, 1e6, "no frames from this time (negative: never)"),
                   optional_number("fault_stall_for_s", 1.0, 0.0, 1e6, "... for this long"),
+                  optional_number("fault_stall_every_s", 0.0, 0.0, 1e6,
+                                  "... and again once in every period this long, at a random (seeded) time in it (0: once)"),
                   optional_number("fault_disconnect_at_s", -1.0, -1.0, 1e6, "the camera is gone from this time"),
-                  optional_number("fault_disconnect_for_s", 1.0, 0.0, 1e6, "... for this long")},
+                  optional_number("fault_disconnect_for_s", 1.0, 0.0, 1e6, "... for this long"),
+                  optional_number("fault_disconnect_every_s", 0.0, 0.0, 1e6,
+                                  "... and again once in every period this long, at a random (seeded) time in it (0: once)")},
                  true,
                  [](const DeviceSpec& spec, BuildContext& ctx) -> std::unique_ptr<hal::Device> {
                    const auto& role = spec.role_params;
@@ -403,8 +418,9 @@ void add_sim_camera(Registry& r) {
                      c.on_head = false;
                    }
                    c.drop_rate = p.number("fault_drop_rate");
-                   c.stall = fault_window(p, "stall");
-                   c.disconnect = fault_window(p, "disconnect");
+                   const std::uint64_t seed = world_of(ctx, spec).config().seed;
+                   c.stall = fault_window(p, "stall", seed, spec.role);
+                   c.disconnect = fault_window(p, "disconnect", seed, spec.role);
                    return std::make_unique<mocks::SimCamera>(spec.role, world_of(ctx, spec), ctx.clock, *ctx.field, c);
                  },
                  "renders the field from the camera's pose (pinhole, k1/k2), with noise, blur and exposure drift",

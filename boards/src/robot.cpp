@@ -47,6 +47,7 @@
 #include "touchline/vision/qr_landmark.hpp"
 #include "touchline/boards/omni_camera.hpp"
 #include "touchline/localization/ersow_method.hpp"
+#include "touchline/localization/sanbot_method.hpp"
 #include "ersow_config.hpp"
 #include "touchline/boards/localization_config.hpp"
 #include "touchline/boards/strategy_config.hpp"
@@ -308,6 +309,11 @@ class Robot::Impl {
   std::optional<mocks::SimWorldState> world_state() const {
     if (!world_) return std::nullopt;
     return world_->current();
+  }
+
+  std::optional<localization::PoseEstimate> estimate() const {
+    if (estimate_channel_ == nullptr || !estimate_channel_->peek().written()) return std::nullopt;
+    return estimate_channel_->peek().value;
   }
 
   std::uint64_t ticks_for(double duration_s) const {
@@ -1400,10 +1406,25 @@ class Robot::Impl {
       }
     }
     if (omni_stage_) summarize_omni_vision(s.omni_vision);
+    if (qr_reader_) summarize_front_codes(s.front_codes);
     if (strategy_) summarize_strategy(s);
     s.trace_hash = exec_->trace_hex();
     if (track_) s.track = track_->track();
     return s;
+  }
+
+  void summarize_front_codes(CodeReport& r) const {
+    const auto& st = qr_reader_->stats();
+    r.enabled = true;
+    r.frames = st.frames;
+    r.decoded = st.decoded;
+    r.accepted = st.accepted;
+    for (std::size_t e = 0; e < st.rejected.size(); ++e) {
+      if (st.rejected[e] > 0) r.rejected[vision::name(static_cast<vision::PayloadError>(e))] = st.rejected[e];
+    }
+    for (const auto& run : paper_methods_) {
+      if (const auto* m = dynamic_cast<const localization::SanbotMethod*>(run->method.get())) r.not_on_map = m->foreign_codes();
+    }
   }
 
   void summarize_route(RouteReport& r) const {
@@ -1803,6 +1824,7 @@ std::array<std::uint32_t, 2> Robot::render_view(const std::string& role, const h
 }
 
 std::optional<mocks::SimWorldState> Robot::world_state() const { return impl_->world_state(); }
+std::optional<localization::PoseEstimate> Robot::estimate() const { return impl_->estimate(); }
 
 RunSummary run_robot(const Board& board, const RunOptions& options) {
   if (!(options.duration_s > 0.0)) throw RunError("the duration must be positive");

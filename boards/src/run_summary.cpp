@@ -130,6 +130,15 @@ nlohmann::ordered_json omni_vision_json(const OmniVisionReport& v) {
   return out;
 }
 
+nlohmann::ordered_json front_codes_json(const CodeReport& c) {
+  using json = nlohmann::ordered_json;
+  if (!c.enabled) return nullptr;
+  json rejected = json::object();
+  for (const auto& [reason, n] : c.rejected) rejected[reason] = n;
+  return {{"frames", c.frames},         {"decoded", c.decoded},     {"accepted", c.accepted},
+          {"rejected", rejected},       {"not_on_map", c.not_on_map}};
+}
+
 nlohmann::ordered_json route_json(const RouteReport& r) {
   using json = nlohmann::ordered_json;
   if (!r.enabled) return nullptr;
@@ -260,6 +269,7 @@ std::string summary_json(const RunSummary& s) {
       {"health_events_dropped", s.health_events_dropped},
       {"vision", vision_json(s.vision)},
       {"omni_vision", omni_vision_json(s.omni_vision)},
+      {"front_codes", front_codes_json(s.front_codes)},
       {"strategy", strategy},
       {"match",
        {{"distance_driven_m", s.distance_driven_m},
@@ -436,6 +446,12 @@ std::string summary_text(const RunSummary& s) {
           << v.corner_floor_rmse_m << " m on the floor";
     }
     out << "\n";
+  }
+  if (s.front_codes.enabled) {
+    const auto& c = s.front_codes;
+    out << "front codes   " << c.decoded << " read in " << c.frames << " frames, " << c.accepted << " well formed";
+    for (const auto& [reason, n] : c.rejected) out << ", " << n << " " << reason;
+    out << "; " << c.not_on_map << " not on the map\n";
   }
   if (s.strategy.enabled) {
     const auto& g = s.strategy;

@@ -38,6 +38,11 @@ mocks::SimWorldConfig world_config(const Board& board, std::uint64_t seed, hal::
   for (const auto& o : w.points("other_robots")) {
     c.other_robots.push_back({{o[0], o[1]}, w.number("other_robot_radius_m"), w.number("other_robot_height_m")});
   }
+  if (const auto& code = w.string("foreign_code"); !code.empty()) {
+    const auto& held = w.numbers("foreign_code_at");
+    c.foreign_codes.push_back({"foreign", code, {held[0], held[1], w.number("foreign_code_height_m")},
+                               hal::wrap_angle(hal::deg_to_rad(held[2])), w.number("foreign_code_size_m")});
+  }
   c.kidnap.at_s = w.number("kidnap_at_s");
   const auto& to = w.numbers("kidnap_to");
   c.kidnap.to = {to[0], to[1], hal::wrap_angle(hal::deg_to_rad(to[2]))};

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -29,7 +30,24 @@ SanbotMethod::SanbotMethod(const field::Field& field, SanbotMethodConfig config)
     throw std::invalid_argument("sanbot: the field has " + std::to_string(field.coded_landmarks.size()) +
                                 " coded landmarks; the method checks at most " + std::to_string(known_.size()));
   }
-  for (const auto& c : field.coded_landmarks) known_[known_count_++] = {numeric_id(c.id), {c.center[0], c.center[1]}};
+  for (const auto& c : field.coded_landmarks) {
+    known_[known_count_++] = {numeric_id(c.id), {c.center[0], c.center[1]}, c.facing_rad, c.size_m};
+  }
+}
+
+bool SanbotMethod::on_the_map(const vision::LandmarkPayload& payload) const {
+  for (std::size_t i = 0; i < known_count_; ++i) {
+    const Known& k = known_[i];
+    if (k.id != payload.id) continue;
+    const double offset = std::hypot(k.center[0] - payload.x_m, k.center[1] - payload.y_m);
+    const double facing = std::abs(std::remainder(k.facing_rad - payload.facing_rad, 2.0 * std::numbers::pi));
+    const double size = std::abs(payload.size_m - k.size_m) / k.size_m;
+    if (offset <= config_.max_code_offset_m && facing <= config_.max_code_facing_error_rad &&
+        size <= config_.max_code_size_error) {
+      return true;
+    }
+  }
+  return false;
 }
 
 PoseFix SanbotMethod::locate(const MethodInputs& in) {
@@ -42,17 +60,9 @@ PoseFix SanbotMethod::locate(const MethodInputs& in) {
     if (image_height(p.codes[i]) > image_height(*code)) code = &p.codes[i];
   }
   const vision::LandmarkPayload& payload = code->payload;
-  if (known_count_ > 0) {
-    bool matches = false;
-    for (std::size_t i = 0; i < known_count_; ++i) {
-      matches = matches || (known_[i].id == payload.id && std::hypot(known_[i].center[0] - payload.x_m,
-                                                                      known_[i].center[1] - payload.y_m) <=
-                                                              config_.max_code_offset_m);
-    }
-    if (!matches) {
-      ++foreign_codes_;
-      return invalid_fix(FixMethod::sanbot, FixStatus::unknown_landmark, p.capture_time, 1);
-    }
+  if (known_count_ > 0 && !on_the_map(payload)) {
+    ++foreign_codes_;
+    return invalid_fix(FixMethod::sanbot, FixStatus::unknown_landmark, p.capture_time, 1);
   }
   // Whole-pixel corners put the viewing angle off by degrees (a pixel of edge height is 4
   // degrees at 1.5 m, and eq. (2) is no better): such a code is not measured.

@@ -23,11 +23,12 @@ struct Stream {
 };
 
 std::uint8_t clamp8(double v) { return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
-// The scene a camera sees: the field, and the other robots standing on it, drawn as
-// black cylinders (RoboCup robots are black) the way the renderer draws poles.
-field::Field with_other_robots(field::Field field, const std::vector<SimOtherRobot>& robots) {
+// The scene a camera sees: the field; the other robots standing on it, drawn as black
+// cylinders (RoboCup robots are black) the way the renderer draws poles; and the codes
+// held up in the world, drawn as the field's own.
+field::Field scene_of(field::Field field, const SimWorldConfig& world) {
   std::size_t n = 0;
-  for (const auto& r : robots) {
+  for (const auto& r : world.other_robots) {
     field::Pole pole;
     pole.id = "robot_" + std::to_string(++n);
     pole.position = {r.position_m[0], r.position_m[1]};
@@ -37,6 +38,7 @@ field::Field with_other_robots(field::Field field, const std::vector<SimOtherRob
     pole.segment_names = {"robot"};
     field.poles.push_back(std::move(pole));
   }
+  for (const auto& c : world.foreign_codes) field.coded_landmarks.push_back(c);
   return field;
 }
 }  // namespace
@@ -47,9 +49,8 @@ SimCamera::SimCamera(std::string name, SimWorld& world, const hal::Clock& clock,
       world_(world),
       clock_(clock),
       config_(config),
-      renderer_(config.omni ? SceneRenderer(with_other_robots(std::move(field), world.config().other_robots), *config.omni)
-                            : SceneRenderer(with_other_robots(std::move(field), world.config().other_robots),
-                                            config.intrinsics)),
+      renderer_(config.omni ? SceneRenderer(scene_of(std::move(field), world.config()), *config.omni)
+                            : SceneRenderer(scene_of(std::move(field), world.config()), config.intrinsics)),
       noise_seed_(world.device_seed(this->name())) {
   renderer_.set_optics(config_.optics);
   if (config_.pixel_jitter) renderer_.set_pixel_jitter(noise_seed_ ^ 0x6a09e667f3bcc909ULL);

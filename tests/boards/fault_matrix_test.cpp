@@ -19,14 +19,13 @@
 #include <string>
 #include <vector>
 
-#include "temp_board.hpp"
-#include "touchline/boards/board.hpp"
-#include "touchline/boards/robot.hpp"
+#include "board_run.hpp"
 
 namespace boards = touchline::boards;
 using ::testing::HasSubstr;
-using touchline::testing::source_dir;
-using touchline::testing::TempBoardDir;
+using touchline::testing::run_board_text;
+using touchline::testing::sample_board_text;
+using touchline::testing::test_name;
 
 namespace {
 
@@ -38,11 +37,6 @@ constexpr double kWhileSeeing = 4.0;
 constexpr double kWhileDriving = 26.5;
 constexpr double kFor = 3.0;   // each fault lasts
 constexpr double kRun = 35.0;  // the match
-
-std::string board_text(const std::string& name) {
-  std::ifstream in(source_dir() / "boards" / name);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 // Keys added after the backend line of a device's table.
 std::string with_keys(std::string text, const std::string& role, const std::string& keys) {
@@ -89,23 +83,16 @@ struct Outcome {
   std::optional<double> shown_s, recovered_s;  // after the start, after the end
 };
 
-boards::RunSummary match(const std::string& text) {
-  TempBoardDir dir;
-  boards::RunOptions o;
-  o.duration_s = kRun;
-  o.seed = 1;
-  o.keep_track = true;
-  return boards::run_robot(boards::load_board(dir.write("board.toml", text)), o);
-}
+boards::RunSummary match(const std::string& text) { return run_board_text(text, kRun, 1); }
 
 // The same match without a fault, once.
 const boards::RunSummary& clean_match() {
-  static const boards::RunSummary clean = match(board_text("sim-ballblaster.toml"));
+  static const boards::RunSummary clean = match(sample_board_text("sim-ballblaster.toml"));
   return clean;
 }
 
 Outcome play(const Row& row) {
-  Outcome out{match(with_keys(board_text("sim-ballblaster.toml"), row.role, row.keys)), {}, {}, {}};
+  Outcome out{match(with_keys(sample_board_text("sim-ballblaster.toml"), row.role, row.keys)), {}, {}, {}};
   for (const auto& e : out.summary.health_events) {
     if (e.role != row.role || e.t_s < row.at_s) continue;
     if (!out.first) {
@@ -176,11 +163,7 @@ TEST_P(FaultMatrix, ShowsInHealthDegradesAndRecovers) {
   EXPECT_LT(after.error_m, 0.10) << row.name;
 }
 
-std::string row_name(const ::testing::TestParamInfo<Row>& row) {
-  std::string n = row.param.name;
-  for (auto& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-  return n;
-}
+std::string row_name(const ::testing::TestParamInfo<Row>& row) { return test_name(row.param.name); }
 INSTANTIATE_TEST_SUITE_P(BallBlaster, FaultMatrix, ::testing::ValuesIn(rows()), row_name);
 
 }  // namespace

@@ -449,6 +449,24 @@ TEST(SanbotMethod, ACodeThatIsNotTheFieldsIsRefusedAndCounted) {
     EXPECT_EQ(method.locate(in).status, loc::FixStatus::unknown_landmark);
   }
   EXPECT_EQ(method.foreign_codes(), 2u);
+  // L3's id and centre, but printed at another size, or facing another way: not L3 either
+  // (both were taken for L3 before the map checked more than the centre).
+  auto bigger = reading(robot, l3, c.front, 3, l3.center[0], l3.center[1]);
+  bigger.codes[0].payload.size_m = 1.2 * l3.size_m;
+  auto turned = reading(robot, l3, c.front, 3, l3.center[0], l3.center[1]);
+  turned.codes[0].payload.facing_rad = hal::wrap_angle(l3.facing_rad + 15.0 * kDeg);
+  for (const auto* p : {&bigger, &turned}) {
+    in.codes = p;
+    EXPECT_EQ(method.locate(in).status, loc::FixStatus::unknown_landmark);
+  }
+  EXPECT_EQ(method.foreign_codes(), 4u);
+  // Within the tolerances (the payload's whole degrees, a print's scale), it is L3.
+  auto close = reading(robot, l3, c.front, 3, l3.center[0] + 0.05, l3.center[1]);
+  close.codes[0].payload.size_m = 1.05 * l3.size_m;
+  close.codes[0].payload.facing_rad = hal::wrap_angle(l3.facing_rad + 5.0 * kDeg);
+  in.codes = &close;
+  EXPECT_NE(method.locate(in).status, loc::FixStatus::unknown_landmark);
+  EXPECT_EQ(method.foreign_codes(), 4u);
   touchline::vision::FrontCodePercepts none;
   none.capture_time = kStamp;
   in.codes = &none;

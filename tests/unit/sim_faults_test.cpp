@@ -12,6 +12,7 @@
 #include "touchline/mocks/sim_camera.hpp"
 #include "touchline/mocks/sim_compass.hpp"
 #include "touchline/mocks/sim_drive.hpp"
+#include "touchline/mocks/fault_window.hpp"
 #include "touchline/mocks/sim_pan_tilt.hpp"
 #include "touchline/mocks/sim_range_sensor.hpp"
 
@@ -39,6 +40,47 @@ mocks::SimCameraConfig small_camera() {
 }
 
 }  // namespace
+
+// A repeating fault (fault_*_every_s): once in each period, whole, at a time its seed
+// draws; the same seed the same times, another seed others; and a function of time alone.
+TEST(FaultWindow, ARepeatingFaultComesOnceInEachPeriodAtItsSeedsTimes) {
+  const mocks::FaultWindow w{10.0, 2.0, 60.0, mocks::fault_seed(7, "compass", "freeze")};
+  ASSERT_TRUE(w.repeats());
+  EXPECT_FALSE(w.active_at(9.99));
+  EXPECT_EQ(w.started_by(9.99), 0u);
+  double sum = 0.0;
+  for (std::uint64_t n = 0; n < 50; ++n) {
+    const double from = w.start_of(n);
+    const double period = 10.0 + 60.0 * static_cast<double>(n);
+    EXPECT_GE(from, period);
+    EXPECT_LE(from + 2.0, period + 60.0);  // whole inside its period
+    EXPECT_FALSE(w.active_at(from - 1e-6));
+    EXPECT_TRUE(w.active_at(from));
+    EXPECT_TRUE(w.active_at(from + 1.999));
+    EXPECT_FALSE(w.active_at(from + 2.0));
+    EXPECT_EQ(w.started_by(from - 1e-6), n);
+    EXPECT_EQ(w.started_by(from), n + 1);
+    EXPECT_EQ(w.started_by(period + 59.999), n + 1);
+    sum += (from - period) / 58.0;
+  }
+  EXPECT_NEAR(sum / 50.0, 0.5, 0.15);  // spread over the period, not at one place in it
+  // Active for 2 s in every 60: sampled each 10 ms over the 50 periods.
+  int active = 0;
+  for (int i = 0; i < 300000; ++i) active += w.active_at(10.0 + i * 0.01) ? 1 : 0;
+  EXPECT_NEAR(active, 50 * 200, 50);
+  const mocks::FaultWindow same{10.0, 2.0, 60.0, mocks::fault_seed(7, "compass", "freeze")};
+  const mocks::FaultWindow other_seed{10.0, 2.0, 60.0, mocks::fault_seed(8, "compass", "freeze")};
+  const mocks::FaultWindow other_fault{10.0, 2.0, 60.0, mocks::fault_seed(7, "compass", "stall")};
+  EXPECT_EQ(same.start_of(3), w.start_of(3));
+  EXPECT_NE(other_seed.start_of(3), w.start_of(3));
+  EXPECT_NE(other_fault.start_of(3), w.start_of(3));
+  // Without a period, the one window of fault_*_at_s and _for_s.
+  const mocks::FaultWindow once{10.0, 2.0};
+  EXPECT_FALSE(once.repeats());
+  EXPECT_TRUE(once.active_at(11.0));
+  EXPECT_FALSE(once.active_at(71.0));
+  EXPECT_EQ(once.started_by(1000.0), 1u);
+}
 
 TEST(SimFaults, ACameraThatDisappearsFailsThenRecovers) {
   VirtualClock clock;

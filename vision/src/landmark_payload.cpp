@@ -21,6 +21,20 @@ const char* describe(PayloadError error) {
   return "unknown payload error";
 }
 
+const char* name(PayloadError error) {
+  switch (error) {
+    case PayloadError::none: return "none";
+    case PayloadError::too_long: return "too_long";
+    case PayloadError::not_ours: return "not_ours";
+    case PayloadError::bad_field: return "bad_field";
+    case PayloadError::bad_number: return "bad_number";
+    case PayloadError::out_of_range: return "out_of_range";
+    case PayloadError::bad_checksum: return "bad_checksum";
+    case PayloadError::implausible: return "implausible";
+  }
+  return "unknown";
+}
+
 std::uint8_t payload_crc8(std::string_view bytes) {
   std::uint8_t crc = 0;
   for (const char c : bytes) {

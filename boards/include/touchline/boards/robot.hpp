@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -244,6 +245,21 @@ struct OmniVisionReport {
   double corner_floor_rmse_m = 0.0;   // and their floor point against the true one
 };
 
+// The coded landmarks the front camera read (SanBot's front_camera task): a code is input
+// from the outside world (another team can hold one up), so each one refused is counted
+// where it was refused: by the reader's payload checks (format, checksum, a pose on the
+// field, a plausible size), then by the sanbot method's map (not the field's landmark of
+// its id). A copy of a real code held elsewhere passes both; the fused filter's gate
+// (LocalizationReport fused.gated) is what refuses its fix.
+struct CodeReport {
+  bool enabled = false;            // the board has a front_camera task
+  std::uint64_t frames = 0;        // frames the task read codes in
+  std::uint64_t decoded = 0;       // QR symbols decoded
+  std::uint64_t accepted = 0;      // payloads that passed the reader's checks
+  std::map<std::string, std::uint64_t> rejected;  // by the reader, by vision::PayloadError name (those that came)
+  std::uint64_t not_on_map = 0;    // of the accepted, refused by the sanbot method's map
+};
+
 // The route the motion task drove, and where the robot truly stood at its stops.
 struct RouteReport {
   bool enabled = false;  // the board has a motion task
@@ -373,6 +389,7 @@ struct RunSummary {
   double lift_off_s = 0.0;           // a lift_off ball sensor active (0 without one)
   VisionReport vision;
   OmniVisionReport omni_vision;
+  CodeReport front_codes;
   StrategyReport strategy;
   RecordingReport recording;
   ReplayReport replay;
@@ -409,6 +426,9 @@ class Robot {
 
   // The simulated world's truth now; nullopt for a board without simulated devices.
   std::optional<mocks::SimWorldState> world_state() const;
+  // The estimate the robot acts on, as last published; nullopt before the first. Between
+  // run_ticks() calls in virtual time (on the real clock a task thread may be writing it).
+  std::optional<localization::PoseEstimate> estimate() const;
 
  private:
   class Impl;

@@ -12,9 +12,14 @@
 // 2 degrees in the viewing angle); the bearing's is the corners' pixel noise over the
 // focal length.
 //
-// The payload is parsed and range-checked by the reader; here a code also must match the
-// field's own coded landmark of that id within `max_code_offset_m` (a code another robot
-// holds up, or a misprint, is not a landmark of this field) unless the field lists none.
+// The payload is parsed and range-checked by the reader (its format, its checksum, a pose
+// on the field, a plausible size); here a code also must be the field's own coded landmark
+// of that id: its centre within `max_code_offset_m`, its facing within
+// `max_code_facing_error_rad` and its size within `max_code_size_error` of the map's (a
+// code another robot holds up, or a misprint, is not a landmark of this field) unless the
+// field lists none. A copy of a real landmark's code held up elsewhere passes all of
+// these: its fix is then wrong by where it is held, and the filter's gate is what stops it
+// (fusing_filter.hpp).
 
 #include <array>
 #include <cstddef>
@@ -38,6 +43,8 @@ struct SanbotMethodConfig {
   double orientation_std_rad = 0.0349;  // 2 degrees, sec. 4.2
   double bearing_std_rad = 0.0017;   // 0.1 degree
   double max_code_offset_m = 0.1;
+  double max_code_facing_error_rad = 0.1745;  // 10 degrees: the payload's th is whole degrees
+  double max_code_size_error = 0.1;           // relative: a code printed at another scale
 };
 
 class SanbotMethod final : public PaperMethod {
@@ -46,14 +53,18 @@ class SanbotMethod final : public PaperMethod {
   SanbotMethod(const field::Field& field, SanbotMethodConfig config);
   PoseFix locate(const MethodInputs& in) override;
 
-  // Codes read whose payload did not match the field's landmark of its id (or named none).
+  // Codes read whose payload did not match the field's landmark of its id (or named none):
+  // another centre, facing or size.
   std::uint64_t foreign_codes() const { return foreign_codes_; }
 
  private:
   struct Known {
     int id = 0;
     field::Point2 center{};
+    double facing_rad = 0.0;
+    double size_m = 0.0;
   };
+  bool on_the_map(const vision::LandmarkPayload& payload) const;
   SanbotMethodConfig config_;
   std::array<Known, 32> known_{};
   std::size_t known_count_ = 0;

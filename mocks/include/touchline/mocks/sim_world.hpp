@@ -34,6 +34,7 @@
 #include <vector>
 #include <string_view>
 
+#include "touchline/field/field.hpp"
 #include "touchline/hal/geometry.hpp"
 #include "touchline/hal/kinematics.hpp"
 #include "touchline/hal/time.hpp"
@@ -61,6 +62,12 @@ struct SimOtherRobot {
   double radius_m = 0.09;
   double height_m = 0.2;
 };
+
+// A QR code held up in the world that is not on the robot's map (another team's, a
+// misprint, a copy of a real landmark's put somewhere else): the cameras render it as they
+// do the field's coded landmarks, and nothing else knows of it. Its `payload` is the text
+// it encodes, which need not be a valid landmark payload.
+using SimForeignCode = field::CodedLandmark;
 
 struct SimBallConfig {
   std::array<double, 2> start_m{0.0, 0.0};
@@ -120,6 +127,7 @@ struct SimWorldConfig {
   SimHeadConfig head;
   SimKidnap kidnap;
   std::vector<SimOtherRobot> other_robots;
+  std::vector<SimForeignCode> foreign_codes;
   std::vector<SimGoal> goals;
   std::uint64_t seed = 1;
   hal::Duration step = std::chrono::milliseconds(1);

@@ -49,6 +49,8 @@ inline constexpr std::size_t kMaxPayloadBytes = 96;
 
 // A one-line reason for an error (static storage, for logs and health messages).
 const char* describe(PayloadError error);
+// The error's name as the enumerator spells it ("bad_checksum"; static storage: summaries' keys).
+const char* name(PayloadError error);
 
 struct PayloadLimits {
   // The field's extent, centred on the origin (field::Field length_m along x, width_m along y),
