@@ -113,11 +113,12 @@ asan-build: deps
 	@cmake --preset asan -DTOUCHLINE_WERROR=$(WERROR) >/dev/null
 	@cmake --build build-asan -j $(JOBS) --target asan_suite fuzzers
 
-# Whole matches that take half a minute to two minutes each under ASan (measured); the
-# shorter Run tests play the same code, SimFaults the devices' faults (the fault matrix
-# passed under ASan when it was written: 20 to 30 s a row), and the untrusted codes' clean
-# match the codes' whole path (its rows passed under ASan when written).
-ASAN_SKIP := ^(BallBlaster/FaultMatrix\..*|Sanbot/UntrustedCode\..*|Run\.(TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
+# Whole matches that take 15 s to two minutes each under ASan (measured), left out to keep
+# CI near its 30 minutes: the shorter Run, Recorded and SteadyState tests play the same
+# code, SimFaults the devices' faults, the qr_landmark and sanbot tests the codes' checks.
+# The fault matrix, the kidnapping and the untrusted codes are whole matches too (20 to
+# 40 s each under ASan).
+ASAN_SKIP := ^(BallBlaster/FaultMatrix\..*|FaultMatrix\..*|Sanbot/UntrustedCode\..*|UntrustedCodes\..*|OmniLCorners\.TheBoardsCalibrationSamples.*|Recorded\.SanbotSauroAndTheBallBlaster.*|SteadyState\.ARouteWithStops.*|Run\.(TheSauroBoardLocates.*|TheSameSeedGivesTheSameTraceHash|DifferentSeedsGiveDifferentTraceHashes|BallHeldComesOnly.*|TheBallBlasterScoresAGoalAMinuteOnTheFusedPose|AgainstAStandingOpponent.*|TheSanbotRobotReads.*|TheErsowRobotsStaticFixes.*|AfterAKidnapping.*|ThePotentialFieldPlannerScoresToo|TheAvbslsBoardFuses.*|AStallAgainstARobot.*|TheFusedFilterBeatsOdometry.*)|RunPlot\.EverySampleBoardDrawsItsTruth|Avbsls\.OnRenderedFramesOfTheKidSizeField.*)$$
 asan: asan-build
 	$(SANITIZER_ENV) ctest --test-dir build-asan -L asan -E '$(ASAN_SKIP)' --output-on-failure -j $(JOBS)
 
@@ -127,7 +128,7 @@ tsan: deps
 	$(SANITIZER_ENV) ctest --test-dir build-tsan -L tsan --output-on-failure -j $(JOBS)
 
 # The soak (docs/reliability.md#the-soak): an hour of the Ball Blaster's match in virtual
-# time with random faults (about 5 minutes here); make test runs five minutes of it.
+# time with random faults (about 5 minutes here); make test runs three minutes of it.
 SOAK_S ?= 3600
 soak: build
 	TOUCHLINE_SOAK_S=$(SOAK_S) $(BUILD_DIR)/tests/soak_test

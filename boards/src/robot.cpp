@@ -527,6 +527,8 @@ class Robot::Impl {
     }
     if (!realtime_) {
       for (const auto& [role, device] : devices_) health_watch_.push_back({&role, device.get(), device->health().state});
+      // The localization filter's health too, from its start (a kidnapping shows there).
+      if (localizer_) health_watch_.push_back({&kLocalizationRole, nullptr, hal::HealthState::ok});
       health_log_.reserve(kHealthEventRoom);
     }
     exec_->set_after_tick([this](const TickContext& ctx) { monitor(ctx); });
@@ -1165,19 +1167,30 @@ class Robot::Impl {
     score_paper_methods(at_stop, visit);
   }
 
-  // Each device's health against the last tick's; a change is kept with its error (an
-  // hal::Error is a fixed buffer: nothing is allocated on the tick thread).
+  // Each device's health against the last tick's, and the localization filter's; a change
+  // is kept with its error (an hal::Error is a fixed buffer, the filter's message static
+  // text: nothing is allocated on the tick thread).
   void watch_health(const TickContext& ctx) {
     for (std::size_t i = 0; i < health_watch_.size(); ++i) {
       auto& w = health_watch_[i];
-      const auto& h = w.device->health();
-      if (h.state == w.last) continue;
+      HealthChange change{ctx.release - start_time_, i, w.last, w.last, std::nullopt, {}};
+      if (w.device != nullptr) {
+        const auto& h = w.device->health();
+        change.to = h.state;
+        change.error = h.last_error;
+      } else {
+        if (!localizer_->started()) continue;
+        const auto h = localizer_->health();
+        change.to = h.state;
+        change.note = h.message;
+      }
+      if (change.to == w.last) continue;
       if (health_log_.size() < kHealthEventRoom) {
-        health_log_.push_back({ctx.release - start_time_, i, w.last, h.state, h.last_error});
+        health_log_.push_back(change);
       } else {
         ++health_events_dropped_;
       }
-      w.last = h.state;
+      w.last = change.to;
     }
   }
 
@@ -1364,7 +1377,9 @@ class Robot::Impl {
       const bool recovered = e.to == hal::HealthState::ok;
       s.health_events.push_back({hal::to_seconds(e.at), *health_watch_[e.device].role, std::string(hal::to_string(e.from)),
                                  std::string(hal::to_string(e.to)),
-                                 e.error && !recovered ? std::string(e.error->message()) : std::string()});
+                                 recovered ? std::string()
+                                 : e.error ? std::string(e.error->message())
+                                           : std::string(e.note)});
     }
     s.health_events_dropped = health_events_dropped_;
     s.distance_driven_m = truth_.distance;
@@ -1765,7 +1780,7 @@ class Robot::Impl {
   // The health timeline (virtual time): each device's last state, and the changes.
   struct HealthWatch {
     const std::string* role;
-    const hal::Device* device;
+    const hal::Device* device;  // nullptr: the localization filter (localizer_)
     hal::HealthState last;
   };
   struct HealthChange {
@@ -1773,7 +1788,9 @@ class Robot::Impl {
     std::size_t device;
     hal::HealthState from, to;
     std::optional<hal::Error> error;
+    std::string_view note;  // the filter's message (static text)
   };
+  static inline const std::string kLocalizationRole = "localization";
   static constexpr std::size_t kHealthEventRoom = 1024;
   std::vector<HealthWatch> health_watch_;
   std::vector<HealthChange> health_log_;

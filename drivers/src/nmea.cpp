@@ -150,7 +150,9 @@ std::optional<HeadingSentence> parse_sentence(std::string_view sentence, const P
   const Number heading = parse_number(*heading_field);
   // An empty heading is how a compass says "no data": still not a heading we can use.
   if (!heading.ok || !heading.value || !valid_heading(*heading.value)) return fail(RejectReason::bad_field);
-  out.heading_deg = *heading.value;
+  // Some compasses send north as 360.0: the same direction, given here as 0 so that every
+  // heading is in [0, 360) (found by the NMEA fuzzer, fuzz/corpus/nmea/heading_360).
+  out.heading_deg = *heading.value == 360.0 ? 0.0 : *heading.value;
 
   if (out.type == HeadingType::sensor) {
     const auto deviation = fields.next();

@@ -573,6 +573,9 @@ FilterHealth FusingFilter::health() const {
   if (counters_.consecutive_rejections >= config_.degraded_after_rejections) {
     return {hal::HealthState::degraded, "measurements rejected in a row"};
   }
+  if (counters_.consecutive_position_gated >= config_.degraded_after_rejections) {
+    return {hal::HealthState::degraded, "landmarks gated in a row: the position may be wrong"};
+  }
   const double xy_var = std::max(p_(0, 0), p_(1, 1));
   if (xy_var > config_.healthy_std_xy_m * config_.healthy_std_xy_m) {
     return {hal::HealthState::degraded, "position uncertain beyond the healthy limit"};

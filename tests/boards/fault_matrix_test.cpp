@@ -166,4 +166,73 @@ TEST_P(FaultMatrix, ShowsInHealthDegradesAndRecovers) {
 std::string row_name(const ::testing::TestParamInfo<Row>& row) { return test_name(row.param.name); }
 INSTANTIATE_TEST_SUITE_P(BallBlaster, FaultMatrix, ::testing::ValuesIn(rows()), row_name);
 
+// A kidnapping: the robot carried off while it drives back across the field (the world's
+// kidnap_at_s). No device is at fault; the localization filter is, and its health shows it
+// (the summary's timeline has the filter as `localization`). The board's single filter
+// cannot recover: every goal corner it sees afterwards is gated. The multi-hypothesis
+// filter (method multi_hypothesis) starts hypotheses from goal-pair fixes and recovers.
+struct Kidnapped {
+  boards::RunSummary summary;
+  std::optional<boards::HealthEvent> shown;  // the filter's first change after the kidnapping
+  std::optional<double> back_ok_s;           // its first return to ok after that, from the kidnapping
+  std::optional<double> within_10cm_s;       // from the kidnapping until the estimate is within 10 cm for good
+};
+
+constexpr double kKidnapAt = kWhileDriving;
+
+Kidnapped kidnapped(const std::string& method) {
+  std::string text = sample_board_text("sim-ballblaster.toml");
+  text.replace(text.find("[world]\n"), 8, "[world]\nkidnap_at_s = 26.5\nkidnap_to = [0.3, 0.5, 90.0]\n");
+  const std::string fused = "method = \"fused\"";
+  text.replace(text.find(fused), fused.size(), "method = \"" + method + "\"");
+  Kidnapped k{match(text), {}, {}, {}};
+  for (const auto& e : k.summary.health_events) {
+    if (e.role != "localization" || e.t_s < kKidnapAt) continue;
+    if (!k.shown) k.shown = e;
+    if (k.shown && e.to == "ok" && !k.back_ok_s) k.back_ok_s = e.t_s - kKidnapAt;
+  }
+  const auto& track = k.summary.track;
+  for (std::size_t i = track.t_s.size(); i-- > 0 && track.t_s[i] > kKidnapAt;) {
+    const auto& e = track.methods.front().poses[i].pose;
+    if (std::hypot(e.x_m - track.truth[i].x_m, e.y_m - track.truth[i].y_m) > 0.10) break;
+    k.within_10cm_s = track.t_s[i] - kKidnapAt;
+  }
+  return k;
+}
+
+TEST(FaultMatrix, AKidnappingShowsInTheFiltersHealthAndTheMultiHypothesisFilterRecovers) {
+  struct Case {
+    const char* method;
+    const char* message;    // the filter's health message
+    double show_within_s;   // after the kidnapping
+    bool recovers;
+  };
+  // The single filter sees it when ten landmarks in a row are gated: once the goal is in
+  // view again. The multi-hypothesis filter's best hypothesis loses its support at once.
+  for (const Case& c : {Case{"fused", "landmarks gated in a row", 6.0, false},
+                        Case{"multi_hypothesis", "best hypothesis weakly supported", 1.0, true}}) {
+    const auto k = kidnapped(c.method);
+    const auto& s = k.summary;
+    EXPECT_EQ(s.ticks, static_cast<std::uint64_t>(kRun / 0.005));
+    EXPECT_EQ(s.overruns, 0u);
+    ASSERT_TRUE(k.shown.has_value()) << c.method << ": the kidnapping showed in no health";
+    EXPECT_EQ(k.shown->from, "ok");
+    EXPECT_EQ(k.shown->to, "degraded");
+    EXPECT_THAT(k.shown->message, HasSubstr(c.message));
+    const std::string back = k.back_ok_s ? std::to_string(*k.back_ok_s) + " s after" : "never";
+    const std::string near = k.within_10cm_s ? std::to_string(*k.within_10cm_s) + " s after" : "never";
+    std::printf("%-17s kidnapping shown after %.3f s (%s: %s), back to ok %s, within 10 cm for good %s\n", c.method,
+                k.shown->t_s - kKidnapAt, k.shown->to.c_str(), k.shown->message.c_str(), back.c_str(), near.c_str());
+    EXPECT_LE(k.shown->t_s - kKidnapAt, c.show_within_s) << c.method;
+    if (c.recovers) {
+      ASSERT_TRUE(k.back_ok_s.has_value()) << c.method << " did not recover";
+      ASSERT_TRUE(k.within_10cm_s.has_value()) << c.method;
+      EXPECT_LE(*k.within_10cm_s, 6.0) << c.method;  // Run.AfterAKidnapping...: lost for at most 6 s
+    } else {
+      EXPECT_FALSE(k.back_ok_s.has_value()) << c.method << " says it recovered";
+      EXPECT_FALSE(k.within_10cm_s.has_value()) << c.method << " recovered: the table says it cannot";
+    }
+  }
+}
+
 }  // namespace

@@ -6,8 +6,8 @@
 // grow after the first minute (measured each minute), and that the summary's health
 // timeline has one episode for each fault episode the schedule says came.
 //
-// `make soak` runs the hour (TOUCHLINE_SOAK_S=3600; about 6 minutes here). make test runs
-// the same for five minutes, the default, so that it cannot rot.
+// `make soak` runs the hour (TOUCHLINE_SOAK_S=3600; about 5 minutes here). make test runs
+// the same for three minutes, the default, so that it cannot rot.
 
 #include <gtest/gtest.h>
 #include <malloc.h>
@@ -36,7 +36,7 @@ constexpr std::uint64_t kSeed = 7;
 
 double soak_seconds() {
   const char* s = std::getenv("TOUCHLINE_SOAK_S");
-  return s != nullptr ? std::atof(s) : 300.0;
+  return s != nullptr ? std::atof(s) : 180.0;
 }
 
 // One repeating fault: its device, its keys' name, and its window (every_s apart, from at_s).

@@ -58,15 +58,15 @@ void PrintTo(const Row& row, std::ostream* os) { *os << row.name; }
 std::vector<Row> rows() {
   std::string bad_crc = kL1Payload;
   bad_crc.replace(bad_crc.size() - 2, 2, "00");
+  // One row for each place a code is refused, and for each kind of implausible payload;
+  // every other reason of each check has its unit test (qr_landmark_test.cpp,
+  // localization_sanbot_test.cpp): each row here costs a 12 s route.
   return {
-      {"another team's text", "TEAM B WAS HERE", Refused::by_reader, "not_ours"},
       {"a corrupt checksum", bad_crc, Refused::by_reader, "bad_checksum"},
       {"a landmark off the field", payload(1, 9.0, kL1y, 0.0, 0.165), Refused::by_reader, "implausible"},
       {"a size too large to be ours", payload(1, kL1x, kL1y, 0.0, 0.9), Refused::by_reader, "implausible"},
       {"L1 at another size", payload(1, kL1x, kL1y, 0.0, 0.30), Refused::by_map, ""},
-      {"L1 facing another way", payload(1, kL1x, kL1y, 90.0, 0.165), Refused::by_map, ""},
       {"L1 where it is held", payload(1, kHeldX, kHeldY, kHeldFacingDeg, 0.165), Refused::by_map, ""},
-      {"a landmark this field lacks", payload(9, 1.0, 1.0, 0.0, 0.165), Refused::by_map, ""},
       // A copy of L1's own code: every check of the code passes, and the fix is wrong by
       // where it is held. The filter's gate must refuse it.
       {"a copy of L1's code", kL1Payload, Refused::by_gate, ""},

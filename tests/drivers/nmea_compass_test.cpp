@@ -176,6 +176,23 @@ TEST(NmeaParser, NonNumericAndOutOfRangeFieldsAreRejected) {
   }
 }
 
+// 360.0 is north, as some compasses send it: given as 0, every heading in [0, 360) (the
+// NMEA fuzzer's first finding: the lenient parser handed out 360.0).
+TEST(NmeaParser, AHeadingOf360IsNorthGivenAsZero) {
+  for (const char* body : {"HCHDM,360,M", "HCHDM,360.0,M", "HEHDT,360.00,T"}) {
+    const auto p = parse(with_checksum(body));
+    ASSERT_TRUE(p.heading) << body;
+    EXPECT_EQ(p.heading->heading_deg, 0.0) << body;
+  }
+  nmea::HeadingParser lenient({.accept_missing_checksum = true});
+  std::optional<nmea::HeadingSentence> last;
+  for (const char c : std::string("$IIHDM,360,\n")) {
+    if (auto h = lenient.push(static_cast<std::uint8_t>(c))) last = h;
+  }
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->heading_deg, 0.0);
+}
+
 TEST(NmeaParser, OtherSentencesAreUnknownTypeNotErrors) {
   EXPECT_EQ(parse(with_checksum("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,")).reason,
             RejectReason::unknown_type);

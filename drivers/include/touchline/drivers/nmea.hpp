@@ -18,8 +18,8 @@ enum class HeadingType : unsigned char {
   sensor,    // HDG: magnetic sensor heading, with deviation and variation when known
 };
 
-// One heading sentence, in degrees clockwise from north as NMEA gives them. East
-// deviation and variation are positive, west negative.
+// One heading sentence, in degrees clockwise from north as NMEA gives them, in [0, 360)
+// (a sentence's 360.0 is 0). East deviation and variation are positive, west negative.
 struct HeadingSentence {
   HeadingType type = HeadingType::magnetic;
   std::array<char, 2> talker{};  // "HC", "HE", "II", "GP": not checked against a list

@@ -109,7 +109,8 @@ struct FusingFilterConfig {
   double ceiling_std_theta_rad = 10.0;
   // Health: degraded when the position's standard deviation (the larger axis) or the
   // heading's exceeds these, or when `degraded_after_rejections` measurements in a row
-  // were rejected.
+  // were rejected, or as many of the position gated in a row (a kidnapped robot's compass
+  // is still taken, and would hide that every landmark is refused).
   double healthy_std_xy_m = 0.5;
   double healthy_std_theta_rad = 0.5;
   std::uint32_t degraded_after_rejections = 10;
